@@ -1,0 +1,41 @@
+"""Classical policies with Stable-Baselines3's ``predict`` signature, built per env.
+
+Each reads only ``env.unwrapped.planner_view()`` (the env's public planner surface), never its internals,
+so the benchmark can treat them and SB3 models alike.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from baselines.control import PurePursuit
+
+
+class RandomPolicy:
+    """Uniform random actions from the env's action space, seeded."""
+
+    def __init__(self, env: gym.Env, seed: int | None = None) -> None:
+        self.action_space = env.action_space
+        self.action_space.seed(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        return self.action_space.sample(), state
+
+
+class RouteFollowPolicy:
+    """Flies the global route at cruise speed with pure pursuit and never avoids anything: the lower bound."""
+
+    def __init__(self, env: gym.Env, controller: PurePursuit | None = None) -> None:
+        self.env = env
+        self.controller = controller or PurePursuit()
+        self._route = None
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        view = self.env.unwrapped.planner_view()
+        if view.route is not self._route:
+            self._route = view.route
+            self.controller.set_path(view.route)
+        action = self.controller.action(view.uav_position, view.uav_heading, view.uav_speed,
+                                        view.cruise_speed, view.max_acceleration, view.max_yaw_rate)
+        return action, state

@@ -1,0 +1,164 @@
+"""The environment's Gymnasium contract: checkers, determinism, copying, vectorisation, bad actions."""
+
+import copy
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import uav_threat_env  # noqa: F401
+from baselines.policies import RouteFollowPolicy
+from uav_threat_env import ENV_ID, PlannerView
+
+MIXED = dict(num_static_threats=1, num_dynamic_threats=1)
+
+
+def test_gymnasium_check_env_passes_without_warnings():
+    env = gym.make(ENV_ID, **MIXED)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_sb3_check_env_passes_without_warnings():
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(ENV_ID, **MIXED)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_registered_with_time_limit_and_module_prefix():
+    env = gym.make("uav_threat_env:UAVSuddenThreat-v0")
+    assert env.spec.max_episode_steps == uav_threat_env.MAX_EPISODE_STEPS
+    env.close()
+
+
+def _rollout(seed, steps, **overrides):
+    env = gym.make(ENV_ID, **overrides)
+    rng = np.random.default_rng(123)
+    obs, _ = env.reset(seed=seed)
+    trace = [obs]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        trace.append(np.append(obs, reward))
+        if terminated or truncated:
+            obs, _ = env.reset()
+            trace.append(obs)
+    env.close()
+    return trace
+
+
+def test_same_seed_and_actions_give_identical_observations_over_1000_steps():
+    a = _rollout(7, 1000, **MIXED)
+    b = _rollout(7, 1000, **MIXED)
+    assert len(a) == len(b)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def test_different_seeds_give_different_maps():
+    env = gym.make(ENV_ID)
+    maps = []
+    for seed in range(5):
+        env.reset(seed=seed)
+        maps.append(env.unwrapped.world.obstacles.copy())
+    assert all(not np.array_equal(maps[i], maps[j]) for i in range(5) for j in range(i + 1, 5))
+    env.close()
+
+
+@pytest.mark.parametrize("clone", [copy.deepcopy, lambda e: pickle.loads(pickle.dumps(e))])
+def test_copied_env_continues_identically(clone):
+    env = gym.make(ENV_ID, **MIXED).unwrapped
+    env.reset(seed=3)
+    policy = RouteFollowPolicy(env)
+    for _ in range(60):  # past the first threat's appearance
+        env.step(policy.predict(None)[0])
+    twin = clone(env)
+    assert twin.physics.position == env.physics.position
+    assert np.array_equal(twin.appear_time, env.appear_time, equal_nan=True)
+    for _ in range(40):
+        action = policy.predict(None)[0]
+        a, b = env.step(action), twin.step(action)
+        assert np.array_equal(a[0], b[0]) and a[1:4] == b[1:4]
+        if a[2]:
+            break
+
+
+def test_async_vector_env_runs():
+    envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="async")
+    obs, _ = envs.reset(seed=[1, 2])
+    assert obs.shape == (2, envs.single_observation_space.shape[0])
+    for _ in range(20):
+        obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+    assert np.all(np.isfinite(obs)) and envs.single_observation_space.contains(obs[0])
+    envs.close()
+
+
+@pytest.mark.parametrize("action, fragment", [
+    (np.array([np.nan, 0.0]), "finite"),
+    (np.array([0.0, np.inf]), "finite"),
+    (np.array([1.5, 0.0]), r"\[-1, 1\]"),
+    (np.array([0.0, 0.0, 0.0]), "shape"),
+])
+def test_bad_actions_raise_clear_errors(action, fragment):
+    env = gym.make(ENV_ID).unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=fragment):
+        env.step(action)
+
+
+def test_reset_options_are_rejected_by_name():
+    env = gym.make(ENV_ID).unwrapped
+    with pytest.raises(ValueError, match="scenario"):
+        env.reset(seed=0, options={"scenario": 1})
+
+
+def test_info_and_reward_terms():
+    env = gym.make(ENV_ID, **MIXED).unwrapped
+    obs, info = env.reset(seed=5)
+    policy = RouteFollowPolicy(env)
+    terminated = False
+    while not terminated:
+        obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        assert set(info["rewards"]) == set(uav_threat_env.env.REWARD_TERMS)
+        assert reward == pytest.approx(sum(info["rewards"].values()))
+        assert info["cost"] == float(info["min_clearance"] < env.config.safety_margin)
+        assert 0.0 <= info["route_progress"] <= 1.0
+    assert info["collision"] in (None, "obstacle", "threat", "boundary")
+    assert info["is_success"] == (info["collision"] is None)
+
+
+def test_planner_view_is_immutable_snapshot():
+    env = gym.make(ENV_ID, **MIXED).unwrapped
+    env.reset(seed=2)
+    view = env.planner_view()
+    assert isinstance(view, PlannerView)
+    assert view.route.shape[1] == 2 and view.obstacles.shape[1] == 3 and view.threats.shape == (0, 5)
+    for array in (view.uav_position, view.route, view.obstacles, view.threats, view.goal):
+        with pytest.raises(ValueError):
+            array[...] = 0
+    with pytest.raises(AttributeError):
+        view.time = 1.0
+    env.step(np.zeros(2, dtype=np.float32))
+    assert view.time == 0.0  # the snapshot does not follow the env
+
+
+def test_goal_reached_without_threats_is_success():
+    env = gym.make(ENV_ID, num_static_threats=0)
+    obs, _ = env.reset(seed=11)
+    policy = RouteFollowPolicy(env)
+    total = 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        total += reward
+        if terminated or truncated:
+            break
+    assert info["is_success"] and terminated
+    assert info["rewards"]["goal"] == env.unwrapped.config.reward_goal
+    assert total > env.unwrapped.world.route.length * 0.9  # progress reward ~ route length, plus goal

@@ -1,0 +1,102 @@
+"""Sudden threats: absent before their trigger, placed to hit an unreacting route-follower."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uav_threat_env  # noqa: F401
+from baselines.policies import RouteFollowPolicy
+from uav_threat_env import ENV_ID
+
+
+def _fly(env, seed):
+    """Route-follow one episode; returns the final info and per-step (visible threat count, appeared mask)."""
+    obs, info = env.reset(seed=seed)
+    policy = RouteFollowPolicy(env)
+    log = []
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        u = env.unwrapped
+        log.append((u.planner_view().threats.shape[0], int(np.sum(~np.isnan(u.appear_time))), obs))
+        if terminated or truncated:
+            return info, log
+
+
+def _rates(n, **overrides):
+    env = gym.make(ENV_ID, **overrides)
+    outcomes = [_fly(env, seed)[0] for seed in range(n)]
+    env.close()
+    return (np.mean([o["is_success"] for o in outcomes]),
+            np.mean([o["collision"] == "threat" for o in outcomes]))
+
+
+def test_route_follower_succeeds_without_threats():
+    success, _ = _rates(100, num_static_threats=0, num_dynamic_threats=0)
+    assert success >= 0.97
+
+
+@pytest.mark.parametrize("overrides", [
+    dict(num_static_threats=1, num_dynamic_threats=0),
+    dict(num_static_threats=0, num_dynamic_threats=1, dynamic_mode="along"),
+    dict(num_static_threats=0, num_dynamic_threats=1, dynamic_mode="crossing"),
+])
+def test_route_follower_hits_the_threat_in_most_episodes(overrides):
+    success, hit = _rates(100, **overrides)
+    assert hit >= 0.8
+    assert success <= 0.15
+
+
+def test_threats_are_absent_before_their_trigger():
+    env = gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1)
+    seen = 0
+    for seed in range(10):
+        _, log = _fly(env, seed)
+        layout = env.unwrapped._layout
+        for visible, appeared, obs in log:
+            assert visible <= appeared
+            present = obs[layout.threat_slice].reshape(layout.observed_threats, -1)[:, -1]
+            assert present.sum() == visible
+        first = next(i for i, (_, appeared, _) in enumerate(log) if appeared)
+        assert all(v == 0 for v, _, _ in log[:first])
+        seen += log[first][0] > 0
+    assert seen == 10  # a threat is visible the moment it appears
+
+
+def test_schedule_places_threats_on_the_route():
+    env = gym.make(ENV_ID, num_static_threats=2, num_dynamic_threats=2).unwrapped
+    cfg = env.config
+    for seed in range(20):
+        env.reset(seed=seed)
+        s = env.schedule
+        route = env.world.route
+        assert np.all(np.diff(s.trigger) >= 0)
+        for i, kind in enumerate(s.kind):
+            if kind == "static":
+                _, lateral, _ = route.project(s.spawn[i])
+                assert abs(lateral) <= cfg.static_lateral_fraction * s.radius[i] + 1e-6
+                assert np.all(s.velocity[i] == 0)
+            else:
+                speed = np.linalg.norm(s.velocity[i])
+                assert cfg.dynamic_speed_range[0] <= speed <= cfg.dynamic_speed_range[1]
+
+
+def test_time_triggers_fire_on_time():
+    env = gym.make(ENV_ID, trigger_mode="time", num_static_threats=1).unwrapped
+    env.reset(seed=4)
+    trigger = env.schedule.trigger[0]
+    policy = RouteFollowPolicy(env)
+    while np.isnan(env.appear_time[0]):
+        env.step(policy.predict(None)[0])
+    assert trigger <= env.time < trigger + env.config.dt + 1e-9
+
+
+def test_moving_threat_position_matches_pymunk():
+    env = gym.make(ENV_ID, num_static_threats=0, num_dynamic_threats=1).unwrapped
+    env.reset(seed=9)
+    policy = RouteFollowPolicy(env)
+    for _ in range(300):
+        _, _, terminated, _, _ = env.step(policy.predict(None)[0])
+        if not np.isnan(env.appear_time[0]):
+            assert np.allclose(env.threat_states()[0, :2], env.physics.threat_position(0), atol=1e-9)
+        if terminated:
+            break

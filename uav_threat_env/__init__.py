@@ -1,0 +1,17 @@
+"""uav-threat-env: a Gymnasium environment for UAV avoidance of sudden static and moving threats.
+
+Importing the package registers ``UAVSuddenThreat-v0`` (idempotently, so spawned subprocesses that import
+it again, or ``gym.make("uav_threat_env:UAVSuddenThreat-v0")``, work too).
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from uav_threat_env.config import EnvConfig
+from uav_threat_env.env import MAX_EPISODE_STEPS, PlannerView, UAVSuddenThreatEnv
+
+ENV_ID = "UAVSuddenThreat-v0"
+
+if ENV_ID not in registry:
+    register(id=ENV_ID, entry_point="uav_threat_env.env:UAVSuddenThreatEnv", max_episode_steps=MAX_EPISODE_STEPS)
+
+__all__ = ["ENV_ID", "EnvConfig", "MAX_EPISODE_STEPS", "PlannerView", "UAVSuddenThreatEnv"]

@@ -1,0 +1,209 @@
+"""EnvConfig: every tunable of the environment, with units, defaults and validation.
+
+One frozen dataclass. ``EnvConfig.from_kwargs(**overrides)`` is how ``gym.make`` keyword arguments become a
+config: an unknown name raises ``TypeError`` listing the valid ones, an out-of-range value raises
+``ValueError`` naming the field and its allowed range. Nothing is clamped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+TRIGGER_MODES = ("progress", "time")
+DYNAMIC_MODES = ("along", "crossing", "mixed")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Configuration of ``UAVSuddenThreat-v0``. Lengths in metres, times in seconds, angles in radians."""
+
+    # --- world -------------------------------------------------------------------------------------
+    world_size: float = 100.0
+    """Side of the square map [0, world_size]² (m)."""
+    num_obstacles: int = 12
+    """Number of known circular obstacles."""
+    obstacle_radius_range: tuple[float, float] = (3.0, 7.0)
+    """Radius range of known obstacles (m), drawn uniformly."""
+    start_goal_min_distance: float = 80.0
+    """Minimum straight-line distance between start and goal (m)."""
+    max_map_attempts: int = 50
+    """Redraws of the map allowed when no route exists or threats cannot be placed."""
+
+    # --- route ---------------------------------------------------------------------------------------
+    grid_resolution: float = 2.0
+    """A* occupancy-grid cell size (m)."""
+    route_margin: float = 1.5
+    """Clearance the route keeps beyond the UAV radius from every known obstacle (m)."""
+    route_spacing: float = 0.5
+    """Arc-length spacing of the resampled route (m)."""
+
+    # --- UAV -----------------------------------------------------------------------------------------
+    uav_radius: float = 0.5
+    """Overall UAV radius (m)."""
+    cruise_speed: float = 8.0
+    """Nominal speed (m/s); the paper's v0. The UAV starts at it."""
+    max_speed: float = 12.0
+    """Maximum forward speed (m/s); speeds saturate in [0, max_speed]."""
+    max_acceleration: float = 4.0
+    """Forward acceleration at action[0] = ±1 (m/s²)."""
+    max_yaw_rate: float = 1.5
+    """Yaw rate at action[1] = ±1 (rad/s), positive counter-clockwise."""
+    dt: float = 0.1
+    """Control period, one env step (s)."""
+    goal_radius: float = 2.0
+    """Distance to the goal that counts as reached (m)."""
+
+    # --- sensing -------------------------------------------------------------------------------------
+    sensor_range: float = 40.0
+    """A triggered threat is visible while its boundary is within this distance of the UAV (m)."""
+    safety_margin: float = 1.0
+    """Clearance below which a step costs 1.0 in ``info['cost']`` (m)."""
+
+    # --- sudden threats ------------------------------------------------------------------------------
+    num_static_threats: int = 1
+    """Static sudden threats per episode."""
+    num_dynamic_threats: int = 0
+    """Constant-velocity sudden threats per episode."""
+    threat_radius_range: tuple[float, float] = (2.0, 3.5)
+    """Radius range of sudden threats (m)."""
+    trigger_mode: str = "progress"
+    """'progress': a threat appears when the UAV's route progress passes its trigger; 'time': at a time."""
+    trigger_progress_range: tuple[float, float] = (0.15, 0.55)
+    """Route fraction at which threats trigger (drawn uniformly; sorted across threats)."""
+    static_ahead_range: tuple[float, float] = (16.0, 28.0)
+    """Arc distance ahead of the trigger point at which a static threat's centre sits (m)."""
+    static_lateral_fraction: float = 0.5
+    """A static threat's centre is offset from the route by at most this fraction of its radius."""
+    dynamic_mode: str = "mixed"
+    """'along' (the paper's: head-on along the route tangent, offset left or right), 'crossing', or 'mixed'."""
+    dynamic_speed_range: tuple[float, float] = (3.0, 6.0)
+    """Speed range of moving threats (m/s)."""
+    dynamic_lead_range: tuple[float, float] = (12.0, 22.0)
+    """Arc distance from the trigger point to the point where a moving threat would meet the UAV (m)."""
+
+    # --- observation ---------------------------------------------------------------------------------
+    route_lookahead_points: int = 5
+    """Route points ahead in the observation (K)."""
+    route_lookahead_spacing: float = 5.0
+    """Arc spacing of the look-ahead points (m)."""
+    observed_obstacles: int = 4
+    """Nearest known obstacles in the observation."""
+    observed_threats: int = 3
+    """Nearest visible threats in the observation."""
+
+    # --- reward weights ------------------------------------------------------------------------------
+    reward_progress: float = 1.0
+    """Per metre of route progress."""
+    reward_goal: float = 50.0
+    """On reaching the goal."""
+    reward_collision: float = -50.0
+    """On any collision or leaving the map."""
+    reward_control: float = -0.05
+    """Times the squared action norm, per step."""
+    reward_deviation: float = -0.01
+    """Times the cross-track error (m), per step."""
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        """Public field names, the valid keyword arguments of ``gym.make``."""
+        return [f.name for f in fields(cls)]
+
+    @classmethod
+    def from_kwargs(cls, base: EnvConfig | None = None, **overrides: Any) -> EnvConfig:
+        """A config from keyword overrides; unknown names raise ``TypeError`` listing the valid ones."""
+        valid = cls.field_names()
+        unknown = sorted(set(overrides) - set(valid))
+        if unknown:
+            raise TypeError(f"unknown EnvConfig field(s) {unknown}; valid names: {', '.join(valid)}")
+        for name in ("obstacle_radius_range", "threat_radius_range", "trigger_progress_range",
+                     "static_ahead_range", "dynamic_speed_range", "dynamic_lead_range"):
+            if name in overrides and isinstance(overrides[name], list):
+                overrides[name] = tuple(overrides[name])
+        return dataclasses.replace(base or cls(), **overrides)
+
+    @property
+    def substeps(self) -> int:
+        """Most physics sub-steps per env step. The env takes, each step, just enough that between two
+        collision checks nothing moves more than the UAV's radius relative to the UAV (at the UAV's speed
+        plus the fastest appeared threat's): nothing can be tunnelled through, and a graze missed between
+        checks penetrates less than r - sqrt(r² - (uav_radius/2)²) for a radius sum r (1.3 cm by default)."""
+        fastest = self.max_speed + self.dynamic_speed_range[1]
+        return max(1, math.ceil(fastest * self.dt / self.uav_radius))
+
+    @property
+    def route_clearance(self) -> float:
+        """Distance the route keeps from every obstacle boundary (m)."""
+        return self.uav_radius + self.route_margin
+
+
+def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"EnvConfig.{name}={value!r} is out of range; allowed: {allowed}")
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_range(cfg: EnvConfig, name: str, low: float, high: float, allowed: str) -> None:
+    value = getattr(cfg, name)
+    ok = (isinstance(value, tuple) and len(value) == 2 and all(_finite(v) for v in value)
+          and low <= value[0] <= value[1] <= high)
+    _check(ok, name, value, f"a pair (lo, hi) with {allowed}")
+
+
+def _validate(cfg: EnvConfig) -> None:
+    positive = ("world_size", "grid_resolution", "route_spacing", "uav_radius", "cruise_speed", "max_speed",
+                "max_acceleration", "max_yaw_rate", "dt", "goal_radius", "sensor_range",
+                "route_lookahead_spacing")
+    for name in positive:
+        value = getattr(cfg, name)
+        _check(_finite(value) and value > 0, name, value, "a finite number > 0")
+    counts = {"num_obstacles": 0, "num_static_threats": 0, "num_dynamic_threats": 0,
+              "max_map_attempts": 1, "route_lookahead_points": 1,
+              "observed_obstacles": 1, "observed_threats": 1}
+    for name, low in counts.items():
+        value = getattr(cfg, name)
+        _check(isinstance(value, int) and not isinstance(value, bool) and value >= low,
+               name, value, f"an integer >= {low}")
+    for name in ("route_margin", "safety_margin", "start_goal_min_distance"):
+        value = getattr(cfg, name)
+        _check(_finite(value) and value >= 0, name, value, "a finite number >= 0")
+    for f in fields(cfg):
+        if f.name.startswith("reward_"):
+            value = getattr(cfg, f.name)
+            _check(_finite(value), f.name, value, "a finite number")
+
+    w = cfg.world_size
+    _check(cfg.start_goal_min_distance <= 0.9 * w * math.sqrt(2), "start_goal_min_distance",
+           cfg.start_goal_min_distance, f"<= 0.9 × world diagonal = {0.9 * w * math.sqrt(2):.1f} m")
+    _check_range(cfg, "obstacle_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
+    _check_range(cfg, "threat_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
+    _check(cfg.uav_radius < w / 10, "uav_radius", cfg.uav_radius, f"< world_size/10 = {w / 10} m")
+    _check(cfg.grid_resolution <= w / 10, "grid_resolution", cfg.grid_resolution,
+           f"<= world_size/10 = {w / 10} m")
+    _check(cfg.cruise_speed <= cfg.max_speed, "cruise_speed", cfg.cruise_speed,
+           f"<= max_speed = {cfg.max_speed} m/s")
+    _check(cfg.trigger_mode in TRIGGER_MODES, "trigger_mode", cfg.trigger_mode, f"one of {TRIGGER_MODES}")
+    _check(cfg.dynamic_mode in DYNAMIC_MODES, "dynamic_mode", cfg.dynamic_mode, f"one of {DYNAMIC_MODES}")
+    _check_range(cfg, "trigger_progress_range", 0.0, 0.9, "0 <= lo <= hi <= 0.9")
+    _check_range(cfg, "dynamic_speed_range", 1e-9, 50.0, "0 < lo <= hi <= 50 m/s")
+    _check(0.0 <= cfg.static_lateral_fraction < 1.0, "static_lateral_fraction", cfg.static_lateral_fraction,
+           "0 <= value < 1 (the threat must cover the route)")
+    # A triggered threat must be visible at once: it appears inside the sensor range.
+    r_hi = cfg.threat_radius_range[1]
+    _check_range(cfg, "static_ahead_range", cfg.uav_radius + r_hi, cfg.sensor_range,
+                 f"uav_radius + max threat radius = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
+                 f"sensor_range = {cfg.sensor_range} m")
+    speed_ratio = 1.0 + cfg.dynamic_speed_range[1] / cfg.cruise_speed
+    lead_hi = (cfg.sensor_range - cfg.uav_radius) / speed_ratio
+    _check_range(cfg, "dynamic_lead_range", cfg.uav_radius + r_hi, lead_hi,
+                 f"uav_radius + max threat radius = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
+                 f"(sensor_range - uav_radius) / (1 + max threat speed / cruise_speed) = {lead_hi:.2f} m, "
+                 "so a moving threat spawns inside the sensor range")

@@ -1,0 +1,312 @@
+"""UAVSuddenThreatEnv: reset, step, reward terms, info and the planner's view of the world."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from uav_threat_env.config import EnvConfig
+from uav_threat_env.observation import CircleView, ObservationLayout, circle_view, select
+from uav_threat_env.physics import Physics
+from uav_threat_env.threats import ThreatSchedule, draw_schedule
+from uav_threat_env.world import World, draw_world
+
+#: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
+MAX_EPISODE_STEPS = 400
+REWARD_TERMS = ("progress", "goal", "collision", "control", "deviation")
+
+
+@dataclass(frozen=True)
+class PlannerView:
+    """What a classical planner may know at one instant. Arrays are read-only; lengths in m, angles in rad."""
+
+    time: float
+    uav_position: np.ndarray
+    uav_velocity: np.ndarray
+    uav_heading: float
+    uav_speed: float
+    uav_radius: float
+    route: np.ndarray
+    """(M, 2) the smoothed global route, uniformly spaced by arc length."""
+    route_s: float
+    """Arc length along ``route`` of the UAV's projection (m)."""
+    obstacles: np.ndarray
+    """(K, 3) known obstacles x, y, r."""
+    threats: np.ndarray
+    """(T, 5) visible threats x, y, vx, vy, r (m, m/s); appeared and within sensor range only."""
+    threat_ids: np.ndarray
+    """(T,) stable index of each visible threat in the episode's schedule."""
+    goal: np.ndarray
+    dt: float
+    cruise_speed: float
+    max_speed: float
+    max_acceleration: float
+    max_yaw_rate: float
+    world_size: float
+    sensor_range: float
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
+class UAVSuddenThreatEnv(gym.Env):
+    """
+    ## Description
+    A UAV flies its A*-planned, smoothed route across a square map of known circular obstacles toward a
+    goal. Sudden threats appear during the flight — static circles on the route ahead and circles moving at
+    constant velocity (head-on along the route, as in the paper's section 3.4, or crossing it) — each placed
+    so that a UAV that keeps following its route would be hit. The agent must dodge them and carry on to the
+    goal. Physics is pymunk (unicycle kinematics, contacts from pymunk's collision handling); the map,
+    route and threat schedule are drawn from the env's ``np_random`` at reset.
+
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``:
+
+    | index | action | unit at ±1 |
+    |---|---|---|
+    | 0 | forward acceleration | ± ``max_acceleration`` m/s² (speed saturates in [0, ``max_speed``]) |
+    | 1 | yaw rate, counter-clockwise positive | ± ``max_yaw_rate`` rad/s |
+
+    An action that is not a finite 2-vector inside [-1, 1] raises ``ValueError``; nothing is clipped.
+
+    ## Observation Space
+    A flat float32 ``Box`` in [-1, 1] (speed, progress, goal distance in [0, 1]); the slots are listed in
+    ``uav_threat_env.observation`` (ego state, goal, K route look-ahead points, the M nearest known
+    obstacles, the M nearest *visible* threats with a presence mask). Threats that have not appeared, or
+    are beyond ``sensor_range``, are absent.
+
+    ## Rewards
+    Sum of weighted terms, each also returned in ``info["rewards"]``: ``progress`` (``reward_progress`` ×
+    metres of route arc length gained this step, negative when going back), ``goal`` (``reward_goal`` on
+    success), ``collision`` (``reward_collision`` on any collision or leaving the map), ``control``
+    (``reward_control`` × |action|²) and ``deviation`` (``reward_deviation`` × cross-track error in m).
+
+    ## Starting State
+    At the start of the route, heading along its tangent, at ``cruise_speed`` (8 m/s, the paper's v0).
+
+    ## Episode End
+    Terminated on a collision with an obstacle or a threat, on leaving the map, or on reaching the goal
+    (within ``goal_radius``). Truncated by the registered time limit (``MAX_EPISODE_STEPS`` = 400 steps).
+
+    ## Info
+    ``rewards`` (dict of terms), ``cost`` (1.0 when ``min_clearance`` < ``safety_margin``, else 0.0),
+    ``is_success``, ``collision`` (None, "obstacle", "threat" or "boundary"), ``min_clearance`` (m between
+    the UAV's boundary and the nearest obstacle or visible threat boundary), ``route_progress`` (0–1),
+    ``time`` (s), ``visible_threats`` (count), ``threat_appeared`` (True on the step a threat appeared).
+
+    ## Arguments
+    ``gym.make("UAVSuddenThreat-v0", render_mode=None, config=None, **overrides)``: any field of
+    ``uav_threat_env.EnvConfig`` as a keyword (an unknown name raises ``TypeError`` listing the valid
+    ones; a value out of range raises ``ValueError`` naming the field and the allowed range).
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, config: EnvConfig | None = None, **overrides: Any):
+        if config is not None and not isinstance(config, EnvConfig):
+            raise TypeError(f"config must be an EnvConfig or None, got {type(config).__name__}")
+        self.config = EnvConfig.from_kwargs(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not supported; valid: None, "
+                             f"{', '.join(map(repr, self.metadata['render_modes']))}")
+        self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.config.dt)}
+        self._layout = ObservationLayout.from_config(self.config)
+        self.observation_space = self._layout.space()
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._no_threats = CircleView(np.empty((0, 2)), np.empty(0), np.empty(0), np.empty((0, 2)), np.empty(0))
+        self._no_ids = np.empty(0, dtype=np.int64)
+        self.world: World | None = None
+        self.schedule: ThreatSchedule | None = None
+
+    # --- episode -------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"reset options {sorted(options)} are not supported; pass None or {{}}")
+        cfg = self.config
+        for _ in range(cfg.max_map_attempts):
+            world = draw_world(cfg, self.np_random)
+            if world is None:
+                continue
+            schedule = draw_schedule(cfg, self.np_random, world.route, world.obstacles, world.goal)
+            if schedule is not None:
+                break
+        else:
+            raise RuntimeError(f"no map with a route and placeable threats in {cfg.max_map_attempts} draws; "
+                               "raise max_map_attempts or loosen the obstacle/threat ranges")
+        self.world, self.schedule = world, schedule
+        route = world.route
+        self._obstacle_xy = np.ascontiguousarray(world.obstacles[:, :2])
+        self._obstacle_r = world.obstacles[:, 2].copy()
+        self._threat_dynamic = schedule.dynamic.astype(np.float64)
+        self._threat_table = np.column_stack([schedule.spawn, schedule.velocity, schedule.radius])
+        self._all_ids = np.arange(len(schedule))
+        self._threat_speed = np.linalg.norm(schedule.velocity, axis=1)
+        spacing = route.length / (len(route.points) - 1)
+        self._lookahead_steps = np.rint(
+            np.arange(1, cfg.route_lookahead_points + 1) * cfg.route_lookahead_spacing / spacing).astype(np.int64)
+        self.physics = Physics(world.obstacles, cfg.world_size, cfg.uav_radius, world.start,
+                               float(route.headings[0]), cfg.cruise_speed)
+        self.time = 0.0
+        self.steps = 0
+        self._route_index = 0
+        self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=None)
+        self.appear_time = np.full(len(schedule), np.nan)
+        self._next_threat = 0
+        self._fastest_threat = 0.0
+        self.collision: str | None = None
+        self.trail = [tuple(map(float, world.start))]
+        self.cumulative_reward = 0.0
+        self.last_action = np.zeros(2)
+        threat_appeared = self._trigger_threats()
+        obstacles, threats, _ = self._sense()
+        rewards = dict.fromkeys(REWARD_TERMS, 0.0)
+        return (self._observation(obstacles, threats),
+                self._info(obstacles, threats, threat_appeared, success=False, rewards=rewards))
+
+    def step(self, action):
+        accel, yaw = self._validate_action(action)
+        cfg = self.config
+        physics = self.physics
+        acceleration = accel * cfg.max_acceleration
+        fastest = min(max(physics.speed, physics.speed + acceleration * cfg.dt), cfg.max_speed) + self._fastest_threat
+        substeps = max(1, math.ceil(fastest * cfg.dt / cfg.uav_radius))
+        physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
+        self.time += cfg.dt
+        self.steps += 1
+        position = physics.position
+        self.trail.append(position)
+        previous_s = self.route_s
+        self.route_s, self.cross_track, self._route_index = self.world.route.project(position, hint=self._route_index)
+        threat_appeared = self._trigger_threats()
+        self.collision = physics.contact
+        goal = self.world.goal
+        reached = math.hypot(position[0] - goal[0], position[1] - goal[1]) <= cfg.goal_radius
+        success = reached and self.collision is None
+        rewards = {
+            "progress": cfg.reward_progress * (self.route_s - previous_s),
+            "goal": cfg.reward_goal if success else 0.0,
+            "collision": cfg.reward_collision if self.collision is not None else 0.0,
+            "control": cfg.reward_control * (accel * accel + yaw * yaw),
+            "deviation": cfg.reward_deviation * abs(self.cross_track),
+        }
+        reward = sum(rewards.values())
+        self.cumulative_reward += reward
+        self.last_action = np.array((accel, yaw))
+        terminated = reached or self.collision is not None
+        obstacles, threats, _ = self._sense()
+        info = self._info(obstacles, threats, threat_appeared, success, rewards)
+        return self._observation(obstacles, threats), reward, terminated, False, info
+
+    def _validate_action(self, action) -> tuple[float, float]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got shape {a.shape}: {action!r}")
+        accel, yaw = float(a[0]), float(a[1])
+        if not (math.isfinite(accel) and math.isfinite(yaw)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):
+            raise ValueError(f"action must lie in [-1, 1] per component (acceleration, yaw rate), got {action!r}")
+        return accel, yaw
+
+    def _trigger_threats(self) -> bool:
+        """Make every threat whose trigger has fired appear; True if any did."""
+        schedule = self.schedule
+        clock = self.route_s if schedule.trigger_mode == "progress" else self.time
+        appeared = False
+        while self._next_threat < len(schedule) and clock >= schedule.trigger[self._next_threat]:
+            i = self._next_threat
+            self.physics.add_threat(i, schedule.spawn[i], schedule.velocity[i], schedule.radius[i])
+            self.appear_time[i] = self.time
+            self._fastest_threat = max(self._fastest_threat, float(self._threat_speed[i]))
+            self._next_threat += 1
+            appeared = True
+        return appeared
+
+    # --- state ---------------------------------------------------------------------------------------
+    def threat_states(self) -> np.ndarray:
+        """(T, 5) x, y, vx, vy, r of every threat that has appeared (visible or not)."""
+        n = self._next_threat
+        states = self._threat_table[:n].copy()
+        states[:, :2] += states[:, 2:4] * (self.time - self.appear_time[:n])[:, None]
+        return states
+
+    def _sense(self) -> tuple[CircleView, CircleView, np.ndarray]:
+        """Known obstacles and visible threats relative to the UAV, and the visible threats' indices.
+        A threat is visible once it has appeared, while its boundary is within ``sensor_range``."""
+        position = self.physics.position
+        uav_radius = self.config.uav_radius
+        obstacles = circle_view(position, self._obstacle_xy, self._obstacle_r, uav_radius)
+        if self._next_threat == 0:
+            return obstacles, self._no_threats, self._no_ids
+        states = self.threat_states()
+        threats = circle_view(position, states[:, :2], states[:, 4], uav_radius, states[:, 2:4],
+                              self._threat_dynamic[: self._next_threat])
+        visible = threats.clearance <= self.config.sensor_range - uav_radius
+        if visible.all():
+            return obstacles, threats, self._all_ids[: self._next_threat]
+        return obstacles, select(threats, visible), np.flatnonzero(visible)
+
+    def min_clearance(self) -> float:
+        """Distance between the UAV's boundary and the nearest obstacle or visible threat boundary (m)."""
+        return self._min_clearance(*self._sense()[:2])
+
+    @staticmethod
+    def _min_clearance(obstacles: CircleView, threats: CircleView) -> float:
+        nearest = math.inf
+        for view in (obstacles, threats):
+            if len(view.clearance):
+                nearest = min(nearest, float(view.clearance.min()))
+        return nearest
+
+    def _observation(self, obstacles: CircleView, threats: CircleView) -> np.ndarray:
+        route = self.world.route
+        physics = self.physics
+        ahead = route.points[np.minimum(self._route_index + self._lookahead_steps, len(route.points) - 1)]
+        return self._layout.build(physics.position, physics.heading, physics.speed,
+                                  float(route.headings[self._route_index]), self.cross_track,
+                                  self.route_s / route.length, self.world.goal, ahead, obstacles, threats)
+
+    def _info(self, obstacles: CircleView, threats: CircleView, threat_appeared: bool, success: bool,
+              rewards: dict) -> dict:
+        clearance = self._min_clearance(obstacles, threats)
+        return {
+            "rewards": rewards,
+            "cost": 1.0 if clearance < self.config.safety_margin else 0.0,
+            "is_success": success,
+            "collision": self.collision,
+            "min_clearance": clearance,
+            "route_progress": self.route_s / self.world.route.length,
+            "time": self.time,
+            "visible_threats": len(threats.clearance),
+            "threat_appeared": threat_appeared,
+        }
+
+    def planner_view(self) -> PlannerView:
+        """An immutable snapshot of what a classical planner may know now."""
+        cfg = self.config
+        physics = self.physics
+        obstacles, threats, ids = self._sense()
+        rows = np.column_stack([threats.offset + physics.position, threats.velocity, threats.radius]) \
+            if len(ids) else np.empty((0, 5))
+        c, s = math.cos(physics.heading), math.sin(physics.heading)
+        return PlannerView(
+            time=self.time,
+            uav_position=_readonly(np.array(physics.position)),
+            uav_velocity=_readonly(np.array((physics.speed * c, physics.speed * s))),
+            uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
+            route=self.world.route.points, route_s=float(self.route_s), obstacles=self.world.obstacles,
+            threats=_readonly(rows), threat_ids=_readonly(ids), goal=self.world.goal, dt=cfg.dt,
+            cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
+            max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)

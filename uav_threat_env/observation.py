@@ -1,0 +1,146 @@
+"""The observation vector: its layout, its bounds, and how it is computed from the env's state.
+
+All relative quantities are in the UAV's body frame (x forward, y left). Positions and clearances are
+divided by the sensor range and clipped to [-1, 1] (things beyond the sensor range saturate); speeds are
+divided by the largest possible speed; the vector is float32 and always inside its ``Box``.
+
+| slots | name | meaning |
+|---|---|---|
+| 0 | speed | UAV speed / max_speed, in [0, 1] |
+| 1, 2 | heading_error | sin, cos of (UAV heading − route tangent heading at the UAV's projection) |
+| 3 | cross_track | signed distance from the route (left +) / sensor_range |
+| 4 | progress | route arc length reached / route length, in [0, 1] |
+| 5, 6 | goal_direction | unit vector to the goal, body frame |
+| 7 | goal_distance | distance to the goal / world diagonal, in [0, 1] |
+| 8 … 8+2K | route_ahead | K route points at 1…K × lookahead spacing ahead: x, y / sensor_range |
+| then 5 × M_o | obstacles | nearest known obstacles by clearance: x, y, radius, clearance (/ sensor_range), present |
+| then 8 × M_t | threats | nearest *visible* threats: x, y (/ sensor_range), relative vx, vy (/ (max_speed + max threat speed)), radius, clearance (/ sensor_range), dynamic (0/1), present |
+
+Absent obstacles or threats (fewer than M) are all-zero rows, ``present`` = 0. Clearance is the distance
+between the UAV's and the circle's boundaries (negative when they overlap).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from gymnasium import spaces
+
+from uav_threat_env.config import EnvConfig
+
+OBSTACLE_FEATURES = ("x", "y", "radius", "clearance", "present")
+THREAT_FEATURES = ("x", "y", "vx", "vy", "radius", "clearance", "dynamic", "present")
+EGO_SIZE = 8
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """Sizes and scales of the observation vector for one config."""
+
+    lookahead_points: int
+    lookahead_spacing: float
+    observed_obstacles: int
+    observed_threats: int
+    position_scale: float
+    speed_scale: float
+    max_speed: float
+    world_diagonal: float
+    uav_radius: float
+
+    @classmethod
+    def from_config(cls, cfg: EnvConfig) -> ObservationLayout:
+        return cls(lookahead_points=cfg.route_lookahead_points, lookahead_spacing=cfg.route_lookahead_spacing,
+                   observed_obstacles=cfg.observed_obstacles, observed_threats=cfg.observed_threats,
+                   position_scale=cfg.sensor_range, speed_scale=cfg.max_speed + cfg.dynamic_speed_range[1],
+                   max_speed=cfg.max_speed, world_diagonal=cfg.world_size * math.sqrt(2.0),
+                   uav_radius=cfg.uav_radius)
+
+    @property
+    def route_slice(self) -> slice:
+        return slice(EGO_SIZE, EGO_SIZE + 2 * self.lookahead_points)
+
+    @property
+    def obstacle_slice(self) -> slice:
+        start = self.route_slice.stop
+        return slice(start, start + len(OBSTACLE_FEATURES) * self.observed_obstacles)
+
+    @property
+    def threat_slice(self) -> slice:
+        start = self.obstacle_slice.stop
+        return slice(start, start + len(THREAT_FEATURES) * self.observed_threats)
+
+    @property
+    def size(self) -> int:
+        return self.threat_slice.stop
+
+    def space(self) -> spaces.Box:
+        """The observation space: [-1, 1] everywhere, speed and progress in [0, 1]."""
+        low = -np.ones(self.size, dtype=np.float32)
+        low[[0, 4, 7]] = 0.0
+        return spaces.Box(low=low, high=np.ones(self.size, dtype=np.float32), dtype=np.float32)
+
+    def build(self, position: tuple[float, float], heading: float, speed: float, route_heading: float,
+              cross_track: float, progress: float, goal: np.ndarray, route_ahead: np.ndarray,
+              obstacles: CircleView, threats: CircleView) -> np.ndarray:
+        """The observation for one state; ``route_ahead`` (K, 2) world points; circles from ``circle_view``."""
+        x, y = position
+        c, s = math.cos(heading), math.sin(heading)
+        inv = 1.0 / self.position_scale
+        obs = np.zeros(self.size, dtype=np.float32)
+        error = heading - route_heading
+        gx, gy = goal[0] - x, goal[1] - y
+        goal_distance = math.hypot(gx, gy)
+        if goal_distance > 0:
+            gx, gy = gx / goal_distance, gy / goal_distance
+        obs[:EGO_SIZE] = (speed / self.max_speed, math.sin(error), math.cos(error), cross_track * inv, progress,
+                          c * gx + s * gy, c * gy - s * gx, goal_distance / self.world_diagonal)
+        rot = np.array([[c, -s], [s, c]]) * inv  # (world offset) @ rot = body offset / scale
+        obs[self.route_slice] = ((route_ahead - position) @ rot).ravel()
+        if len(obstacles.clearance):
+            order = np.argsort(obstacles.clearance, kind="stable")[: self.observed_obstacles]
+            block = obs[self.obstacle_slice].reshape(self.observed_obstacles, len(OBSTACLE_FEATURES))
+            n = len(order)
+            block[:n, 0:2] = obstacles.offset[order] @ rot
+            block[:n, 2] = obstacles.radius[order] * inv
+            block[:n, 3] = obstacles.clearance[order] * inv
+            block[:n, 4] = 1.0
+        if len(threats.clearance):
+            order = np.argsort(threats.clearance, kind="stable")[: self.observed_threats]
+            block = obs[self.threat_slice].reshape(self.observed_threats, len(THREAT_FEATURES))
+            n = len(order)
+            block[:n, 0:2] = threats.offset[order] @ rot
+            block[:n, 2:4] = (threats.velocity[order] - (speed * c, speed * s)) @ rot * (
+                self.position_scale / self.speed_scale)
+            block[:n, 4] = threats.radius[order] * inv
+            block[:n, 5] = threats.clearance[order] * inv
+            block[:n, 6] = threats.dynamic[order]
+            block[:n, 7] = 1.0
+        np.minimum(obs, 1.0, out=obs)
+        return np.maximum(obs, -1.0, out=obs)
+
+
+class CircleView(NamedTuple):
+    """Circles relative to the UAV: offsets (N, 2) world frame (m), clearances between boundaries (m),
+    radii (m), and for threats velocities (N, 2) m/s and a dynamic flag."""
+
+    offset: np.ndarray
+    clearance: np.ndarray
+    radius: np.ndarray
+    velocity: np.ndarray | None = None
+    dynamic: np.ndarray | None = None
+
+
+def circle_view(position: tuple[float, float], centres: np.ndarray, radius: np.ndarray, uav_radius: float,
+                velocity: np.ndarray | None = None, dynamic: np.ndarray | None = None) -> CircleView:
+    """Offsets and clearances of circles from the UAV at ``position``."""
+    offset = centres - position
+    clearance = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - radius - uav_radius
+    return CircleView(offset, clearance, radius, velocity, dynamic)
+
+
+def select(view: CircleView, mask: np.ndarray) -> CircleView:
+    """The circles of ``view`` where ``mask`` holds."""
+    return CircleView(*(None if a is None else a[mask] for a in view))
