@@ -124,10 +124,12 @@ class UAVSuddenThreatEnv(gym.Env):
         self._layout = ObservationLayout.from_config(self.config)
         self.observation_space = self._layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._no_threats = CircleView(np.empty((0, 2)), np.empty(0), np.empty(0), np.empty((0, 2)), np.empty(0))
+        self._no_threats = CircleView(np.empty((0, 2)), np.empty(0), np.empty((0, 3)), np.empty((0, 2)))
         self._no_ids = np.empty(0, dtype=np.int64)
         self.world: World | None = None
         self.schedule: ThreatSchedule | None = None
+        self.overlay = None
+        self._renderer = None
 
     # --- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -148,8 +150,10 @@ class UAVSuddenThreatEnv(gym.Env):
         self.world, self.schedule = world, schedule
         route = world.route
         self._obstacle_xy = np.ascontiguousarray(world.obstacles[:, :2])
-        self._obstacle_r = world.obstacles[:, 2].copy()
-        self._threat_dynamic = schedule.dynamic.astype(np.float64)
+        self._obstacle_reach = world.obstacles[:, 2] + cfg.uav_radius
+        self._obstacle_constant = self._layout.obstacle_constants(world.obstacles[:, 2])
+        self._threat_reach = schedule.radius + cfg.uav_radius
+        self._threat_constant = self._layout.threat_constants(schedule.radius, schedule.dynamic)
         self._threat_table = np.column_stack([schedule.spawn, schedule.velocity, schedule.radius])
         self._all_ids = np.arange(len(schedule))
         self._threat_speed = np.linalg.norm(schedule.velocity, axis=1)
@@ -169,6 +173,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self.trail = [tuple(map(float, world.start))]
         self.cumulative_reward = 0.0
         self.last_action = np.zeros(2)
+        self.overlay = None
+        self.event: str | None = None
         threat_appeared = self._trigger_threats()
         obstacles, threats, _ = self._sense()
         rewards = dict.fromkeys(REWARD_TERMS, 0.0)
@@ -204,6 +210,8 @@ class UAVSuddenThreatEnv(gym.Env):
         reward = sum(rewards.values())
         self.cumulative_reward += reward
         self.last_action = np.array((accel, yaw))
+        self.event = ("collision: " + self.collision if self.collision else "goal reached" if success
+                      else "threat appeared" if threat_appeared else None)
         terminated = reached or self.collision is not None
         obstacles, threats, _ = self._sense()
         info = self._info(obstacles, threats, threat_appeared, success, rewards)
@@ -247,12 +255,13 @@ class UAVSuddenThreatEnv(gym.Env):
         A threat is visible once it has appeared, while its boundary is within ``sensor_range``."""
         position = self.physics.position
         uav_radius = self.config.uav_radius
-        obstacles = circle_view(position, self._obstacle_xy, self._obstacle_r, uav_radius)
-        if self._next_threat == 0:
+        obstacles = circle_view(position, self._obstacle_xy, self._obstacle_reach, self._obstacle_constant)
+        n = self._next_threat
+        if n == 0:
             return obstacles, self._no_threats, self._no_ids
         states = self.threat_states()
-        threats = circle_view(position, states[:, :2], states[:, 4], uav_radius, states[:, 2:4],
-                              self._threat_dynamic[: self._next_threat])
+        threats = circle_view(position, states[:, :2], self._threat_reach[:n], self._threat_constant[:n],
+                              states[:, 2:4])
         visible = threats.clearance <= self.config.sensor_range - uav_radius
         if visible.all():
             return obstacles, threats, self._all_ids[: self._next_threat]
@@ -293,13 +302,48 @@ class UAVSuddenThreatEnv(gym.Env):
             "threat_appeared": threat_appeared,
         }
 
+    # --- rendering -----------------------------------------------------------------------------------
+    def set_overlay(self, **overlay: Any) -> None:
+        """Hand the renderer what a policy is thinking: ``uav_threat_env.render.Overlay``'s fields as
+        keywords (e.g. ``paths=(N, P, 2) array, chosen=index, labels=...``). Cleared on reset."""
+        from uav_threat_env.render import Overlay
+
+        self.overlay = Overlay(**overlay)
+
+    def clear_overlay(self) -> None:
+        """Remove the policy overlay."""
+        self.overlay = None
+
+    def render(self):
+        """An (H, W, 3) uint8 frame for ``render_mode='rgb_array'``; draws to a window for 'human'."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' or 'human' "
+                            "to gym.make")
+            return None
+        if self.world is None:
+            raise gym.error.ResetNeeded("call reset() before render()")
+        if self._renderer is None:
+            from uav_threat_env.render import Renderer
+
+            self._renderer = Renderer(self.config, self.render_mode)
+        return self._renderer.render(self)
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # windows and canvases are rebuilt on demand, not copied
+        return state
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
     def planner_view(self) -> PlannerView:
         """An immutable snapshot of what a classical planner may know now."""
         cfg = self.config
         physics = self.physics
-        obstacles, threats, ids = self._sense()
-        rows = np.column_stack([threats.offset + physics.position, threats.velocity, threats.radius]) \
-            if len(ids) else np.empty((0, 5))
+        _, _, ids = self._sense()
+        rows = self.threat_states()[ids]
         c, s = math.cos(physics.heading), math.sin(physics.heading)
         return PlannerView(
             time=self.time,

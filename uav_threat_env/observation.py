@@ -13,8 +13,8 @@ divided by the largest possible speed; the vector is float32 and always inside i
 | 5, 6 | goal_direction | unit vector to the goal, body frame |
 | 7 | goal_distance | distance to the goal / world diagonal, in [0, 1] |
 | 8 … 8+2K | route_ahead | K route points at 1…K × lookahead spacing ahead: x, y / sensor_range |
-| then 5 × M_o | obstacles | nearest known obstacles by clearance: x, y, radius, clearance (/ sensor_range), present |
-| then 8 × M_t | threats | nearest *visible* threats: x, y (/ sensor_range), relative vx, vy (/ (max_speed + max threat speed)), radius, clearance (/ sensor_range), dynamic (0/1), present |
+| then 5 × M_o | obstacles | nearest known obstacles by clearance: x, y, clearance, radius (/ sensor_range), present |
+| then 8 × M_t | threats | nearest *visible* threats: x, y (/ sensor_range), relative vx, vy (/ (max_speed + max threat speed)), clearance, radius (/ sensor_range), dynamic (0/1), present |
 
 Absent obstacles or threats (fewer than M) are all-zero rows, ``present`` = 0. Clearance is the distance
 between the UAV's and the circle's boundaries (negative when they overlap).
@@ -31,8 +31,8 @@ from gymnasium import spaces
 
 from uav_threat_env.config import EnvConfig
 
-OBSTACLE_FEATURES = ("x", "y", "radius", "clearance", "present")
-THREAT_FEATURES = ("x", "y", "vx", "vy", "radius", "clearance", "dynamic", "present")
+OBSTACLE_FEATURES = ("x", "y", "clearance", "radius", "present")
+THREAT_FEATURES = ("x", "y", "vx", "vy", "clearance", "radius", "dynamic", "present")
 EGO_SIZE = 8
 
 
@@ -97,48 +97,55 @@ class ObservationLayout:
             gx, gy = gx / goal_distance, gy / goal_distance
         obs[:EGO_SIZE] = (speed / self.max_speed, math.sin(error), math.cos(error), cross_track * inv, progress,
                           c * gx + s * gy, c * gy - s * gx, goal_distance / self.world_diagonal)
-        rot = np.array([[c, -s], [s, c]]) * inv  # (world offset) @ rot = body offset / scale
-        obs[self.route_slice] = ((route_ahead - position) @ rot).ravel()
+        rot = np.array(((c * inv, -s * inv), (s * inv, c * inv)))  # world offset . rot = body offset / scale
+        obs[self.route_slice] = (route_ahead - position).dot(rot).ravel()
         if len(obstacles.clearance):
-            order = np.argsort(obstacles.clearance, kind="stable")[: self.observed_obstacles]
+            order = obstacles.clearance.argsort()[: self.observed_obstacles]
             block = obs[self.obstacle_slice].reshape(self.observed_obstacles, len(OBSTACLE_FEATURES))
             n = len(order)
-            block[:n, 0:2] = obstacles.offset[order] @ rot
-            block[:n, 2] = obstacles.radius[order] * inv
-            block[:n, 3] = obstacles.clearance[order] * inv
-            block[:n, 4] = 1.0
+            block[:n, 0:2] = obstacles.offset[order].dot(rot)
+            block[:n, 2] = obstacles.clearance[order] * inv
+            block[:n, 3:] = obstacles.constant[order]
         if len(threats.clearance):
-            order = np.argsort(threats.clearance, kind="stable")[: self.observed_threats]
+            order = threats.clearance.argsort()[: self.observed_threats]
             block = obs[self.threat_slice].reshape(self.observed_threats, len(THREAT_FEATURES))
             n = len(order)
-            block[:n, 0:2] = threats.offset[order] @ rot
-            block[:n, 2:4] = (threats.velocity[order] - (speed * c, speed * s)) @ rot * (
-                self.position_scale / self.speed_scale)
-            block[:n, 4] = threats.radius[order] * inv
-            block[:n, 5] = threats.clearance[order] * inv
-            block[:n, 6] = threats.dynamic[order]
-            block[:n, 7] = 1.0
+            block[:n, 0:2] = threats.offset[order].dot(rot)
+            block[:n, 2:4] = (threats.velocity[order] - (speed * c, speed * s)).dot(rot) * self._velocity_factor
+            block[:n, 4] = threats.clearance[order] * inv
+            block[:n, 5:] = threats.constant[order]
         np.minimum(obs, 1.0, out=obs)
         return np.maximum(obs, -1.0, out=obs)
+
+    @property
+    def _velocity_factor(self) -> float:
+        return self.position_scale / self.speed_scale
+
+    def obstacle_constants(self, radius: np.ndarray) -> np.ndarray:
+        """(K, 2) the observation columns of known obstacles that never change: radius, present."""
+        return np.column_stack([np.minimum(radius / self.position_scale, 1.0), np.ones(len(radius))])
+
+    def threat_constants(self, radius: np.ndarray, dynamic: np.ndarray) -> np.ndarray:
+        """(T, 3) the observation columns of threats that never change: radius, dynamic, present."""
+        return np.column_stack([np.minimum(radius / self.position_scale, 1.0), dynamic, np.ones(len(radius))])
 
 
 class CircleView(NamedTuple):
     """Circles relative to the UAV: offsets (N, 2) world frame (m), clearances between boundaries (m),
-    radii (m), and for threats velocities (N, 2) m/s and a dynamic flag."""
+    their constant observation columns, and for threats velocities (N, 2) m/s."""
 
     offset: np.ndarray
     clearance: np.ndarray
-    radius: np.ndarray
+    constant: np.ndarray
     velocity: np.ndarray | None = None
-    dynamic: np.ndarray | None = None
 
 
-def circle_view(position: tuple[float, float], centres: np.ndarray, radius: np.ndarray, uav_radius: float,
-                velocity: np.ndarray | None = None, dynamic: np.ndarray | None = None) -> CircleView:
-    """Offsets and clearances of circles from the UAV at ``position``."""
+def circle_view(position: tuple[float, float], centres: np.ndarray, reach: np.ndarray, constant: np.ndarray,
+                velocity: np.ndarray | None = None) -> CircleView:
+    """Offsets and clearances of circles from the UAV at ``position``; ``reach`` = radius + UAV radius."""
     offset = centres - position
-    clearance = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - radius - uav_radius
-    return CircleView(offset, clearance, radius, velocity, dynamic)
+    clearance = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - reach
+    return CircleView(offset, clearance, constant, velocity)
 
 
 def select(view: CircleView, mask: np.ndarray) -> CircleView:
