@@ -133,8 +133,9 @@ class EnvConfig:
         collision checks nothing moves more than the UAV's radius relative to the UAV (at the UAV's speed
         plus the fastest appeared threat's): nothing can be tunnelled through, and a graze missed between
         checks penetrates less than r - sqrt(r² - (uav_radius/2)²) for a radius sum r (1.3 cm by default)."""
-        fastest = self.max_speed + self.dynamic_speed_range[1]
-        return max(1, math.ceil(fastest * self.dt / self.uav_radius))
+        from uav_threat_env.physics import substeps_for
+
+        return substeps_for(self.max_speed + self.dynamic_speed_range[1], self.dt, self.uav_radius)
 
     @property
     def route_clearance(self) -> float:

@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import CircleView, ObservationLayout, circle_view, select
-from uav_threat_env.physics import Physics
+from uav_threat_env.physics import Physics, substeps_for
 from uav_threat_env.threats import ThreatSchedule, draw_schedule
 from uav_threat_env.world import World, draw_world
 
@@ -98,7 +98,7 @@ class UAVSuddenThreatEnv(gym.Env):
     ## Info
     ``rewards`` (dict of terms), ``cost`` (1.0 when ``min_clearance`` < ``safety_margin``, else 0.0),
     ``is_success``, ``collision`` (None, "obstacle", "threat" or "boundary"), ``min_clearance`` (m between
-    the UAV's boundary and the nearest obstacle or visible threat boundary), ``route_progress`` (0–1),
+    the UAV's boundary and the nearest obstacle or visible threat boundary; inf when there is none), ``route_progress`` (0–1),
     ``time`` (s), ``visible_threats`` (count), ``threat_appeared`` (True on the step a threat appeared).
 
     ## Arguments
@@ -187,7 +187,7 @@ class UAVSuddenThreatEnv(gym.Env):
         physics = self.physics
         acceleration = accel * cfg.max_acceleration
         fastest = min(max(physics.speed, physics.speed + acceleration * cfg.dt), cfg.max_speed) + self._fastest_threat
-        substeps = max(1, math.ceil(fastest * cfg.dt / cfg.uav_radius))
+        substeps = substeps_for(fastest, cfg.dt, cfg.uav_radius)
         physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
         self.time += cfg.dt
         self.steps += 1

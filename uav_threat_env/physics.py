@@ -19,6 +19,12 @@ UAV, OBSTACLE, THREAT, BOUNDARY = 1, 2, 3, 4
 CONTACT_KIND = {OBSTACLE: "obstacle", THREAT: "threat", BOUNDARY: "boundary"}
 
 
+def substeps_for(relative_speed: float, dt: float, uav_radius: float) -> int:
+    """Sub-steps so that nothing moving at up to ``relative_speed`` (m/s) relative to the UAV travels more
+    than the UAV's radius between two collision checks: no obstacle or threat can be tunnelled through."""
+    return max(1, math.ceil(relative_speed * dt / uav_radius))
+
+
 class Physics:
     """One episode's pymunk space and the UAV's kinematic state."""
 
