@@ -20,7 +20,7 @@ $(VENV)/.full: $(VENV)/.core
 	touch $@
 
 demo: $(VENV)/.core
-	$(PY) -m uav_threat_env.demo
+	$(PY) -m baselines.demo
 
 test: $(VENV)/.full
 	$(PY) -m pytest

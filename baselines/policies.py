@@ -39,3 +39,17 @@ class RouteFollowPolicy:
         action = self.controller.action(view.uav_position, view.uav_heading, view.uav_speed,
                                         view.cruise_speed, view.max_acceleration, view.max_yaw_rate)
         return action, state
+
+
+#: Built-in classical policies by name, each built with the env (and a seed where it draws randomly).
+POLICIES = {
+    "random": lambda env, seed=None: RandomPolicy(env, seed=seed),
+    "route-follow": lambda env, seed=None: RouteFollowPolicy(env),
+}
+
+
+def make_policy(name: str, env: gym.Env, seed: int | None = None):
+    """A built-in policy by name; an unknown name raises ValueError listing the valid ones."""
+    if name not in POLICIES:
+        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}")
+    return POLICIES[name](env, seed=seed)

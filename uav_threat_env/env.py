@@ -158,8 +158,9 @@ class UAVSuddenThreatEnv(gym.Env):
         self._all_ids = np.arange(len(schedule))
         self._threat_speed = np.linalg.norm(schedule.velocity, axis=1)
         spacing = route.length / (len(route.points) - 1)
-        self._lookahead_steps = np.rint(
-            np.arange(1, cfg.route_lookahead_points + 1) * cfg.route_lookahead_spacing / spacing).astype(np.int64)
+        self._lookahead_stride = max(1, round(cfg.route_lookahead_spacing / spacing))
+        self._lookahead_steps = self._lookahead_stride * np.arange(1, cfg.route_lookahead_points + 1)
+        self._lookahead_last = int(self._lookahead_steps[-1])
         self.physics = Physics(world.obstacles, cfg.world_size, cfg.uav_radius, world.start,
                                float(route.headings[0]), cfg.cruise_speed)
         self.time = 0.0
@@ -282,7 +283,11 @@ class UAVSuddenThreatEnv(gym.Env):
     def _observation(self, obstacles: CircleView, threats: CircleView) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        ahead = route.points[np.minimum(self._route_index + self._lookahead_steps, len(route.points) - 1)]
+        first, last = self._route_index + self._lookahead_stride, self._route_index + self._lookahead_last
+        if last < len(route.points):  # the common case: a plain strided view, no fancy indexing
+            ahead = route.points[first : last + 1 : self._lookahead_stride]
+        else:
+            ahead = route.points[np.minimum(self._route_index + self._lookahead_steps, len(route.points) - 1)]
         return self._layout.build(physics.position, physics.heading, physics.speed,
                                   float(route.headings[self._route_index]), self.cross_track,
                                   self.route_s / route.length, self.world.goal, ahead, obstacles, threats)
