@@ -84,6 +84,10 @@ class EnvConfig:
     dynamic_lead_range: tuple[float, float] = (12.0, 22.0)
     """Arc distance from the trigger point to the point where a moving threat would meet the UAV (m)."""
 
+    scenario: str | None = None
+    """A preset map and threats after the paper's figures (``uav_threat_env.scenarios.SCENARIOS``, e.g.
+    'paper-1-left'); None draws random maps. A scenario fixes the map and threat fields."""
+
     # --- observation ---------------------------------------------------------------------------------
     route_lookahead_points: int = 5
     """Route points ahead in the observation (K)."""
@@ -197,6 +201,13 @@ def _validate(cfg: EnvConfig) -> None:
     _check_range(cfg, "dynamic_speed_range", 1e-9, 50.0, "0 < lo <= hi <= 50 m/s")
     _check(0.0 <= cfg.static_lateral_fraction < 1.0, "static_lateral_fraction", cfg.static_lateral_fraction,
            "0 <= value < 1 (the threat must cover the route)")
+    if cfg.scenario is not None:
+        from uav_threat_env.scenarios import FIXED_FIELDS, SCENARIOS
+
+        _check(cfg.scenario in SCENARIOS, "scenario", cfg.scenario, f"None or one of {sorted(SCENARIOS)}")
+        changed = [f.name for f in fields(cfg) if f.name in FIXED_FIELDS and getattr(cfg, f.name) != f.default]
+        _check(not changed, "scenario", cfg.scenario,
+               f"a scenario fixes {', '.join(FIXED_FIELDS)}; do not also set {', '.join(changed)}")
     # A triggered threat must be visible at once: it appears inside the sensor range.
     r_hi = cfg.threat_radius_range[1]
     _check_range(cfg, "static_ahead_range", cfg.uav_radius + r_hi, cfg.sensor_range,

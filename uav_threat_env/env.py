@@ -13,8 +13,9 @@ from gymnasium import spaces
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import CircleView, ObservationLayout, circle_view, select
 from uav_threat_env.physics import Physics, substeps_for
-from uav_threat_env.threats import ThreatSchedule, draw_schedule
-from uav_threat_env.world import World, draw_world
+from uav_threat_env.scenarios import SCENARIOS
+from uav_threat_env.threats import ThreatSchedule, draw_schedule, schedule_from_specs
+from uav_threat_env.world import World, draw_world, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
 MAX_EPISODE_STEPS = 400
@@ -137,6 +138,18 @@ class UAVSuddenThreatEnv(gym.Env):
         if options:
             raise ValueError(f"reset options {sorted(options)} are not supported; pass None or {{}}")
         cfg = self.config
+        if cfg.scenario is not None:
+            scenario = SCENARIOS[cfg.scenario]
+            world = scenario_world(cfg, scenario)
+            schedule = schedule_from_specs(cfg, world.route, scenario.threat_specs(world.route.length))
+        else:
+            world, schedule = self._draw(cfg)
+        self.world, self.schedule = world, schedule
+        self._start_episode()
+        return self._first_observation()
+
+    def _draw(self, cfg: EnvConfig) -> tuple[World, ThreatSchedule]:
+        """A random map with a route and placeable threats, redrawn up to ``max_map_attempts`` times."""
         for _ in range(cfg.max_map_attempts):
             world = draw_world(cfg, self.np_random)
             if world is None:
@@ -147,7 +160,11 @@ class UAVSuddenThreatEnv(gym.Env):
         else:
             raise RuntimeError(f"no map with a route and placeable threats in {cfg.max_map_attempts} draws; "
                                "raise max_map_attempts or loosen the obstacle/threat ranges")
-        self.world, self.schedule = world, schedule
+        return world, schedule
+
+    def _start_episode(self) -> None:
+        """Episode state for the drawn world and schedule: physics, clocks, per-episode tables."""
+        cfg, world, schedule = self.config, self.world, self.schedule
         route = world.route
         self._obstacle_xy = np.ascontiguousarray(world.obstacles[:, :2])
         self._obstacle_reach = world.obstacles[:, 2] + cfg.uav_radius
@@ -176,6 +193,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self.last_action = np.zeros(2)
         self.overlay = None
         self.event: str | None = None
+
+    def _first_observation(self) -> tuple[np.ndarray, dict]:
         threat_appeared = self._trigger_threats()
         obstacles, threats, _ = self._sense()
         rewards = dict.fromkeys(REWARD_TERMS, 0.0)

@@ -80,39 +80,70 @@ def _has_side_gap(cfg: EnvConfig, centre: np.ndarray, radius: float, normal: np.
     return bool(inside.any())
 
 
-def _draw_one(cfg: EnvConfig, rng: np.random.Generator, route: Route, obstacles: np.ndarray,
-              goal: np.ndarray, kind: str, s_trigger: float):
-    """(spawn, velocity, radius, side) for one threat, or None when this draw does not fit."""
-    radius = rng.uniform(*cfg.threat_radius_range)
-    if kind == "static":
-        s_hit = s_trigger + rng.uniform(*cfg.static_ahead_range)
-    else:
-        lead = rng.uniform(*cfg.dynamic_lead_range)
-        s_hit = s_trigger + lead
-    if s_hit > route.length:
-        return None
+@dataclass(frozen=True)
+class ThreatSpec:
+    """One threat before placement: when it appears and where, relative to the route."""
+
+    kind: str
+    """One of ``KINDS``."""
+    s_trigger: float
+    """Route arc length at which it appears (m); time triggers use s_trigger / cruise_speed."""
+    distance: float
+    """Arc distance past the trigger point where it sits (static) or meets a cruising UAV (moving) (m)."""
+    radius: float
+    """Radius (m)."""
+    lateral: float = 0.0
+    """Signed offset of its centre from the route at that point, left positive (m); 0 for crossing."""
+    speed: float = 0.0
+    """Speed (m/s); 0 for static."""
+    side: float = 0.0
+    """Crossing threats: +1 comes from the route's left, -1 from its right."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"ThreatSpec.kind={self.kind!r}; valid: {KINDS}")
+        if self.kind == "crossing" and self.side not in (1.0, -1.0):
+            raise ValueError(f"ThreatSpec.side={self.side!r} for a crossing threat; valid: +1 (from the left), -1")
+
+
+def place(spec: ThreatSpec, route: Route, cruise_speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """(spawn centre, velocity) of a threat: static ones sit at the point; moving ones are placed so that
+    they reach it (offset by ``lateral``) when a UAV cruising along the route from the trigger point does."""
+    s_hit = spec.s_trigger + spec.distance
     point = route.point_at(s_hit)
     tangent = route.tangent_at(s_hit)
     normal = _normal(tangent)
+    meet = point + normal * spec.lateral
+    if spec.kind == "static":
+        return meet, np.zeros(2)
+    velocity = -spec.speed * (tangent if spec.kind == "along" else spec.side * normal)
+    return meet - velocity * (spec.distance / cruise_speed), velocity
+
+
+def _draw_spec(cfg: EnvConfig, rng: np.random.Generator, route: Route, obstacles: np.ndarray,
+               goal: np.ndarray, kind: str, s_trigger: float) -> ThreatSpec | None:
+    """One threat's random parameters, or None when this draw does not fit the map."""
+    radius = rng.uniform(*cfg.threat_radius_range)
+    ahead = cfg.static_ahead_range if kind == "static" else cfg.dynamic_lead_range
+    distance = rng.uniform(*ahead)
+    s_hit = s_trigger + distance
+    if s_hit > route.length:
+        return None
+    point = route.point_at(s_hit)
     if np.linalg.norm(point - goal) < radius + cfg.goal_radius + cfg.uav_radius + GOAL_KEEP_FREE:
         return None
     if kind == "static":
         lateral = rng.uniform(-1.0, 1.0) * cfg.static_lateral_fraction * radius
-        centre = point + normal * lateral
-        if not _has_side_gap(cfg, centre, radius, normal, obstacles):
+        normal = _normal(route.tangent_at(s_hit))
+        if not _has_side_gap(cfg, point + normal * lateral, radius, normal, obstacles):
             return None
-        return centre, np.zeros(2), radius, float(np.sign(lateral))
+        return ThreatSpec(kind, s_trigger, distance, radius, lateral=lateral)
     side = 1.0 if rng.random() < 0.5 else -1.0
     speed = rng.uniform(*cfg.dynamic_speed_range)
-    time_to_meet = lead / cfg.cruise_speed
     if kind == "along":
-        offset = side * rng.uniform(0.2, 0.6) * (radius + cfg.uav_radius)
-        velocity = -speed * tangent
-        meet = point + normal * offset
-    else:
-        velocity = -side * speed * normal
-        meet = point
-    return meet - velocity * time_to_meet, velocity, radius, side
+        lateral = side * rng.uniform(0.2, 0.6) * (radius + cfg.uav_radius)
+        return ThreatSpec(kind, s_trigger, distance, radius, lateral=lateral, speed=speed)
+    return ThreatSpec(kind, s_trigger, distance, radius, speed=speed, side=side)
 
 
 def _kinds(cfg: EnvConfig, rng: np.random.Generator) -> list[str]:
@@ -127,20 +158,27 @@ def draw_schedule(cfg: EnvConfig, rng: np.random.Generator, route: Route, obstac
     kinds = _kinds(cfg, rng)
     rng.shuffle(kinds)
     fractions = np.sort(rng.uniform(*cfg.trigger_progress_range, size=len(kinds)))
-    spawn, velocity, radius, side = [], [], [], []
+    specs = []
     for kind, fraction in zip(kinds, fractions):
         for _ in range(PLACEMENT_ATTEMPTS):
-            placed = _draw_one(cfg, rng, route, obstacles, goal, kind, fraction * route.length)
-            if placed is not None:
+            spec = _draw_spec(cfg, rng, route, obstacles, goal, kind, fraction * route.length)
+            if spec is not None:
+                specs.append(spec)
                 break
         else:
             return None
-        spawn.append(placed[0])
-        velocity.append(placed[1])
-        radius.append(placed[2])
-        side.append(placed[3])
-    s_trigger = fractions * route.length
+    return schedule_from_specs(cfg, route, specs)
+
+
+def schedule_from_specs(cfg: EnvConfig, route: Route, specs: list[ThreatSpec]) -> ThreatSchedule:
+    """The schedule of given threats, ordered by trigger."""
+    specs = sorted(specs, key=lambda spec: spec.s_trigger)
+    placed = [place(spec, route, cfg.cruise_speed) for spec in specs]
+    s_trigger = np.array([spec.s_trigger for spec in specs])
     trigger = s_trigger if cfg.trigger_mode == "progress" else s_trigger / cfg.cruise_speed
-    return ThreatSchedule(trigger=_readonly(trigger), trigger_mode=cfg.trigger_mode, kind=tuple(kinds),
-                          side=_readonly(side), spawn=_readonly(np.reshape(spawn, (-1, 2))),
-                          velocity=_readonly(np.reshape(velocity, (-1, 2))), radius=_readonly(radius))
+    side = [spec.side if spec.kind == "crossing" else float(np.sign(spec.lateral)) for spec in specs]
+    return ThreatSchedule(trigger=_readonly(trigger), trigger_mode=cfg.trigger_mode,
+                          kind=tuple(spec.kind for spec in specs), side=_readonly(side),
+                          spawn=_readonly(np.reshape([p[0] for p in placed], (-1, 2))),
+                          velocity=_readonly(np.reshape([p[1] for p in placed], (-1, 2))),
+                          radius=_readonly([spec.radius for spec in specs]))

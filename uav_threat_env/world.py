@@ -73,3 +73,16 @@ def draw_world(cfg: EnvConfig, rng: np.random.Generator) -> World | None:
     if route is None:
         return None
     return World(obstacles=_readonly(obstacles), start=_readonly(start), goal=_readonly(goal), route=route)
+
+
+def scenario_world(cfg: EnvConfig, scenario) -> World:
+    """The fixed map of a preset ``uav_threat_env.scenarios.Scenario`` with its route."""
+    paper_map = scenario.paper_map
+    obstacles = scenario.obstacles()
+    start, goal = np.array(paper_map.start), np.array(paper_map.goal)
+    route = plan_route(obstacles, start, goal, cfg.world_size, clearance=cfg.route_clearance,
+                       resolution=cfg.grid_resolution, spacing=cfg.route_spacing)
+    if route is None:
+        raise RuntimeError(f"scenario {cfg.scenario!r} has no route with route_margin={cfg.route_margin} m, "
+                           f"uav_radius={cfg.uav_radius} m")
+    return World(obstacles=_readonly(obstacles), start=_readonly(start), goal=_readonly(goal), route=route)
