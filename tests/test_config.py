@@ -53,6 +53,7 @@ def test_unknown_keyword_lists_valid_names():
         ("start_goal_min_distance", 500.0, "world diagonal"),
         ("reward_goal", float("inf"), "finite"),
         ("max_map_attempts", 0, "integer >= 1"),
+        ("render_size", (600, 10), "integers in \\[32, 8192\\]"),
     ],
 )
 def test_bad_values_name_field_and_range(field, value, fragment):

@@ -98,6 +98,10 @@ class EnvConfig:
     observed_threats: int = 3
     """Nearest visible threats in the observation."""
 
+    # --- rendering -----------------------------------------------------------------------------------
+    render_size: tuple[int, int] = (600, 600)
+    """Frame width and height (pixels) of ``render()``."""
+
     # --- reward weights ------------------------------------------------------------------------------
     reward_progress: float = 1.0
     """Per metre of route progress."""
@@ -126,7 +130,7 @@ class EnvConfig:
         if unknown:
             raise TypeError(f"unknown EnvConfig field(s) {unknown}; valid names: {', '.join(valid)}")
         for name in ("obstacle_radius_range", "threat_radius_range", "trigger_progress_range",
-                     "static_ahead_range", "dynamic_speed_range", "dynamic_lead_range"):
+                     "static_ahead_range", "dynamic_speed_range", "dynamic_lead_range", "render_size"):
             if name in overrides and isinstance(overrides[name], list):
                 overrides[name] = tuple(overrides[name])
         return dataclasses.replace(base or cls(), **overrides)
@@ -201,6 +205,10 @@ def _validate(cfg: EnvConfig) -> None:
     _check_range(cfg, "dynamic_speed_range", 1e-9, 50.0, "0 < lo <= hi <= 50 m/s")
     _check(0.0 <= cfg.static_lateral_fraction < 1.0, "static_lateral_fraction", cfg.static_lateral_fraction,
            "0 <= value < 1 (the threat must cover the route)")
+    size = cfg.render_size
+    _check(isinstance(size, tuple) and len(size) == 2
+           and all(isinstance(v, int) and not isinstance(v, bool) and 32 <= v <= 8192 for v in size),
+           "render_size", size, "a pair (width, height) of integers in [32, 8192] pixels")
     if cfg.scenario is not None:
         from uav_threat_env.scenarios import FIXED_FIELDS, SCENARIOS
 

@@ -1,0 +1,132 @@
+"""Episode rollouts to GIF: record_episode, policy resolution and the command line."""
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from PIL import Image, ImageSequence
+
+import uav_threat_env  # noqa: F401
+from baselines.policies import RouteFollowPolicy
+from uav_threat_env import ENV_ID
+from uav_threat_env.record import POLICIES, RandomPolicy, load_policy, main, record_episode
+
+
+def _gif_frames(path):
+    with Image.open(path) as im:
+        return [(np.asarray(f.convert("RGB")), f.info.get("duration")) for f in ImageSequence.Iterator(im)], \
+            im.info.get("loop")
+
+
+def test_gif_has_one_frame_per_step_plus_reset_at_render_fps(tmp_path):
+    env = gym.make(ENV_ID, dt=0.05)
+    path = tmp_path / "random.gif"
+    summary = record_episode(env, RandomPolicy(env, seed=0), path, seed=1, max_steps=12, size=(120, 100),
+                             progress=False)
+    frames, loop = _gif_frames(path)
+    assert summary.steps == 12 and summary.frames == 13 == len(frames)
+    assert frames[0][0].shape == (100, 120, 3) and summary.size == (120, 100)
+    assert loop == 0 and {d for _, d in frames} == {1000 / env.unwrapped.metadata["render_fps"]}
+    assert summary.bytes == path.stat().st_size and not summary.terminated
+    env.close()
+
+
+def test_full_episode_runs_to_its_end_and_matches_the_env(tmp_path):
+    env = gym.make(ENV_ID, render_mode="rgb_array")
+    summary = record_episode(env, RouteFollowPolicy(env), tmp_path / "sub" / "rf.gif", seed=11, progress=True)
+    frames, _ = _gif_frames(tmp_path / "sub" / "rf.gif")
+    assert summary.terminated and summary.collision == "threat" and len(frames) == summary.steps + 1
+    assert summary.steps == env.unwrapped.steps and summary.sim_time == pytest.approx(env.unwrapped.time)
+    # the GIF's last frame is the env's final picture (up to GIF palette quantisation)
+    last = env.render().astype(int)
+    assert np.abs(frames[-1][0].astype(int) - last).mean() < 3
+    env.close()
+
+
+def test_policy_gets_state_and_episode_start_like_sb3(tmp_path):
+    calls = []
+
+    class Recurrent:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            calls.append((state, bool(episode_start[0]), deterministic))
+            return np.zeros(2, dtype=np.float32), (0 if state is None else state + 1)
+
+    env = gym.make(ENV_ID)
+    record_episode(env, Recurrent(), tmp_path / "r.gif", seed=0, max_steps=4, progress=False)
+    assert calls == [(None, True, True), (0, False, True), (1, False, True), (2, False, True)]
+    with pytest.raises(TypeError, match="predict"):
+        record_episode(env, object(), tmp_path / "x.gif", max_steps=1)
+    with pytest.raises(ValueError, match=r"\.gif"):
+        record_episode(env, Recurrent(), tmp_path / "x.mp4", max_steps=1)
+    env.close()
+
+
+def test_records_without_tqdm(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # import tqdm now raises ImportError
+    env = gym.make(ENV_ID)
+    summary = record_episode(env, RandomPolicy(env, 0), tmp_path / "n.gif", seed=0, max_steps=3,
+                             progress=True)
+    assert summary.frames == 4 and (tmp_path / "n.gif").exists()
+    env.close()
+
+
+def test_load_policy_resolves_names_and_import_paths_lazily():
+    env = gym.make(ENV_ID)
+    assert isinstance(load_policy("route-follow", env), RouteFollowPolicy)
+    assert isinstance(load_policy("baselines.policies:RouteFollowPolicy", env), RouteFollowPolicy)
+    assert isinstance(load_policy("random", env, seed=0), RandomPolicy)
+    with pytest.raises(ValueError, match=r"unknown policy 'nope'.*random, route-follow, paper"):
+        load_policy("nope", env)
+    with pytest.raises(ImportError, match="no_such_module_xyz"):
+        load_policy("no_such_module_xyz:Policy", env)
+    with pytest.raises(ImportError, match="has no attribute 'Nope'"):
+        load_policy("baselines.policies:Nope", env)
+    with pytest.raises(ValueError, match="not supported yet"):
+        load_policy("sb3:model.zip", env)
+    env.close()
+
+
+def test_cli_rejects_an_unknown_policy_with_exit_2_listing_the_choices(capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--policy", "nope", "--out", str(tmp_path / "x.gif")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "'nope'" in err and all(name in err for name in POLICIES)
+    assert not (tmp_path / "x.gif").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--set", "no_such_field=1"], "unknown EnvConfig field(s) ['no_such_field']"),
+    (["--set", "num_obstacles=-1"], "EnvConfig.num_obstacles=-1 is out of range"),
+    (["--set", "num_obstacles"], "must look like key=value"),
+    (["--size", "10"], "width=10 is out of range"),
+    (["--out", "x.png"], "must end in .gif"),
+    (["--policy", "no_such_module_xyz:P"], "cannot be imported"),
+])
+def test_cli_reports_bad_arguments_with_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_cli_writes_a_gif_with_threat_preset_and_overrides(tmp_path):
+    out = tmp_path / "cli.gif"
+    result = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--policy", "route-follow",
+                             "--seed", "3", "--threats", "dynamic", "--set", "dynamic_mode='crossing'",
+                             "--size", "160", "--steps", "8", "--no-progress", "--out", str(out)],
+                            check=False, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert f"wrote {out}: 9 frames (8 steps" in result.stdout
+    frames, _ = _gif_frames(out)
+    assert len(frames) == 9 and frames[0][0].shape == (160, 160, 3)
+
+
+def test_env_package_never_imports_baselines():
+    code = ("import sys, uav_threat_env.record, uav_threat_env.render\n"
+            "assert 'baselines' not in sys.modules\n")
+    result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr

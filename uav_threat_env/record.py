@@ -1,0 +1,262 @@
+"""Episode rollouts to GIF: `record_episode` and its command line.
+
+    python -m uav_threat_env.record --policy random --seed 3 --out docs/episode.gif
+    python -m uav_threat_env.record --policy route-follow --seed 3 --threats dynamic --size 300 --out ep.gif
+    python -m uav_threat_env.record --policy mypkg.planners:MyPolicy --set num_obstacles=20 --out ep.gif
+
+One frame is captured after reset and one after every env step, drawn by this module's own rgb_array
+`Renderer` (so any env works, whatever its ``render_mode``), and written with Pillow: one GIF frame per
+step, ``1000 / render_fps`` ms each, looping forever. A policy is anything with Stable-Baselines3's
+``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``.
+
+Policies on the command line (``--policy``): ``random`` (built in, seeded by ``--seed``), ``route-follow``
+(``baselines.policies:RouteFollowPolicy``), ``paper`` (``baselines.paper_policy:PaperSplinePolicy``), or any
+``module:Class`` import path; named classes are imported lazily (this package never imports ``baselines``)
+and constructed with the env. Loading SB3 models (``sb3:PATH.zip``) is left to the training issue.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import importlib
+import os
+import sys
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from uav_threat_env import ENV_ID
+from uav_threat_env.env import MAX_EPISODE_STEPS
+from uav_threat_env.render import Renderer, _frame_size
+
+#: Policy names of the command line and the classes they stand for ("module:Class", imported lazily).
+POLICIES = {
+    "random": None,
+    "route-follow": "baselines.policies:RouteFollowPolicy",
+    "paper": "baselines.paper_policy:PaperSplinePolicy",
+}
+#: ``--threats`` presets: (num_static_threats, num_dynamic_threats).
+THREAT_PRESETS = {"static": (1, 0), "dynamic": (0, 1), "mixed": (1, 1)}
+
+
+@dataclass(frozen=True)
+class EpisodeSummary:
+    """What `record_episode` wrote and how the episode went."""
+
+    path: str
+    seed: int | None
+    steps: int
+    frames: int
+    episode_return: float
+    terminated: bool
+    truncated: bool
+    is_success: bool
+    collision: str | None
+    sim_time: float
+    """Simulated seconds flown."""
+    size: tuple[int, int]
+    """Frame (width, height) in pixels."""
+    bytes: int
+    """Size of the written file."""
+
+
+class RandomPolicy:
+    """Uniform random actions from the env's action space, seeded; SB3's ``predict`` signature."""
+
+    def __init__(self, env: gym.Env, seed: int | None = None) -> None:
+        self.action_space = env.action_space
+        self.action_space.seed(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        return self.action_space.sample(), state
+
+
+def record_episode(env: gym.Env, policy: Any, path: str | os.PathLike, *, seed: int | None = None,
+                   max_steps: int | None = None, size: tuple[int, int] | None = None,
+                   progress: bool = True) -> EpisodeSummary:
+    """Run one episode of ``policy`` in ``env`` from ``reset(seed=seed)`` and write it to the GIF ``path``.
+
+    ``max_steps`` stops the recording early (None: until the episode terminates or is truncated, at most
+    ``env.spec.max_episode_steps`` or, without a spec, ``MAX_EPISODE_STEPS`` steps). ``size`` is the frame
+    (width, height) in pixels (None: the renderer's default). ``progress`` shows a tqdm bar when tqdm is
+    installed. The GIF has ``steps + 1`` frames.
+    """
+    if not hasattr(policy, "predict"):
+        raise TypeError(f"policy must have predict(obs, state=None, episode_start=None, deterministic=True), "
+                        f"got {type(policy).__name__}")
+    limit = max_steps if max_steps is not None else (
+        getattr(env.spec, "max_episode_steps", None) or MAX_EPISODE_STEPS)
+    if isinstance(limit, bool) or not isinstance(limit, (int, np.integer)) or limit < 0:
+        raise ValueError(f"max_steps={max_steps!r} must be None or an integer >= 0")
+    path = os.fspath(path)
+    if not path.lower().endswith(".gif"):
+        raise ValueError(f"path={path!r} must end in .gif (for MP4 use gymnasium's RecordVideo wrapper)")
+    base = env.unwrapped
+    width, height = (None, None) if size is None else size
+    renderer = Renderer(base.config, "rgb_array", width, height)
+    from PIL import Image
+
+    def capture() -> Any:
+        # Quantised at capture: one byte per pixel held in memory, as the GIF stores it.
+        return Image.fromarray(renderer.draw(base)).convert("P", palette=Image.Palette.ADAPTIVE)
+
+    bar = _progress_bar(limit, path) if progress else None
+    obs, info = env.reset(seed=seed)
+    frames = [capture()]
+    state, episode_start = None, np.ones((1,), dtype=bool)
+    steps, episode_return, terminated, truncated = 0, 0.0, False, False
+    try:
+        while steps < limit and not (terminated or truncated):
+            action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+            episode_start = np.zeros((1,), dtype=bool)
+            obs, reward, terminated, truncated, info = env.step(action)
+            steps += 1
+            episode_return += float(reward)
+            frames.append(capture())
+            if bar is not None:
+                bar.update(1)
+                if terminated or truncated:
+                    bar.set_postfix_str(base.event or ("truncated" if truncated else ""))
+    finally:
+        if bar is not None:
+            bar.close()
+    directory = os.path.dirname(path)
+    if directory:
+        os.makedirs(directory, exist_ok=True)
+    duration_ms = 1000.0 / (base.metadata.get("render_fps") or 1.0 / base.config.dt)
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=duration_ms, loop=0)
+    return EpisodeSummary(path=path, seed=seed, steps=steps, frames=len(frames),
+                          episode_return=episode_return, terminated=bool(terminated),
+                          truncated=bool(truncated),
+                          is_success=bool(info.get("is_success", False)), collision=info.get("collision"),
+                          sim_time=float(base.time), size=(renderer.width, renderer.height),
+                          bytes=os.path.getsize(path))
+
+
+def _progress_bar(total: int, path: str):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the train extra is not installed: record without a bar
+        return None
+    return tqdm(total=total, desc=f"recording {os.path.basename(path)}", unit="step", leave=False)
+
+
+def load_policy(name: str, env: gym.Env, seed: int | None = None) -> Any:
+    """The policy named ``name`` (see ``POLICIES``) or at the import path ``module:Class``, built for ``env``.
+
+    Raises ``ValueError`` for an unknown name (listing the valid ones) and ``ImportError`` when the module or
+    class cannot be imported.
+    """
+    if name == "random":
+        return RandomPolicy(env, seed)
+    if name.startswith("sb3:"):
+        raise ValueError(f"--policy {name!r}: loading Stable-Baselines3 models is not supported yet (planned "
+                         "with the training issue); valid: " + _valid_policies())
+    target = POLICIES.get(name, name if ":" in name else None)
+    if target is None:
+        raise ValueError(f"unknown policy {name!r}; valid: {_valid_policies()}")
+    module_name, _, attr = target.partition(":")
+    if not module_name or not attr:
+        raise ValueError(f"policy import path {name!r} must look like 'module:Class'; valid: "
+                         f"{_valid_policies()}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ImportError(f"policy {name!r} needs module {module_name!r}, which cannot be imported: "
+                          f"{e}") from e
+    try:
+        factory = getattr(module, attr)
+    except AttributeError:
+        raise ImportError(f"policy {name!r}: module {module_name!r} has no attribute {attr!r}") from None
+    policy = factory(env)
+    if not hasattr(policy, "predict"):
+        raise TypeError(f"policy {name!r}: {target} built an object without predict(): "
+                        f"{type(policy).__name__}")
+    return policy
+
+
+def _valid_policies() -> str:
+    return ", ".join(POLICIES) + ", or an import path module:Class"
+
+
+def _parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
+    overrides = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            parser.error(f"--set {item!r} must look like key=value (an EnvConfig field name)")
+        try:
+            value = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            value = text  # a bare word, e.g. dynamic_mode=along
+        overrides[key.strip()] = value
+    return overrides
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    w, sep, h = text.lower().partition("x")
+    try:
+        return (int(w), int(h if sep else w))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size {text!r} must be N or WxH in pixels, e.g. 300 or "
+                                         "640x480") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m uav_threat_env.record", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", default="random",
+                        help=f"{', '.join(POLICIES)}, or module:Class (default: random)")
+    parser.add_argument("--seed", type=int, default=0, help="reset seed (default: 0)")
+    parser.add_argument("--out", default="episode.gif", help="GIF to write (default: episode.gif)")
+    parser.add_argument("--steps", type=int, default=None, help="stop after N steps (default: episode end)")
+    parser.add_argument("--threats", choices=sorted(THREAT_PRESETS),
+                        help="static: 1 static; dynamic: 1 moving; mixed: 1 of each (default: the env's)")
+    parser.add_argument("--size", type=_parse_size, default=None,
+                        help="frame size N or WxH in pixels (default: 600)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="EnvConfig override, repeatable, e.g. --set num_obstacles=20")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+
+    if args.policy not in POLICIES and ":" not in args.policy:
+        parser.error(f"unknown policy {args.policy!r}; valid: {_valid_policies()}")
+    if args.steps is not None and args.steps < 0:
+        parser.error(f"--steps {args.steps} must be >= 0")
+    if not args.out.lower().endswith(".gif"):
+        parser.error(f"--out {args.out!r} must end in .gif")
+    if args.size is not None:
+        try:
+            _frame_size(None, *args.size)
+        except ValueError as e:
+            parser.error(str(e))
+    overrides = _parse_set(args.overrides, parser)
+    if args.threats is not None:
+        overrides.setdefault("num_static_threats", THREAT_PRESETS[args.threats][0])
+        overrides.setdefault("num_dynamic_threats", THREAT_PRESETS[args.threats][1])
+    try:
+        env = gym.make(ENV_ID, **overrides)
+    except (TypeError, ValueError) as e:
+        parser.error(str(e))
+    try:
+        try:
+            policy = load_policy(args.policy, env, args.seed)
+        except (ValueError, ImportError) as e:
+            parser.error(str(e))
+        summary = record_episode(env, policy, args.out, seed=args.seed, max_steps=args.steps, size=args.size,
+                                 progress=not args.no_progress)
+    finally:
+        env.close()
+    end = ("success" if summary.is_success else f"collision: {summary.collision}" if summary.collision
+           else "truncated" if summary.truncated else "stopped")
+    print(f"wrote {summary.path}: {summary.frames} frames ({summary.steps} steps, {summary.sim_time:.1f} s), "
+          f"{summary.size[0]}x{summary.size[1]} px, {summary.bytes / 1e6:.2f} MB; return "
+          f"{summary.episode_return:.1f}, {end}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
