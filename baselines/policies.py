@@ -17,6 +17,10 @@ class RandomPolicy:
 
     def __init__(self, env: gym.Env, seed: int | None = None) -> None:
         self.action_space = env.action_space
+        self.reset(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Reseed the action stream (the benchmark calls this with each episode's seed)."""
         self.action_space.seed(seed)
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
@@ -41,10 +45,20 @@ class RouteFollowPolicy:
         return action, state
 
 
+def _paper(env: gym.Env, seed=None, **options):
+    from baselines.paper_policy import PaperSplinePolicy
+
+    return PaperSplinePolicy(env, **options)
+
+
 #: Built-in classical policies by name, each built with the env (and a seed where it draws randomly).
+#: "paper-literal" tests moving threats in R at their current position, as the paper does; "paper" tests
+#: them where they will be (our extension, see ``baselines.paper.predicted_collision_indicator``).
 POLICIES = {
     "random": lambda env, seed=None: RandomPolicy(env, seed=seed),
     "route-follow": lambda env, seed=None: RouteFollowPolicy(env),
+    "paper": lambda env, seed=None: _paper(env),
+    "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current"),
 }
 
 

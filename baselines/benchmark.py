@@ -1,0 +1,395 @@
+"""uav-threat-bench: which avoidance policy is better, and by how much, on frozen seed suites.
+
+    uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip] [--suites static,dynamic,...]
+                     [--episodes N] [--workers K] [--out DIR] [--seed-offset S]
+
+Writes ``DIR/results.csv`` (one row per policy × suite), ``DIR/episodes.csv`` (one row per episode, so
+anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, and prints a Markdown table. Episodes
+are seeded and aggregated in a fixed order, so any ``--workers`` gives the same results. Every policy
+reads only the env's public surface (``planner_view()``, observations).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import uav_threat_env  # noqa: F401
+from baselines.policies import POLICIES, make_policy
+from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
+from uav_threat_env import ENV_ID
+
+EPISODE_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return",
+                   "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
+                   "route_deviation", "rms_jerk", "decision_ms_p50", "decision_ms_p99", "decision_ms_max")
+RESULT_COLUMNS = ("policy", "suite", "episodes", "success_rate", "success_ci_low", "success_ci_high",
+                  "collision_rate", "threat_collision_rate", "timeout_rate", "mean_min_clearance",
+                  "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq", "mean_max_curvature",
+                  "mean_route_deviation", "mean_rms_jerk", "mean_episode_cost", "decision_ms_p50",
+                  "decision_ms_p99")
+SB3_PREFIX = "sb3:"
+
+
+class BenchmarkError(ValueError):
+    """Bad benchmark input, reported before any work with exit status 2."""
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """95 % Wilson score interval of a binomial proportion."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+# --- policies ----------------------------------------------------------------------------------------
+def policy_names() -> list[str]:
+    """Valid policy names: the built-ins and ``sb3:PATH.zip``."""
+    return [*POLICIES, "sb3:PATH.zip"]
+
+
+def check_policy(spec: str) -> None:
+    """Raise BenchmarkError unless ``spec`` names a built-in policy or a loadable SB3 model."""
+    if spec.startswith(SB3_PREFIX):
+        from baselines.sb3_policy import check_model
+
+        try:
+            check_model(spec[len(SB3_PREFIX):])
+        except (FileNotFoundError, ValueError) as error:
+            raise BenchmarkError(str(error)) from error
+    elif spec not in POLICIES:
+        raise BenchmarkError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
+
+
+def build_policy(spec: str, env: gym.Env, seed: int):
+    if spec.startswith(SB3_PREFIX):
+        from baselines.sb3_policy import SB3Policy
+
+        return SB3Policy(spec[len(SB3_PREFIX):], env)
+    return make_policy(spec, env, seed=seed)
+
+
+# --- episodes ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Task:
+    policy: str
+    suite: str
+    episodes: tuple[int, ...]
+    seeds: tuple[int, ...]
+
+
+def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.ndarray, dt: float,
+                  route: np.ndarray) -> dict:
+    """Length ratio to the route, ∫κ² ds and max κ of the flown path, mean deviation, RMS jerk."""
+    steps = np.diff(positions, axis=0)
+    ds = np.linalg.norm(steps, axis=1)
+    route_length = float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum())
+    turn = np.angle(np.exp(1j * np.diff(headings)))
+    moving = ds > 1e-6
+    kappa = np.where(moving, np.abs(turn) / np.where(moving, ds, 1.0), 0.0)
+    d2 = ((positions[:, None, :] - route[None, ::2, :]) ** 2).sum(axis=2)
+    accel = np.diff(velocities, axis=0) / dt
+    jerk = np.diff(accel, axis=0) / dt
+    return {
+        "path_length_ratio": float(ds.sum() / route_length),
+        "curvature_sq": float(np.sum(kappa ** 2 * ds)),
+        "max_curvature": float(kappa.max()) if len(kappa) else 0.0,
+        "route_deviation": float(np.sqrt(d2.min(axis=1)).mean()),
+        "rms_jerk": float(np.sqrt(np.mean(np.sum(jerk ** 2, axis=1)))) if len(jerk) else 0.0,
+    }
+
+
+def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, policy=None, env=None) -> dict:
+    """One seeded episode of a policy on a suite; returns its ``EPISODE_COLUMNS`` row."""
+    suite = get_suite(suite_name)
+    own_env = env is None
+    if own_env:
+        env = gym.make(ENV_ID, **suite.env_kwargs(episode))
+    if policy is None:
+        policy = build_policy(policy_spec, env, seed)
+    if hasattr(policy, "reset"):
+        policy.reset(seed)  # an episode's result must not depend on the episodes run before it
+    obs, info = env.reset(seed=seed)
+    unwrapped = env.unwrapped
+    view = unwrapped.planner_view()
+    route = np.asarray(view.route)
+    positions, headings, velocities = [view.uav_position], [view.uav_heading], [view.uav_velocity]
+    decisions, total, cost, clearance, steps = [], 0.0, 0.0, info["min_clearance"], 0
+    state, episode_start = None, True
+    while True:
+        t0 = time.perf_counter()
+        action, state = policy.predict(obs, state=state, episode_start=np.array([episode_start]),
+                                       deterministic=True)
+        decisions.append(time.perf_counter() - t0)
+        episode_start = False
+        obs, reward, terminated, truncated, info = env.step(action)
+        view = unwrapped.planner_view()
+        positions.append(view.uav_position)
+        headings.append(view.uav_heading)
+        velocities.append(view.uav_velocity)
+        total += reward
+        cost += info["cost"]
+        clearance = min(clearance, info["min_clearance"])
+        steps += 1
+        if terminated or truncated:
+            break
+    if own_env:
+        env.close()
+    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    decisions_ms = 1e3 * np.asarray(decisions)
+    row = {"policy": policy_spec, "suite": suite.versioned_name, "episode": episode, "seed": seed,
+           "outcome": outcome, "collision": info["collision"] or "", "steps": steps, "return": total,
+           "min_clearance": clearance, "episode_cost": cost,
+           "decision_ms_p50": float(np.percentile(decisions_ms, 50)),
+           "decision_ms_p99": float(np.percentile(decisions_ms, 99)), "decision_ms_max": float(decisions_ms.max())}
+    row.update(_path_metrics(np.array(positions), np.array(headings), np.array(velocities), view.dt, route))
+    return row
+
+
+def run_task(task: Task) -> list[dict]:
+    """Episodes of one policy on one suite, in one process (one env and policy reused when the suite's
+    config is the same for every episode)."""
+    suite = get_suite(task.suite)
+    rows = []
+    env = policy = None
+    if not suite.scenarios:
+        env = gym.make(ENV_ID, **suite.env_kwargs(0))
+        policy = build_policy(task.policy, env, task.seeds[0])
+    for episode, seed in zip(task.episodes, task.seeds):
+        rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env))
+    if env is not None:
+        env.close()
+    return rows
+
+
+def make_tasks(policies: list[str], suites: list[str], episodes: int, seed_offset: int, chunk: int) -> list[Task]:
+    tasks = []
+    for policy in policies:
+        for name in suites:
+            seeds = get_suite(name).seeds(episodes, seed_offset)
+            for lo in range(0, episodes, chunk):
+                ids = tuple(range(lo, min(lo + chunk, episodes)))
+                tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids)))
+    return tasks
+
+
+def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
+                  seed_offset: int = 0, progress: bool = True) -> list[dict]:
+    """All episodes, sorted by (policy order, suite order, episode): independent of ``workers``."""
+    chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * workers))))
+    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk)
+    bar = _progress(len(policies) * len(suites) * episodes, progress)
+    rows = []
+    if workers == 1:
+        for task in tasks:
+            rows.extend(run_task(task))
+            bar(len(task.episodes))
+    else:
+        import multiprocessing
+
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            for task, result in zip(tasks, pool.map(run_task, tasks)):
+                rows.extend(result)
+                bar(len(task.episodes))
+    bar(None)
+    order = {(p, get_suite(s).versioned_name): (i, j) for i, p in enumerate(policies) for j, s in enumerate(suites)}
+    return sorted(rows, key=lambda r: (*order[(r["policy"], r["suite"])], r["episode"]))
+
+
+def _progress(total: int, enabled: bool):
+    """A callable advancing a tqdm bar (None closes it); a no-op when disabled or tqdm is absent."""
+    if enabled:
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            print("(install tqdm for a progress bar)", file=sys.stderr)
+        else:
+            bar = tqdm(total=total, unit="ep", file=sys.stderr)
+            return lambda n: bar.close() if n is None else bar.update(n)
+    return lambda n: None
+
+
+# --- aggregation and output --------------------------------------------------------------------------
+def aggregate(rows: list[dict]) -> list[dict]:
+    """One ``RESULT_COLUMNS`` row per (policy, suite), in first-appearance order."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["policy"], row["suite"]), []).append(row)
+    results = []
+    for (policy, suite), group in groups.items():
+        n = len(group)
+        outcomes = [r["outcome"] for r in group]
+        successes = outcomes.count("success")
+        lo, hi = wilson_interval(successes, n)
+        clearance = np.array([r["min_clearance"] for r in group], dtype=float)
+
+        def mean(key):
+            return float(np.mean([r[key] for r in group]))
+
+        decisions = np.array([r["decision_ms_p50"] for r in group])
+        results.append({
+            "policy": policy, "suite": suite, "episodes": n, "success_rate": successes / n,
+            "success_ci_low": lo, "success_ci_high": hi, "collision_rate": outcomes.count("collision") / n,
+            "threat_collision_rate": sum(r["collision"] == "threat" for r in group) / n,
+            "timeout_rate": outcomes.count("timeout") / n,
+            "mean_min_clearance": float(np.mean(clearance)), "p5_min_clearance": float(np.percentile(clearance, 5)),
+            "mean_path_length_ratio": mean("path_length_ratio"), "mean_curvature_sq": mean("curvature_sq"),
+            "mean_max_curvature": mean("max_curvature"), "mean_route_deviation": mean("route_deviation"),
+            "mean_rms_jerk": mean("rms_jerk"), "mean_episode_cost": mean("episode_cost"),
+            "decision_ms_p50": float(np.median(decisions)),
+            "decision_ms_p99": float(np.percentile([r["decision_ms_p99"] for r in group], 99)),
+        })
+    return results
+
+
+def write_csv(path: Path, rows: list[dict], columns: tuple[str, ...]) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items() if k in columns})
+
+
+def markdown_table(results: list[dict]) -> str:
+    """The headline columns as a Markdown table."""
+    head = ("policy", "suite", "n", "success [95% CI]", "collision", "threat hit", "timeout", "min clear m (p5)",
+            "length ratio", "∫κ²", "decision ms p50/p99")
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in results:
+        lines.append("| " + " | ".join([
+            r["policy"], r["suite"], str(r["episodes"]),
+            f"{r['success_rate']:.2f} [{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]",
+            f"{r['collision_rate']:.2f}", f"{r['threat_collision_rate']:.2f}", f"{r['timeout_rate']:.2f}",
+            f"{r['mean_min_clearance']:.2f} ({r['p5_min_clearance']:.2f})", f"{r['mean_path_length_ratio']:.3f}",
+            f"{r['mean_curvature_sq']:.3f}", f"{r['decision_ms_p50']:.3f} / {r['decision_ms_p99']:.3f}"]) + " |")
+    return "\n".join(lines)
+
+
+def plot_summary(results: list[dict], path: Path) -> None:
+    """Grouped bars of success and collision rate per suite, with the success Wilson interval."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    policies = list(dict.fromkeys(r["policy"] for r in results))
+    suites = list(dict.fromkeys(r["suite"] for r in results))
+    by = {(r["policy"], r["suite"]): r for r in results}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
+    width = 0.8 / len(policies)
+    x = np.arange(len(suites))
+    for i, policy in enumerate(policies):
+        rows = [by.get((policy, s)) for s in suites]
+        success = np.array([r["success_rate"] if r else np.nan for r in rows])
+        err = np.array([[r["success_rate"] - r["success_ci_low"], r["success_ci_high"] - r["success_rate"]]
+                        if r else [0, 0] for r in rows]).T
+        collision = np.array([r["collision_rate"] if r else np.nan for r in rows])
+        axes[0].bar(x + i * width, success, width, yerr=err, capsize=3, label=policy)
+        axes[1].bar(x + i * width, collision, width, label=policy)
+    for ax, title in zip(axes, ("success rate (95% Wilson CI)", "collision rate")):
+        ax.set_xticks(x + 0.4 - width / 2, suites)
+        ax.set_title(title)
+        ax.set_ylim(0, 1.05)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_latency(rows: list[dict], path: Path) -> None:
+    """Per-episode median and p99 decision time per policy (log scale)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    fig, ax = plt.subplots(figsize=(7, 4))
+    data50 = [[r["decision_ms_p50"] for r in rows if r["policy"] == p] for p in policies]
+    data99 = [[r["decision_ms_p99"] for r in rows if r["policy"] == p] for p in policies]
+    pos = np.arange(len(policies))
+    ax.boxplot(data50, positions=pos - 0.18, widths=0.3, showfliers=False)
+    ax.boxplot(data99, positions=pos + 0.18, widths=0.3, showfliers=False)
+    ax.set_xticks(pos, policies)
+    ax.set_yscale("log")
+    ax.set_ylabel("decision time per predict() [ms]")
+    ax.set_title("per-episode p50 (left) and p99 (right) decision time")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- command line ------------------------------------------------------------------------------------
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="uav-threat-bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated: " + ", ".join(policy_names()))
+    parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
+    parser.add_argument("--episodes", type=int, default=30, help="episodes per policy × suite (>= 1)")
+    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (>= 1)")
+    parser.add_argument("--out", type=Path, default=Path("bench/out/benchmark"), help="output folder")
+    parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        if args.episodes < 1:
+            raise BenchmarkError(f"--episodes must be >= 1, got {args.episodes}")
+        if args.workers < 1:
+            raise BenchmarkError(f"--workers must be >= 1, got {args.workers}")
+        args.policies = [p for p in args.policies.split(",") if p]
+        args.suites = [s for s in args.suites.split(",") if s]
+        if not args.policies:
+            raise BenchmarkError(f"--policies is empty; valid: {', '.join(policy_names())}")
+        if not args.suites:
+            raise BenchmarkError(f"--suites is empty; valid: {', '.join(SUITES)}")
+        for policy in args.policies:
+            check_policy(policy)
+        for suite in args.suites:
+            try:
+                get_suite(suite).seeds(args.episodes, args.seed_offset)
+            except ValueError as error:
+                raise BenchmarkError(str(error)) from error
+    except BenchmarkError as error:
+        parser.error(str(error))  # prints usage and the message, exits with status 2
+    return args
+
+
+def run(argv: list[str] | None = None) -> list[dict]:
+    """Parse, run, write the outputs, print the table; returns the aggregated rows."""
+    args = parse_args(argv)
+    start = time.perf_counter()
+    rows = run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
+                         progress=not args.no_progress)
+    results = aggregate(rows)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(args.out / "episodes.csv", rows, EPISODE_COLUMNS)
+    write_csv(args.out / "results.csv", results, RESULT_COLUMNS)
+    plot_summary(results, args.out / "summary.png")
+    plot_latency(rows, args.out / "latency.png")
+    print(markdown_table(results))
+    print(f"\n{len(rows)} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/results.csv, "
+          f"episodes.csv, summary.png, latency.png")
+    return results
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point ``uav-threat-bench``."""
+    run(argv)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,174 @@
+"""The paper's planner as a policy: fly the route; when a sudden threat appears, build the spline cluster
+around it, score it with the four costs (``baselines.paper``), fly the cheapest candidate to its end point A
+and rejoin the route.
+
+``ClusterPilot`` holds the mechanics shared by ``PaperSplinePolicy`` (the cost selector chooses) and
+``baselines.wrappers.CandidateActionWrapper`` (an agent chooses): decision points, the cluster, flying a
+chosen candidate. Our extensions beyond the paper, which handles one threat at a time: every visible threat
+enters the costs (R and the dynamic cost); the cluster surrounds the most urgent threatening one — a static
+threat's centre, or for a moving threat the point where it would meet the UAV flying straight on at its
+speed; each newly visible threat is a new decision point, and so is a moving threat whose velocity changes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from baselines import paper
+from baselines.control import PurePursuit
+
+#: Velocity change of a moving threat (m/s) that makes its prediction stale and triggers a re-plan.
+REPLAN_VELOCITY_CHANGE = 0.1
+#: Distance past the route point nearest to A at which the flown path rejoins the route (m).
+REJOIN_DISTANCE = 4.0
+#: Length of the current plan checked against visible threats at a decision point (m).
+PLAN_HORIZON = 60.0
+#: Target speed, as a fraction of cruise, when no candidate is feasible.
+FALLBACK_SPEED_FRACTION = 0.5
+
+
+@dataclass
+class Decision:
+    """A pending or committed choice: the evaluated cluster and the threat it surrounds."""
+
+    evaluation: paper.ClusterEvaluation
+    threat_id: int
+    index: int | None = None
+
+
+@dataclass
+class ClusterPilot:
+    """Decision points, clusters and path following for one env. Reads only ``planner_view()``."""
+
+    n_candidates: int = 17
+    """9 or 17: the paper's two clusters (ω in [-2, 2] or [-4, 4], step 0.5, times radius sum)."""
+    margin: float = 0.5
+    """Added to threat + UAV radius as the cluster's ω unit (m)."""
+    cost_options: dict = field(default_factory=dict)
+    """Keyword arguments of ``paper.evaluate_cluster`` (weights, sigma, theta_max, lambdas, ...)."""
+    controller: PurePursuit = field(default_factory=PurePursuit)
+
+    def __post_init__(self) -> None:
+        paper.paper_omegas(self.n_candidates, 1.0)  # validates the count
+        if not (math.isfinite(self.margin) and self.margin >= 0):
+            raise ValueError(f"margin must be a finite number >= 0 m, got {self.margin!r}")
+        self._route = None
+
+    # --- per episode -------------------------------------------------------------------------------
+    def sync(self, view) -> None:
+        """Start over on a new episode (a new route object)."""
+        if view.route is self._route:
+            return
+        self._route = view.route
+        self.controller.set_path(view.route)
+        self._route_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(view.route, axis=0), axis=1))])
+        self._seen: dict[int, np.ndarray] = {}
+        self._history: list[np.ndarray] = []
+        self.decision: Decision | None = None
+        self.fallback = False
+        self.decisions = 0
+
+    # --- decisions ---------------------------------------------------------------------------------
+    def pending(self, view) -> Decision | None:
+        """A new decision when a threat appeared (or a moving threat changed velocity) and the current plan
+        conflicts with some visible threat; None otherwise."""
+        self.sync(view)
+        new = False
+        for threat_id, row in zip(view.threat_ids.tolist(), view.threats):
+            old = self._seen.get(threat_id)
+            if old is None or np.hypot(*(row[2:4] - old)) > REPLAN_VELOCITY_CHANGE:
+                new = True
+            self._seen[threat_id] = row[2:4].copy()
+        if not new:
+            return None
+        target = self._most_urgent(view)
+        if target is None:
+            return None
+        threat_id, centre, radius = target
+        scale = radius + view.uav_radius + self.margin
+        history = np.array(self._history) if self._history else None
+        if history is not None and history.shape[1] != self.n_candidates:
+            history = None
+        evaluation = paper.evaluate_cluster(
+            view.uav_position, centre, paper.paper_omegas(self.n_candidates, scale), view.route,
+            view.obstacles, view.threats, uav_radius=view.uav_radius, uav_heading=view.uav_heading,
+            v0=view.cruise_speed, acceleration_history=history, **self.cost_options)
+        return Decision(evaluation, threat_id)
+
+    def _most_urgent(self, view):
+        """(id, cluster centre, radius) of the visible threat that the current plan, flown at cruise speed,
+        would meet first closer than its radius plus the UAV's (and ``margin``); None if the plan is clear.
+        The centre is where that threat is at the moment of the conflict (a static threat's own centre)."""
+        controller = self.controller
+        s_here = controller.project(view.uav_position)
+        ahead = (controller.s >= s_here) & (controller.s <= s_here + PLAN_HORIZON)
+        points = controller.points[ahead]
+        times = (controller.s[ahead] - s_here) / view.cruise_speed
+        threats = view.threats
+        if not len(points) or not len(threats):
+            return None
+        future = threats[:, None, :2] + threats[:, None, 2:4] * times[None, :, None]  # (T, K, 2)
+        gap = np.linalg.norm(future - points[None], axis=2) - threats[:, None, 4]
+        conflict = gap < view.uav_radius + self.margin
+        if not conflict.any():
+            return None
+        first = np.where(conflict.any(axis=1), conflict.argmax(axis=1), len(times))
+        row = int(np.argmin(first))
+        centre = future[row, first[row]]
+        if np.hypot(*(centre - view.uav_position)) <= threats[row, 4] + view.uav_radius:
+            return None  # already on top of it: no cluster can start here
+        return int(view.threat_ids[row]), centre, float(threats[row, 4])
+
+    def commit(self, view, decision: Decision, index: int) -> None:
+        """Fly candidate ``index`` of ``decision`` to A, then rejoin the route."""
+        n = len(decision.evaluation.candidates)
+        if not (isinstance(index, (int, np.integer)) and 0 <= index < n):
+            raise ValueError(f"candidate index must be an integer in [0, {n - 1}], got {index!r}")
+        decision.index = int(index)
+        self.decision = decision
+        self.decisions += 1
+        self.fallback = bool(not decision.evaluation.feasible[index])
+        self._history.append(decision.evaluation.dynamic.acceleration)
+        chosen = decision.evaluation.candidates[index]
+        end = chosen[-1]
+        nearest = int(np.argmin(np.sum((self._route - end) ** 2, axis=1)))
+        rejoin = int(np.searchsorted(self._route_s, self._route_s[nearest] + REJOIN_DISTANCE))
+        self.controller.set_path(np.vstack([chosen, self._route[min(rejoin, len(self._route) - 1):]]))
+
+    # --- control -----------------------------------------------------------------------------------
+    def action(self, view) -> np.ndarray:
+        """Path-following command toward the current path (route or candidate + route)."""
+        speed = view.cruise_speed * (FALLBACK_SPEED_FRACTION if self.fallback else 1.0)
+        return self.controller.action(view.uav_position, view.uav_heading, view.uav_speed, speed,
+                                      view.max_acceleration, view.max_yaw_rate)
+
+
+class PaperSplinePolicy:
+    """The paper's planner with SB3's ``predict`` signature: the cost selector (eq. (20)) chooses."""
+
+    def __init__(self, env: gym.Env, n_candidates: int = 17, overlay: bool = True,
+                 moving_threats: str = "predicted", **cost_options) -> None:
+        self.env = env
+        self.pilot = ClusterPilot(n_candidates=n_candidates,
+                                  cost_options={"moving_threats": moving_threats, **cost_options})
+        self.overlay = overlay
+        self.diagnostics: list[dict] = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        env = self.env.unwrapped
+        view = env.planner_view()
+        decision = self.pilot.pending(view)
+        if decision is not None:
+            evaluation = decision.evaluation
+            self.pilot.commit(view, decision, evaluation.index)
+            self.diagnostics.append({"time": view.time, "threat_id": decision.threat_id, "chosen": evaluation.index,
+                                     "fallback": evaluation.fallback, "total": evaluation.total.copy()})
+            if self.overlay:
+                note = "no feasible candidate: least cost, slowing down" if evaluation.fallback else None
+                env.set_overlay(paths=evaluation.candidates, chosen=evaluation.index,
+                                labels=[f"r{i + 1}" for i in range(len(evaluation.candidates))], note=note)
+        return self.pilot.action(view), state
