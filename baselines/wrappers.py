@@ -1,0 +1,111 @@
+"""CandidateActionWrapper: the paper's cluster as a ``Discrete`` action space, for RL agents.
+
+A decision is taken only where the paper's planner takes one: when a threat appears that the current plan
+would meet (``ClusterPilot.pending``). ``step(k)`` flies candidate k of the pending cluster and then keeps
+stepping the wrapped env — along the candidate, then the route — until the next decision point or the end
+of the episode, returning the summed reward (a semi-MDP: one agent step per decision). ``reset()`` flies the
+route up to the first decision point. If an episode ends before any decision (nothing ever threatens the
+route), ``reset()`` returns its last observation and the next ``step()`` reports the end with zero reward
+and ``info["no_decision"] = True``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from baselines.paper_policy import ClusterPilot, Decision
+
+COST_FEATURES = ("f_safe", "f_smooth", "f_coherence", "f_dynamic")
+
+
+class CandidateActionWrapper(gym.Wrapper):
+    """``Discrete(n_candidates)`` actions: pick a candidate of the cluster at each decision point.
+
+    ``observe_costs``: append the pending cluster's four sub-costs, each divided by its maximum over the
+    candidates (``4 × n_candidates`` values in [0, 1], candidate-major), so an agent can learn the choice
+    the cost selector makes; without it the agent sees the env's observation only.
+    """
+
+    def __init__(self, env: gym.Env, n_candidates: int = 17, margin: float = 0.5, observe_costs: bool = False,
+                 moving_threats: str = "predicted", **cost_options) -> None:
+        super().__init__(env)
+        self.settings = {"n_candidates": n_candidates, "margin": margin, "observe_costs": bool(observe_costs),
+                         "cost_options": {"moving_threats": moving_threats, **cost_options}}
+        self.pilot = ClusterPilot(n_candidates=n_candidates, margin=margin,
+                                  cost_options=self.settings["cost_options"])
+        self.action_space = spaces.Discrete(n_candidates)
+        self.observe_costs = bool(observe_costs)
+        if self.observe_costs:
+            inner = env.observation_space
+            low = np.concatenate([inner.low, np.zeros(4 * n_candidates, dtype=np.float32)])
+            high = np.concatenate([inner.high, np.ones(4 * n_candidates, dtype=np.float32)])
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.decision: Decision | None = None
+        self._ended: tuple | None = None
+
+    def observe(self, observation: np.ndarray, decision: Decision | None) -> np.ndarray:
+        """The agent's observation: the env's, plus the normalised sub-costs with ``observe_costs``."""
+        if not self.observe_costs:
+            return observation
+        return np.concatenate([observation, cost_features(decision, self.action_space.n)])
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.decision, self._ended = None, None
+        obs, _, terminated, truncated, info = self._fly(obs, info)
+        if terminated or truncated:
+            self._ended = (obs, terminated, truncated, info)
+        return self.observe(obs, self.decision), info
+
+    def step(self, action):
+        if self._ended is not None:
+            obs, terminated, truncated, info = self._ended
+            return self.observe(obs, None), 0.0, terminated, truncated, {**info, "no_decision": True}
+        if self.decision is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        if not self.action_space.contains(np.int64(action) if np.ndim(action) == 0 else action):
+            raise ValueError(f"action must be a candidate index in [0, {self.action_space.n - 1}], got {action!r}")
+        view = self.env.unwrapped.planner_view()
+        self.pilot.commit(view, self.decision, int(action))
+        self._show(self.decision)
+        self.decision = None
+        obs, reward, terminated, truncated, info = self._fly(None, None)
+        return self.observe(obs, self.decision), reward, terminated, truncated, info
+
+    def _fly(self, obs, info):
+        """Step the env with the pilot's commands until a decision is pending or the episode ends."""
+        total, steps = 0.0, 0
+        terminated = truncated = False
+        unwrapped = self.env.unwrapped
+        while True:
+            view = unwrapped.planner_view()
+            if obs is not None:
+                self.decision = self.pilot.pending(view)
+                if self.decision is not None:
+                    break
+            obs, reward, terminated, truncated, info = self.env.step(self.pilot.action(view))
+            total += float(reward)
+            steps += 1
+            if terminated or truncated:
+                break
+        return obs, total, terminated, truncated, {**info, "env_steps": steps}
+
+    def _show(self, decision: Decision) -> None:
+        evaluation = decision.evaluation
+        self.env.unwrapped.set_overlay(paths=evaluation.candidates, chosen=decision.index,
+                                       labels=[f"r{i + 1}" for i in range(len(evaluation.candidates))])
+
+
+def cost_features(decision: Decision | None, n_candidates: int) -> np.ndarray:
+    """(4 × n) float32: each sub-cost of the pending cluster divided by its maximum (zeros without one)."""
+    if decision is None:
+        return np.zeros(4 * n_candidates, dtype=np.float32)
+    evaluation = decision.evaluation
+    rows = []
+    for name in COST_FEATURES:
+        values = np.asarray(getattr(evaluation, name), dtype=np.float64)
+        top = values.max()
+        rows.append(values / top if top > 0 else np.zeros_like(values))
+    return np.stack(rows, axis=1).ravel().astype(np.float32)

@@ -1,0 +1,117 @@
+"""PaperSplinePolicy and CandidateActionWrapper on the env: they avoid, agree, and never raise."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uav_threat_env  # noqa: F401
+from baselines.paper_policy import ClusterPilot, PaperSplinePolicy
+from baselines.policies import RouteFollowPolicy
+from baselines.wrappers import CandidateActionWrapper
+from uav_threat_env import ENV_ID
+
+SEEDS = range(2_000_000, 2_000_030)
+
+
+def _episode(env, policy, seed):
+    obs, _ = env.reset(seed=seed)
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            return info
+
+
+@pytest.mark.parametrize("overrides", [
+    dict(num_static_threats=1),
+    dict(num_static_threats=0, num_dynamic_threats=1, dynamic_mode="along"),
+    dict(num_static_threats=0, num_dynamic_threats=1, dynamic_mode="crossing"),
+])
+def test_paper_policy_avoids_where_route_follow_collides(overrides):
+    env = gym.make(ENV_ID, **overrides)
+    paper = [_episode(env, PaperSplinePolicy(env), s)["is_success"] for s in SEEDS]
+    route = [_episode(env, RouteFollowPolicy(env), s)["is_success"] for s in SEEDS]
+    assert np.mean(paper) >= 0.85 and np.mean(route) <= 0.1
+
+
+def test_policy_never_raises_and_reports_decisions_with_many_threats():
+    env = gym.make(ENV_ID, num_static_threats=2, num_dynamic_threats=2, trigger_progress_range=(0.15, 0.4))
+    for seed in SEEDS:
+        policy = PaperSplinePolicy(env)
+        info = _episode(env, policy, seed)
+        assert info["collision"] in (None, "obstacle", "threat", "boundary")
+        assert policy.diagnostics, "a threat that blocks the route must cause a decision"
+        for d in policy.diagnostics:
+            assert 0 <= d["chosen"] < 17 and np.all(np.isfinite(d["total"]))
+
+
+def test_no_feasible_candidate_takes_least_cost_and_slows_down():
+    env = gym.make(ENV_ID, num_static_threats=1)
+    policy = PaperSplinePolicy(env, theta_max=0.0)  # nothing can satisfy eq. (11)
+    obs, _ = env.reset(seed=2_000_001)
+    speeds = []
+    while True:
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        speeds.append(env.unwrapped.planner_view().uav_speed)
+        if terminated or truncated or policy.diagnostics:
+            break
+    assert policy.diagnostics and policy.diagnostics[0]["fallback"]
+    assert policy.diagnostics[0]["chosen"] == int(np.argmin(policy.diagnostics[0]["total"]))
+    for _ in range(15):
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            break
+    assert env.unwrapped.planner_view().uav_speed < 0.8 * env.unwrapped.config.cruise_speed
+    assert "slowing down" in env.unwrapped.overlay.note
+
+
+def test_policy_hands_its_cluster_to_the_overlay():
+    env = gym.make(ENV_ID, num_static_threats=1)
+    policy = PaperSplinePolicy(env, n_candidates=9)
+    obs, _ = env.reset(seed=2_000_002)
+    while not policy.diagnostics:
+        obs, *_ = env.step(policy.predict(obs)[0])
+    overlay = env.unwrapped.overlay
+    assert len(overlay.paths) == 9 and overlay.chosen == policy.diagnostics[0]["chosen"]
+
+
+def test_wrapper_with_the_cost_selector_makes_the_policys_choices():
+    for seed in list(SEEDS)[:10]:
+        env_a = gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1)
+        policy = PaperSplinePolicy(env_a)
+        info_a = _episode(env_a, policy, seed)
+        env_b = CandidateActionWrapper(gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1))
+        env_b.reset(seed=seed)
+        choices, terminated, truncated = [], False, False
+        while not (terminated or truncated):
+            choice = env_b.decision.evaluation.index if env_b.decision else 0
+            choices.append(choice)
+            _, _, terminated, truncated, info_b = env_b.step(choice)
+        assert choices[: len(policy.diagnostics)] == [d["chosen"] for d in policy.diagnostics]
+        assert info_b["is_success"] == info_a["is_success"] and info_b["collision"] == info_a["collision"]
+
+
+def test_wrapper_spaces_and_bad_actions():
+    env = CandidateActionWrapper(gym.make(ENV_ID, num_static_threats=1), n_candidates=9, observe_costs=True)
+    obs, _ = env.reset(seed=2_000_003)
+    assert env.action_space == gym.spaces.Discrete(9)
+    assert env.observation_space.contains(obs) and obs.shape[0] == env.env.observation_space.shape[0] + 36
+    assert obs[-36:].max() == pytest.approx(1.0)  # a decision is pending: its costs are visible
+    with pytest.raises(ValueError, match=r"candidate index in \[0, 8\]"):
+        env.step(9)
+    obs, reward, terminated, truncated, info = env.step(4)
+    assert info["env_steps"] >= 1 and np.isfinite(reward)
+    with pytest.raises(ValueError, match="9 or 17"):
+        CandidateActionWrapper(gym.make(ENV_ID), n_candidates=8)
+
+
+def test_wrapper_episode_without_any_decision_ends_cleanly():
+    env = CandidateActionWrapper(gym.make(ENV_ID, num_static_threats=0))
+    obs, _ = env.reset(seed=5)
+    assert env.decision is None
+    _, reward, terminated, truncated, info = env.step(0)
+    assert (terminated or truncated) and reward == 0.0 and info["no_decision"]
+
+
+def test_pilot_rejects_bad_settings():
+    with pytest.raises(ValueError, match="margin"):
+        ClusterPilot(margin=float("nan"))
