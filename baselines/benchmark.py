@@ -51,7 +51,9 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
     p = successes / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
+    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact bounds at the ends, no rounding noise
+    high = 1.0 if successes == n else min(1.0, centre + half)
+    return low, high
 
 
 # --- policies ----------------------------------------------------------------------------------------
@@ -296,7 +298,7 @@ def plot_summary(results: list[dict], path: Path) -> None:
         err = np.array([[r["success_rate"] - r["success_ci_low"], r["success_ci_high"] - r["success_rate"]]
                         if r else [0, 0] for r in rows]).T
         collision = np.array([r["collision_rate"] if r else np.nan for r in rows])
-        axes[0].bar(x + i * width, success, width, yerr=err, capsize=3, label=policy)
+        axes[0].bar(x + i * width, success, width, yerr=np.maximum(err, 0.0), capsize=3, label=policy)
         axes[1].bar(x + i * width, collision, width, label=policy)
     for ax, title in zip(axes, ("success rate (95% Wilson CI)", "collision rate")):
         ax.set_xticks(x + 0.4 - width / 2, suites)
@@ -339,7 +341,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated: " + ", ".join(policy_names()))
     parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
-    parser.add_argument("--episodes", type=int, default=30, help="episodes per policy × suite (>= 1)")
+    parser.add_argument("--episodes", type=int, default=100, help="episodes per policy × suite (>= 1)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (>= 1)")
     parser.add_argument("--out", type=Path, default=Path("bench/out/benchmark"), help="output folder")
     parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")

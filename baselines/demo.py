@@ -1,53 +1,50 @@
-"""`make demo`: fly one seeded episode per built-in policy and print its summary.
+"""`make demo`: the quick comparison — every built-in policy and every shipped model on the default suites
+(``uav-threat-bench`` with its defaults), then a GIF of one `mixed` episode per policy.
 
-    python -m baselines.demo [--seed S] [--static N] [--dynamic N]
+    python -m baselines.demo [--out DIR] [--episodes N] [--workers K]
 """
 
 from __future__ import annotations
 
 import argparse
-import time
+from pathlib import Path
 
 import gymnasium as gym
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import POLICIES, make_policy
+from baselines import benchmark
+from baselines.policies import POLICIES
+from baselines.suites import get_suite
 from uav_threat_env import ENV_ID
+from uav_threat_env.record import load_policy, record_episode
+
+MODELS = Path(__file__).resolve().parent.parent / "models"
 
 
-def run_episode(policy_name: str, seed: int, **overrides) -> dict:
-    """One episode; returns its outcome, length, return and the smallest clearance met."""
-    env = gym.make(ENV_ID, **overrides)
-    policy = make_policy(policy_name, env, seed=seed)
-    obs, info = env.reset(seed=seed)
-    total, steps, clearance, start = 0.0, 0, info["min_clearance"], time.perf_counter()
-    while True:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        total, steps = total + reward, steps + 1
-        clearance = min(clearance, info["min_clearance"])
-        if terminated or truncated:
-            break
-    env.close()
-    outcome = "success" if info["is_success"] else f"collision ({info['collision']})" if info["collision"] \
-        else "timeout"
-    return {"policy": policy_name, "outcome": outcome, "steps": steps, "return": total,
-            "min_clearance": clearance, "progress": info["route_progress"],
-            "wall_ms": 1e3 * (time.perf_counter() - start)}
+def demo_policies() -> list[str]:
+    """The built-in policies and every model shipped under models/."""
+    return [*POLICIES, *(f"sb3:{path}" for path in sorted(MODELS.glob("*.zip")))]
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seed", type=int, default=3)
-    parser.add_argument("--static", type=int, default=1, help="static sudden threats")
-    parser.add_argument("--dynamic", type=int, default=1, help="moving sudden threats")
-    args = parser.parse_args()
-    print(f"{ENV_ID}, seed {args.seed}, {args.static} static + {args.dynamic} moving threats")
-    print(f"{'policy':14s} {'outcome':22s} {'steps':>5s} {'return':>8s} {'min clear m':>11s} {'progress':>8s}")
-    for name in POLICIES:
-        r = run_episode(name, args.seed, num_static_threats=args.static, num_dynamic_threats=args.dynamic)
-        print(f"{r['policy']:14s} {r['outcome']:22s} {r['steps']:5d} {r['return']:8.1f} "
-              f"{r['min_clearance']:11.2f} {r['progress']:8.2f}")
+    parser.add_argument("--out", type=Path, default=Path("bench/out/demo"))
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    policies = demo_policies()
+    benchmark.run(["--policies", ",".join(policies), "--episodes", str(args.episodes), "--workers",
+                   str(args.workers), "--out", str(args.out)])
+    suite = get_suite("mixed")
+    seed = suite.seeds(1)[0]
+    for policy_name in policies:
+        env = gym.make(ENV_ID, **suite.env_kwargs(0))
+        name = Path(policy_name.removeprefix("sb3:")).stem if policy_name.startswith("sb3:") else policy_name
+        summary = record_episode(env, load_policy(policy_name, env, seed), args.out / f"{name}.gif", seed=seed,
+                                 size=(360, 360), progress=False)
+        env.close()
+        outcome = "success" if summary.is_success else summary.collision or "timeout"
+        print(f"{summary.path}: {policy_name}, {summary.steps} steps, {outcome}")
 
 
 if __name__ == "__main__":

@@ -67,8 +67,11 @@ SUITES = {s.name: s for s in (
     Suite("multi", 1, 4, "two static and two moving threats, triggers close together (beyond the paper)",
           dict(num_static_threats=2, num_dynamic_threats=2, dynamic_mode="mixed",
                trigger_progress_range=(0.15, 0.4))),
+    Suite("paper", 1, 5, "the paper's presets (Figs. 23, 18): two fixed maps, a centred static threat, alone or "
+                         "with a moving threat on the left or right; cycled episode by episode",
+          scenarios=("paper-1", "paper-2", "paper-1-left", "paper-1-right", "paper-2-left", "paper-2-right")),
 )}
-DEFAULT_SUITES = ("static", "dynamic", "mixed", "multi")
+DEFAULT_SUITES = ("static", "dynamic", "mixed", "multi", "paper")
 
 
 def get_suite(name: str) -> Suite:

@@ -11,7 +11,8 @@ from PIL import Image, ImageSequence
 import uav_threat_env  # noqa: F401
 from baselines.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID
-from uav_threat_env.record import POLICIES, RandomPolicy, load_policy, main, record_episode
+from baselines.policies import POLICIES, RandomPolicy
+from uav_threat_env.record import load_policy, main, record_episode
 
 
 def _gif_frames(path):
@@ -83,8 +84,8 @@ def test_load_policy_resolves_names_and_import_paths_lazily():
         load_policy("no_such_module_xyz:Policy", env)
     with pytest.raises(ImportError, match="has no attribute 'Nope'"):
         load_policy("baselines.policies:Nope", env)
-    with pytest.raises(ValueError, match="not supported yet"):
-        load_policy("sb3:model.zip", env)
+    with pytest.raises(ValueError, match="missing_model.zip"):
+        load_policy("sb3:missing_model.zip", env)
     env.close()
 
 

@@ -32,12 +32,6 @@ from uav_threat_env import ENV_ID
 from uav_threat_env.env import MAX_EPISODE_STEPS
 from uav_threat_env.render import Renderer, _frame_size
 
-#: Policy names of the command line and the classes they stand for ("module:Class", imported lazily).
-POLICIES = {
-    "random": None,
-    "route-follow": "baselines.policies:RouteFollowPolicy",
-    "paper": "baselines.paper_policy:PaperSplinePolicy",
-}
 #: ``--threats`` presets: (num_static_threats, num_dynamic_threats).
 THREAT_PRESETS = {"static": (1, 0), "dynamic": (0, 1), "mixed": (1, 1)}
 
@@ -61,17 +55,6 @@ class EpisodeSummary:
     """Frame (width, height) in pixels."""
     bytes: int
     """Size of the written file."""
-
-
-class RandomPolicy:
-    """Uniform random actions from the env's action space, seeded; SB3's ``predict`` signature."""
-
-    def __init__(self, env: gym.Env, seed: int | None = None) -> None:
-        self.action_space = env.action_space
-        self.action_space.seed(seed)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        return self.action_space.sample(), state
 
 
 def record_episode(env: gym.Env, policy: Any, path: str | os.PathLike, *, seed: int | None = None,
@@ -145,41 +128,30 @@ def _progress_bar(total: int, path: str):
 
 
 def load_policy(name: str, env: gym.Env, seed: int | None = None) -> Any:
-    """The policy named ``name`` (see ``POLICIES``) or at the import path ``module:Class``, built for ``env``.
-
-    Raises ``ValueError`` for an unknown name (listing the valid ones) and ``ImportError`` when the module or
-    class cannot be imported.
-    """
-    if name == "random":
-        return RandomPolicy(env, seed)
-    if name.startswith("sb3:"):
-        raise ValueError(f"--policy {name!r}: loading Stable-Baselines3 models is not supported yet (planned "
-                         "with the training issue); valid: " + _valid_policies())
-    target = POLICIES.get(name, name if ":" in name else None)
-    if target is None:
-        raise ValueError(f"unknown policy {name!r}; valid: {_valid_policies()}")
-    module_name, _, attr = target.partition(":")
-    if not module_name or not attr:
-        raise ValueError(f"policy import path {name!r} must look like 'module:Class'; valid: "
-                         f"{_valid_policies()}")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as e:
-        raise ImportError(f"policy {name!r} needs module {module_name!r}, which cannot be imported: "
-                          f"{e}") from e
-    try:
-        factory = getattr(module, attr)
-    except AttributeError:
-        raise ImportError(f"policy {name!r}: module {module_name!r} has no attribute {attr!r}") from None
-    policy = factory(env)
-    if not hasattr(policy, "predict"):
-        raise TypeError(f"policy {name!r}: {target} built an object without predict(): "
-                        f"{type(policy).__name__}")
-    return policy
-
-
-def _valid_policies() -> str:
-    return ", ".join(POLICIES) + ", or an import path module:Class"
+    """A policy for ``env``: a name of the benchmark (``baselines.policies.POLICIES`` or ``sb3:PATH.zip``,
+    resolved by ``baselines.benchmark``, imported lazily) or an import path ``module:Class`` constructed with
+    the env. Raises ``ValueError`` for an unknown name (listing the valid ones) and ``ImportError`` when a
+    module or class cannot be imported."""
+    if ":" in name and not name.startswith("sb3:"):
+        module_name, _, attr = name.partition(":")
+        if not module_name or not attr:
+            raise ValueError(f"policy import path {name!r} must look like 'module:Class'")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as e:
+            raise ImportError(f"policy {name!r} needs module {module_name!r}, which cannot be imported: "
+                              f"{e}") from e
+        try:
+            factory = getattr(module, attr)
+        except AttributeError:
+            raise ImportError(f"policy {name!r}: module {module_name!r} has no attribute {attr!r}") from None
+        policy = factory(env)
+        if not hasattr(policy, "predict"):
+            raise TypeError(f"policy {name!r} built an object without predict(): {type(policy).__name__}")
+        return policy
+    benchmark = importlib.import_module("baselines.benchmark")
+    benchmark.check_policy(name)
+    return benchmark.build_policy(name, env, seed)
 
 
 def _parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
@@ -209,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m uav_threat_env.record", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="random",
-                        help=f"{', '.join(POLICIES)}, or module:Class (default: random)")
+                        help="random, route-follow, paper, paper-literal, sb3:PATH.zip, or module:Class "
+                             "(default: random)")
     parser.add_argument("--seed", type=int, default=0, help="reset seed (default: 0)")
     parser.add_argument("--out", default="episode.gif", help="GIF to write (default: episode.gif)")
     parser.add_argument("--steps", type=int, default=None, help="stop after N steps (default: episode end)")
@@ -222,8 +195,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
 
-    if args.policy not in POLICIES and ":" not in args.policy:
-        parser.error(f"unknown policy {args.policy!r}; valid: {_valid_policies()}")
     if args.steps is not None and args.steps < 0:
         parser.error(f"--steps {args.steps} must be >= 0")
     if not args.out.lower().endswith(".gif"):
