@@ -175,6 +175,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self._all_ids = np.arange(len(schedule))
         self._threat_speed = np.linalg.norm(schedule.velocity, axis=1)
         spacing = route.length / (len(route.points) - 1)
+        # The projection moves at most max_speed * dt per step: search that many segments, plus two.
+        self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
         self._lookahead_stride = max(1, round(cfg.route_lookahead_spacing / spacing))
         self._lookahead_steps = self._lookahead_stride * np.arange(1, cfg.route_lookahead_points + 1)
         self._lookahead_last = int(self._lookahead_steps[-1])
@@ -214,7 +216,8 @@ class UAVSuddenThreatEnv(gym.Env):
         position = physics.position
         self.trail.append(position)
         previous_s = self.route_s
-        self.route_s, self.cross_track, self._route_index = self.world.route.project(position, hint=self._route_index)
+        self.route_s, self.cross_track, self._route_index = self.world.route.project(
+            position, hint=self._route_index, window=self._project_window)
         threat_appeared = self._trigger_threats()
         self.collision = physics.contact
         goal = self.world.goal
