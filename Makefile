@@ -16,7 +16,7 @@ $(VENV)/.core: pyproject.toml
 
 $(VENV)/.full: $(VENV)/.core
 	$(PIP) install --quiet $(TORCH)
-	$(PIP) install --quiet -e ".[train,dev]"
+	$(PIP) install --quiet -e ".[train,dev,video]"
 	touch $@
 
 demo: $(VENV)/.core
