@@ -237,7 +237,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
         lo, hi = wilson_interval(successes, n)
         clearance = np.array([r["min_clearance"] for r in group], dtype=float)
 
-        def mean(key):
+        def mean(key, group=group):
             return float(np.mean([r[key] for r in group]))
 
         decisions = np.array([r["decision_ms_p50"] for r in group])

@@ -7,7 +7,6 @@ so the benchmark can treat them and SB3 models alike.
 from __future__ import annotations
 
 import gymnasium as gym
-import numpy as np
 
 from baselines.control import PurePursuit
 

@@ -88,7 +88,8 @@ def main() -> None:
     rates = {}
     for env_id in (ENV_ID, "CartPole-v1", "Pendulum-v1"):
         env = gym.make(env_id)
-        rates[env_id] = median_of(lambda: benchmark_step(env, target_duration=args.duration, seed=0), args.repeats)
+        rates[env_id] = median_of(lambda env=env: benchmark_step(env, target_duration=args.duration, seed=0),
+                                  args.repeats)
         env.close()
     ours = rates[ENV_ID]
     print(f"benchmark_step (gym.make, random actions, resets included), median of {args.repeats}:")
@@ -107,7 +108,7 @@ def main() -> None:
 
     print("step cost vs known obstacles (default density, route-follower flying, 1 static + 1 moving threat):")
     for n in (10, 100, 1000):
-        print(f"  {n:5d} obstacles: {median_of(lambda: step_cost_us(n), args.repeats):7.1f} us/step")
+        print(f"  {n:5d} obstacles: {median_of(lambda n=n: step_cost_us(n), args.repeats):7.1f} us/step")
 
 
 if __name__ == "__main__":

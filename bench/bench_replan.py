@@ -77,7 +77,8 @@ def main() -> None:
     print(f"scene: {omegas.size} candidates x {res.candidates.shape[1]} samples, {len(obstacles)} obstacles, "
           f"route {len(route)} points, {len(threats)} threats (1 moving)")
     print(f"colliding candidates R=1: {int(res.collision.sum())}, feasible: {int(res.feasible.sum())}, "
-          f"dynamic cost > 0: {int((res.f_dynamic > 0).sum())}, chosen: {res.index} (omega {res.omegas[res.index]:+.2f} m)")
+          f"dynamic cost > 0: {int((res.f_dynamic > 0).sum())}, "
+          f"chosen: {res.index} (omega {res.omegas[res.index]:+.2f} m)")
     print(f"evaluate_cluster: median {med:.3f} ms (p10 {p10:.3f}, p90 {p90:.3f}) over {args.repeats} repeats; "
           f"target <= {TARGET_MS:.1f} ms: {'met' if med <= TARGET_MS else 'MISSED'}")
     print(f"paper (section 5.2, MATLAB 2013 on an i5-3470): ~{PAPER_SECONDS:.1f} s for the same step")

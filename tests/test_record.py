@@ -9,9 +9,8 @@ import pytest
 from PIL import Image, ImageSequence
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import RouteFollowPolicy
+from baselines.policies import POLICIES, RandomPolicy, RouteFollowPolicy
 from uav_threat_env import ENV_ID
-from baselines.policies import POLICIES, RandomPolicy
 from uav_threat_env.record import load_policy, main, record_episode
 
 

@@ -99,8 +99,9 @@ class UAVSuddenThreatEnv(gym.Env):
     ## Info
     ``rewards`` (dict of terms), ``cost`` (1.0 when ``min_clearance`` < ``safety_margin``, else 0.0),
     ``is_success``, ``collision`` (None, "obstacle", "threat" or "boundary"), ``min_clearance`` (m between
-    the UAV's boundary and the nearest obstacle or visible threat boundary; inf when there is none), ``route_progress`` (0–1),
-    ``time`` (s), ``visible_threats`` (count), ``threat_appeared`` (True on the step a threat appeared).
+    the UAV's boundary and the nearest obstacle or visible threat boundary; inf when there is none),
+    ``route_progress`` (0–1), ``time`` (s), ``visible_threats`` (count), ``threat_appeared`` (True on the
+    step a threat appeared).
 
     ## Arguments
     ``gym.make("UAVSuddenThreat-v0", render_mode=None, config=None, **overrides)``: any field of
