@@ -31,6 +31,12 @@ PLAN_HORIZON = 60.0
 FALLBACK_SPEED_FRACTION = 0.5
 
 
+def candidate_labels(n: int) -> list[str]:
+    """The paper's names r1 … rN for candidates in ascending ω: r1 is the leftmost (largest ω), as the
+    paper numbers its clusters from top to bottom."""
+    return [f"r{n - k}" for k in range(n)]
+
+
 @dataclass
 class Decision:
     """A pending or committed choice: the evaluated cluster and the threat it surrounds."""
@@ -47,7 +53,8 @@ class ClusterPilot:
     n_candidates: int = 17
     """9 or 17: the paper's two clusters (ω in [-2, 2] or [-4, 4], step 0.5, times radius sum)."""
     margin: float = 0.5
-    """Added to threat + UAV radius as the cluster's ω unit (m)."""
+    """Planner's clearance buffer (m): added to threat + UAV radius in the cluster's ω unit, and to the UAV
+    radius in the collision tests of the costs (dropped for a cluster where no candidate clears it)."""
     cost_options: dict = field(default_factory=dict)
     """Keyword arguments of ``paper.evaluate_cluster`` (weights, sigma, theta_max, lambdas, ...)."""
     controller: PurePursuit = field(default_factory=PurePursuit)
@@ -89,14 +96,18 @@ class ClusterPilot:
         if target is None:
             return None
         threat_id, centre, radius = target
+        if self.decision is None or self.decision.threat_id != threat_id:
+            self._history = []  # the acceleration filter smooths re-plans of one cluster, not across clusters
         scale = radius + view.uav_radius + self.margin
         history = np.array(self._history) if self._history else None
-        if history is not None and history.shape[1] != self.n_candidates:
-            history = None
-        evaluation = paper.evaluate_cluster(
-            view.uav_position, centre, paper.paper_omegas(self.n_candidates, scale), view.route,
-            view.obstacles, view.threats, uav_radius=view.uav_radius, uav_heading=view.uav_heading,
-            v0=view.cruise_speed, acceleration_history=history, **self.cost_options)
+        omegas = paper.paper_omegas(self.n_candidates, scale)
+        for pad in (self.margin, 0.0):  # bare contact, as the paper tests, when no candidate clears the buffer
+            evaluation = paper.evaluate_cluster(
+                view.uav_position, centre, omegas, view.route, view.obstacles, view.threats,
+                uav_radius=view.uav_radius + pad, uav_heading=view.uav_heading, v0=view.cruise_speed,
+                acceleration_history=history, **self.cost_options)
+            if not evaluation.collision.all():
+                break
         return Decision(evaluation, threat_id)
 
     def _most_urgent(self, view):
@@ -131,7 +142,8 @@ class ClusterPilot:
         decision.index = int(index)
         self.decision = decision
         self.decisions += 1
-        self.fallback = bool(not decision.evaluation.feasible[index])
+        # Infeasible (eq. (11)) or colliding (R = 1): the least bad choice, flown slowly.
+        self.fallback = bool(not decision.evaluation.feasible[index] or decision.evaluation.collision[index])
         self._history.append(decision.evaluation.dynamic.acceleration)
         chosen = decision.evaluation.candidates[index]
         end = chosen[-1]
@@ -166,9 +178,9 @@ class PaperSplinePolicy:
             evaluation = decision.evaluation
             self.pilot.commit(view, decision, evaluation.index)
             self.diagnostics.append({"time": view.time, "threat_id": decision.threat_id, "chosen": evaluation.index,
-                                     "fallback": evaluation.fallback, "total": evaluation.total.copy()})
+                                     "fallback": self.pilot.fallback, "total": evaluation.total.copy()})
             if self.overlay:
-                note = "no feasible candidate: least cost, slowing down" if evaluation.fallback else None
+                note = "no safe feasible candidate: least cost, slowing down" if self.pilot.fallback else None
                 env.set_overlay(paths=evaluation.candidates, chosen=evaluation.index,
-                                labels=[f"r{i + 1}" for i in range(len(evaluation.candidates))], note=note)
+                                labels=candidate_labels(len(evaluation.candidates)), note=note)
         return self.pilot.action(view), state

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from baselines.paper_policy import ClusterPilot, Decision
+from baselines.paper_policy import ClusterPilot, Decision, candidate_labels
 
 COST_FEATURES = ("f_safe", "f_smooth", "f_coherence", "f_dynamic")
 
@@ -95,7 +95,7 @@ class CandidateActionWrapper(gym.Wrapper):
     def _show(self, decision: Decision) -> None:
         evaluation = decision.evaluation
         self.env.unwrapped.set_overlay(paths=evaluation.candidates, chosen=decision.index,
-                                       labels=[f"r{i + 1}" for i in range(len(evaluation.candidates))])
+                                       labels=candidate_labels(len(evaluation.candidates)))
 
 
 def cost_features(decision: Decision | None, n_candidates: int) -> np.ndarray:

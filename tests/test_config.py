@@ -34,7 +34,15 @@ def test_unknown_keyword_lists_valid_names():
     "field, value, fragment",
     [
         ("num_obstacles", -1, "integer >= 0"),
-        ("num_static_threats", 1.5, "integer >= 0"),
+        ("num_static_threats", 1.5, "an integer"),
+        ("num_obstacles", True, "integer >= 0"),
+        ("dt", "0.1", "a real number"),
+        ("world_size", 15.0, ">= 20"),
+        ("goal_radius", 30.0, "start_goal_min_distance / 4"),
+        ("uav_radius", 1e-4, ">= 0.05"),
+        ("route_margin", 50.0, "world_size/10"),
+        ("route_spacing", 5.0, "clearance is verified at the samples"),
+        ("route_lookahead_spacing", 0.1, "route_spacing"),
         ("dt", 0.0, "> 0"),
         ("dt", float("nan"), "> 0"),
         ("world_size", -5.0, "> 0"),
@@ -46,19 +54,20 @@ def test_unknown_keyword_lists_valid_names():
         ("trigger_mode", "sometimes", "progress"),
         ("dynamic_mode", "zigzag", "along"),
         ("static_ahead_range", (16.0, 60.0), "sensor_range"),
-        ("static_ahead_range", (1.0, 20.0), "uav_radius \\+ max threat radius"),
+        ("static_ahead_range", (1.0, 20.0), "uav_radius \\+ threat_radius_range"),
         ("dynamic_lead_range", (12.0, 35.0), "spawns inside the sensor range"),
         ("trigger_progress_range", (0.2, 0.95), "0.9"),
         ("static_lateral_fraction", 1.0, "cover the route"),
-        ("start_goal_min_distance", 500.0, "world diagonal"),
+        ("start_goal_min_distance", 500.0, "diagonal of the area"),
         ("reward_goal", float("inf"), "finite"),
         ("max_map_attempts", 0, "integer >= 1"),
         ("render_size", (600, 10), "integers in \\[32, 8192\\]"),
     ],
 )
 def test_bad_values_name_field_and_range(field, value, fragment):
+    extra = {"num_dynamic_threats": 1} if field == "dynamic_lead_range" else {}
     with pytest.raises(ValueError, match=rf"EnvConfig\.{field}=.*allowed: .*{fragment}"):
-        EnvConfig(**{field: value})
+        EnvConfig(**{field: value}, **extra)
 
 
 def test_lists_become_tuples_from_kwargs():
@@ -66,11 +75,18 @@ def test_lists_become_tuples_from_kwargs():
     assert cfg.threat_radius_range == (2.0, 3.0)
 
 
-def test_substeps_bound_relative_displacement():
-    cfg = EnvConfig()
-    worst = (cfg.max_speed + cfg.dynamic_speed_range[1]) * cfg.dt / cfg.substeps
-    assert worst <= cfg.uav_radius
-    assert EnvConfig(dt=0.4).substeps > cfg.substeps
+def test_numpy_numbers_are_accepted_as_python_numbers():
+    import numpy as np
+
+    cfg = EnvConfig(num_obstacles=np.int64(3), dt=np.float32(0.1), world_size=np.int32(90))
+    assert type(cfg.num_obstacles) is int and type(cfg.dt) is float and type(cfg.world_size) is float
+    assert cfg.num_obstacles == 3 and abs(cfg.dt - 0.1) < 1e-7
+
+
+def test_moving_threat_ranges_are_checked_only_when_there_are_moving_threats():
+    EnvConfig(cruise_speed=2.0, num_dynamic_threats=0)  # the lead range is irrelevant without moving threats
+    with pytest.raises(ValueError, match="dynamic_lead_range.*cruise_speed"):
+        EnvConfig(cruise_speed=2.0, num_dynamic_threats=1)
 
 
 def test_config_object_and_overrides_combine():

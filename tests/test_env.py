@@ -123,13 +123,15 @@ def test_info_and_reward_terms():
     env = gym.make(ENV_ID, **MIXED).unwrapped
     obs, info = env.reset(seed=5)
     policy = RouteFollowPolicy(env)
-    terminated = False
-    while not terminated:
+    for _ in range(uav_threat_env.MAX_EPISODE_STEPS):
         obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
         assert set(info["rewards"]) == set(uav_threat_env.env.REWARD_TERMS)
         assert reward == pytest.approx(sum(info["rewards"].values()))
         assert info["cost"] == float(info["min_clearance"] < env.config.safety_margin)
         assert 0.0 <= info["route_progress"] <= 1.0
+        if terminated:
+            break
+    assert terminated
     assert info["collision"] in (None, "obstacle", "threat", "boundary")
     assert info["is_success"] == (info["collision"] is None)
 
@@ -162,3 +164,45 @@ def test_goal_reached_without_threats_is_success():
     assert info["is_success"] and terminated
     assert info["rewards"]["goal"] == env.unwrapped.config.reward_goal
     assert total > env.unwrapped.world.route.length * 0.9  # progress reward ~ route length, plus goal
+
+
+def test_step_before_reset_needs_reset():
+    env = uav_threat_env.UAVSuddenThreatEnv()
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(2, dtype=np.float32))
+    with pytest.raises(gym.error.ResetNeeded):
+        env.planner_view()
+
+
+def test_planner_view_cannot_be_made_writeable_again():
+    env = gym.make(ENV_ID).unwrapped
+    env.reset(seed=0)
+    view = env.planner_view()
+    for array in (view.route, view.obstacles, view.goal):
+        with pytest.raises(ValueError):
+            array.flags.writeable = True
+    assert view.route is env.planner_view().route  # stable within an episode (policies detect new episodes)
+
+
+def test_collision_step_stops_the_uav_at_the_contact():
+    env = gym.make(ENV_ID, num_static_threats=1).unwrapped
+    worst = 0.0
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        policy = RouteFollowPolicy(env)
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            if terminated or truncated:
+                break
+        if info["collision"] in ("obstacle", "threat"):
+            worst = min(worst, info["min_clearance"])
+    assert worst > -env.config.uav_radius  # at most one sub-step (<= uav_radius of relative motion) deep
+
+
+@pytest.mark.parametrize("k, m_o, m_t", [(5, 4, 3), (2, 1, 6)])
+def test_observation_layout_matches_the_documented_table(k, m_o, m_t):
+    from uav_threat_env.observation import OBSERVATION_TABLE
+
+    env = gym.make(ENV_ID, route_lookahead_points=k, observed_obstacles=m_o, observed_threats=m_t).unwrapped
+    assert env.observation_space.shape == (8 + 2 * k + 5 * m_o + 8 * m_t,)
+    assert "62 slots" in OBSERVATION_TABLE and "{observation_table}" not in type(env).__doc__

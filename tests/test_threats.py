@@ -46,20 +46,31 @@ def test_route_follower_hits_the_threat_in_most_episodes(overrides):
     assert success <= 0.15
 
 
-def test_threats_are_absent_before_their_trigger():
-    env = gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1)
-    seen = 0
+@pytest.mark.parametrize("mode", ["progress", "time"])
+def test_threats_are_absent_before_their_trigger(mode):
+    """Checked against the schedule's own trigger (route progress or time), not the env's bookkeeping."""
+    env = gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1, trigger_mode=mode)
+    layout = env.unwrapped._layout
     for seed in range(10):
-        _, log = _fly(env, seed)
-        layout = env.unwrapped._layout
-        for visible, appeared, obs in log:
-            assert visible <= appeared
+        obs, _ = env.reset(seed=seed)
+        u = env.unwrapped
+        trigger = u.schedule.trigger
+        policy = RouteFollowPolicy(env)
+        appeared_seen = False
+        while True:
+            clock = u.route_s if mode == "progress" else u.time
+            due = np.flatnonzero(clock >= trigger)
+            view = u.planner_view()
+            assert set(view.threat_ids.tolist()) <= set(due.tolist())
             present = obs[layout.threat_slice].reshape(layout.observed_threats, -1)[:, -1]
-            assert present.sum() == visible
-        first = next(i for i, (_, appeared, _) in enumerate(log) if appeared)
-        assert all(v == 0 for v, _, _ in log[:first])
-        seen += log[first][0] > 0
-    assert seen == 10  # a threat is visible the moment it appears
+            assert present.sum() <= len(due)
+            appeared_seen |= len(view.threat_ids) > 0
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            assert info["visible_threats"] <= len(np.flatnonzero((u.route_s if mode == "progress" else u.time)
+                                                                 >= trigger))
+            if terminated or truncated:
+                break
+        assert appeared_seen  # and each episode does show its threats once due
 
 
 def test_schedule_places_threats_on_the_route():

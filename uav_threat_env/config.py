@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -92,7 +93,7 @@ class EnvConfig:
     route_lookahead_points: int = 5
     """Route points ahead in the observation (K)."""
     route_lookahead_spacing: float = 5.0
-    """Arc spacing of the look-ahead points (m)."""
+    """Arc spacing of the look-ahead points (m), rounded to a whole number of route samples."""
     observed_obstacles: int = 4
     """Nearest known obstacles in the observation."""
     observed_threats: int = 3
@@ -115,6 +116,7 @@ class EnvConfig:
     """Times the cross-track error (m), per step."""
 
     def __post_init__(self) -> None:
+        _coerce_numbers(self)
         _validate(self)
 
     @classmethod
@@ -136,19 +138,24 @@ class EnvConfig:
         return dataclasses.replace(base or cls(), **overrides)
 
     @property
-    def substeps(self) -> int:
-        """Most physics sub-steps per env step. The env takes, each step, just enough that between two
-        collision checks nothing moves more than the UAV's radius relative to the UAV (at the UAV's speed
-        plus the fastest appeared threat's): nothing can be tunnelled through, and a graze missed between
-        checks penetrates less than r - sqrt(r² - (uav_radius/2)²) for a radius sum r (1.3 cm by default)."""
-        from uav_threat_env.physics import substeps_for
-
-        return substeps_for(self.max_speed + self.dynamic_speed_range[1], self.dt, self.uav_radius)
-
-    @property
     def route_clearance(self) -> float:
         """Distance the route keeps from every obstacle boundary (m)."""
         return self.uav_radius + self.route_margin
+
+
+def _coerce_numbers(cfg: EnvConfig) -> None:
+    """numpy integers and floats become Python ones; a value of the wrong type is named as such."""
+    for f in fields(cfg):
+        value = getattr(cfg, f.name)
+        if f.type not in ("int", "float") or isinstance(value, bool):
+            continue  # bools reach the range checks, which reject them by name
+        if f.type == "int" and isinstance(value, numbers.Integral):
+            object.__setattr__(cfg, f.name, int(value))
+        elif f.type == "float" and isinstance(value, numbers.Real):
+            object.__setattr__(cfg, f.name, float(value))
+        else:
+            raise ValueError(f"EnvConfig.{f.name}={value!r} has the wrong type {type(value).__name__}; "
+                             f"allowed: {'an integer' if f.type == 'int' else 'a real number'}")
 
 
 def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
@@ -190,8 +197,21 @@ def _validate(cfg: EnvConfig) -> None:
             _check(_finite(value), f.name, value, "a finite number")
 
     w = cfg.world_size
-    _check(cfg.start_goal_min_distance <= 0.9 * w * math.sqrt(2), "start_goal_min_distance",
-           cfg.start_goal_min_distance, f"<= 0.9 × world diagonal = {0.9 * w * math.sqrt(2):.1f} m")
+    edge = 5.0  # world.ENDPOINT_EDGE_MARGIN: start and goal keep this far from the map edge
+    _check(w >= 4 * edge, "world_size", w, f">= {4 * edge} m (start and goal keep {edge} m from the edge)")
+    usable = 0.9 * (w - 2 * edge) * math.sqrt(2)
+    _check(cfg.start_goal_min_distance <= usable, "start_goal_min_distance", cfg.start_goal_min_distance,
+           f"<= 0.9 × diagonal of the area start and goal are drawn in = {usable:.1f} m")
+    _check(cfg.goal_radius <= cfg.start_goal_min_distance / 4 or cfg.start_goal_min_distance == 0,
+           "goal_radius", cfg.goal_radius,
+           f"<= start_goal_min_distance / 4 = {cfg.start_goal_min_distance / 4:.1f} m")
+    _check(cfg.uav_radius >= 0.05, "uav_radius", cfg.uav_radius, ">= 0.05 m (it bounds the physics sub-steps)")
+    _check(cfg.route_margin <= w / 10, "route_margin", cfg.route_margin, f"<= world_size/10 = {w / 10} m")
+    _check(cfg.route_spacing <= min(1.0, cfg.grid_resolution), "route_spacing", cfg.route_spacing,
+           f"<= min(1 m, grid_resolution = {cfg.grid_resolution} m): clearance is verified at the samples")
+    _check(cfg.route_lookahead_spacing >= cfg.route_spacing, "route_lookahead_spacing",
+           cfg.route_lookahead_spacing, f">= route_spacing = {cfg.route_spacing} m (look-ahead points are "
+           "route samples)")
     _check_range(cfg, "obstacle_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
     _check_range(cfg, "threat_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
     _check(cfg.uav_radius < w / 10, "uav_radius", cfg.uav_radius, f"< world_size/10 = {w / 10} m")
@@ -219,11 +239,12 @@ def _validate(cfg: EnvConfig) -> None:
     # A triggered threat must be visible at once: it appears inside the sensor range.
     r_hi = cfg.threat_radius_range[1]
     _check_range(cfg, "static_ahead_range", cfg.uav_radius + r_hi, cfg.sensor_range,
-                 f"uav_radius + max threat radius = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
+                 f"uav_radius + threat_radius_range[1] = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
                  f"sensor_range = {cfg.sensor_range} m")
-    speed_ratio = 1.0 + cfg.dynamic_speed_range[1] / cfg.cruise_speed
-    lead_hi = (cfg.sensor_range - cfg.uav_radius) / speed_ratio
-    _check_range(cfg, "dynamic_lead_range", cfg.uav_radius + r_hi, lead_hi,
-                 f"uav_radius + max threat radius = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
-                 f"(sensor_range - uav_radius) / (1 + max threat speed / cruise_speed) = {lead_hi:.2f} m, "
-                 "so a moving threat spawns inside the sensor range")
+    if cfg.num_dynamic_threats or cfg.scenario is not None:
+        speed_ratio = 1.0 + cfg.dynamic_speed_range[1] / cfg.cruise_speed
+        lead_hi = (cfg.sensor_range - cfg.uav_radius) / speed_ratio
+        _check_range(cfg, "dynamic_lead_range", cfg.uav_radius + r_hi, lead_hi,
+                     f"uav_radius + threat_radius_range[1] = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
+                     f"(sensor_range - uav_radius) / (1 + dynamic_speed_range[1] / cruise_speed) = {lead_hi:.2f} m, "
+                     "so a moving threat spawns inside the sensor range")

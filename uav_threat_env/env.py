@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -10,11 +11,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
-from uav_threat_env.observation import CircleView, ObservationLayout, circle_view, select
+from uav_threat_env.observation import OBSERVATION_TABLE, CircleView, ObservationLayout, circle_view, select
 from uav_threat_env.physics import Physics, substeps_for
 from uav_threat_env.scenarios import SCENARIOS
-from uav_threat_env.threats import ThreatSchedule, draw_schedule, schedule_from_specs
+from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, schedule_from_specs
 from uav_threat_env.world import World, draw_world, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
@@ -52,11 +54,6 @@ class PlannerView:
     sensor_range: float
 
 
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
-
-
 class UAVSuddenThreatEnv(gym.Env):
     """
     ## Description
@@ -78,10 +75,11 @@ class UAVSuddenThreatEnv(gym.Env):
     An action that is not a finite 2-vector inside [-1, 1] raises ``ValueError``; nothing is clipped.
 
     ## Observation Space
-    A flat float32 ``Box`` in [-1, 1] (speed, progress, goal distance in [0, 1]); the slots are listed in
-    ``uav_threat_env.observation`` (ego state, goal, K route look-ahead points, the M nearest known
-    obstacles, the M nearest *visible* threats with a presence mask). Threats that have not appeared, or
-    are beyond ``sensor_range``, are absent.
+    A flat float32 ``Box`` in [-1, 1] (speed, progress, goal distance in [0, 1]), body frame (x forward,
+    y left); positions and clearances divided by ``sensor_range`` and clipped. Threats that have not
+    appeared, or are beyond ``sensor_range``, are absent (all-zero rows, present = 0).
+
+    {observation_table}
 
     ## Rewards
     Sum of weighted terms, each also returned in ``info["rewards"]``: ``progress`` (``reward_progress`` ×
@@ -94,7 +92,9 @@ class UAVSuddenThreatEnv(gym.Env):
 
     ## Episode End
     Terminated on a collision with an obstacle or a threat, on leaving the map, or on reaching the goal
-    (within ``goal_radius``). Truncated by the registered time limit (``MAX_EPISODE_STEPS`` = 400 steps).
+    (within ``goal_radius``). Truncated by the registered time limit (``MAX_EPISODE_STEPS`` = 400 steps, 40 s
+    at the default ``dt``). The limit counts steps: with another ``dt`` pass
+    ``gym.make(..., max_episode_steps=round(40 / dt))`` to keep 40 s (the wrapped env cannot see the limit).
 
     ## Info
     ``rewards`` (dict of terms), ``cost`` (1.0 when ``min_clearance`` < ``safety_margin``, else 0.0),
@@ -122,7 +122,7 @@ class UAVSuddenThreatEnv(gym.Env):
             raise ValueError(f"render_mode={render_mode!r} is not supported; valid: None, "
                              f"{', '.join(map(repr, self.metadata['render_modes']))}")
         self.render_mode = render_mode
-        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.config.dt)}
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.config.dt}
         self._layout = ObservationLayout.from_config(self.config)
         self.observation_space = self._layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -159,14 +159,20 @@ class UAVSuddenThreatEnv(gym.Env):
             if schedule is not None:
                 break
         else:
-            raise RuntimeError(f"no map with a route and placeable threats in {cfg.max_map_attempts} draws; "
-                               "raise max_map_attempts or loosen the obstacle/threat ranges")
+            raise RuntimeError(
+                f"no map with a route and placeable threats in max_map_attempts={cfg.max_map_attempts} draws: "
+                "fewer or smaller obstacles (num_obstacles, obstacle_radius_range), or room on the route for the "
+                "threats (trigger_progress_range ends earlier, shorter static_ahead_range / dynamic_lead_range, "
+                "longer start_goal_min_distance)")
         return world, schedule
 
     def _start_episode(self) -> None:
         """Episode state for the drawn world and schedule: physics, clocks, per-episode tables."""
         cfg, world, schedule = self.config, self.world, self.schedule
         route = world.route
+        # Views of the episode's fixed arrays for planner_view(): stable identity, and no way back to writing.
+        self._views = {"route": readonly(route.points, copy=False), "obstacles": readonly(world.obstacles, copy=False),
+                       "goal": readonly(world.goal, copy=False)}
         self._obstacle_xy = np.ascontiguousarray(world.obstacles[:, :2])
         self._obstacle_reach = world.obstacles[:, 2] + cfg.uav_radius
         self._obstacle_constant = self._layout.obstacle_constants(world.obstacles[:, 2])
@@ -180,12 +186,10 @@ class UAVSuddenThreatEnv(gym.Env):
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
         self._lookahead_stride = max(1, round(cfg.route_lookahead_spacing / spacing))
         self._lookahead_steps = self._lookahead_stride * np.arange(1, cfg.route_lookahead_points + 1)
-        self._lookahead_last = int(self._lookahead_steps[-1])
         self.physics = Physics(world.obstacles, cfg.world_size, cfg.uav_radius, world.start,
                                float(route.headings[0]), cfg.cruise_speed)
         self.time = 0.0
         self.steps = 0
-        self._route_index = 0
         self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=None)
         self.appear_time = np.full(len(schedule), np.nan)
         self._next_threat = 0
@@ -204,15 +208,19 @@ class UAVSuddenThreatEnv(gym.Env):
         return (self._observation(obstacles, threats),
                 self._info(obstacles, threats, threat_appeared, success=False, rewards=rewards))
 
+    def _require_reset(self) -> None:
+        if self.world is None:
+            raise gym.error.ResetNeeded("call reset() before step() or planner_view()")
+
     def step(self, action):
+        self._require_reset()
         accel, yaw = self._validate_action(action)
         cfg = self.config
         physics = self.physics
         acceleration = accel * cfg.max_acceleration
         fastest = min(max(physics.speed, physics.speed + acceleration * cfg.dt), cfg.max_speed) + self._fastest_threat
         substeps = substeps_for(fastest, cfg.dt, cfg.uav_radius)
-        physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
-        self.time += cfg.dt
+        self.time += physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
         self.steps += 1
         position = physics.position
         self.trail.append(position)
@@ -259,7 +267,11 @@ class UAVSuddenThreatEnv(gym.Env):
         appeared = False
         while self._next_threat < len(schedule) and clock >= schedule.trigger[self._next_threat]:
             i = self._next_threat
-            self.physics.add_threat(i, schedule.spawn[i], schedule.velocity[i], schedule.radius[i])
+            if schedule.trigger_mode == "time":  # placed from where the UAV really is, not where a cruiser would be
+                spec = dataclasses.replace(schedule.specs[i], s_trigger=self.route_s)
+                self._threat_table[i, :4] = np.concatenate(place(spec, self.world.route, self.config.cruise_speed))
+            spawn, velocity = self._threat_table[i, :2], self._threat_table[i, 2:4]
+            self.physics.add_threat(i, spawn, velocity, schedule.radius[i])
             self.appear_time[i] = self.time
             self._fastest_threat = max(self._fastest_threat, float(self._threat_speed[i]))
             self._next_threat += 1
@@ -306,11 +318,7 @@ class UAVSuddenThreatEnv(gym.Env):
     def _observation(self, obstacles: CircleView, threats: CircleView) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        first, last = self._route_index + self._lookahead_stride, self._route_index + self._lookahead_last
-        if last < len(route.points):  # the common case: a plain strided view, no fancy indexing
-            ahead = route.points[first : last + 1 : self._lookahead_stride]
-        else:
-            ahead = route.points[np.minimum(self._route_index + self._lookahead_steps, len(route.points) - 1)]
+        ahead = route.points[np.minimum(self._route_index + self._lookahead_steps, len(route.points) - 1)]
         return self._layout.build(physics.position, physics.heading, physics.speed,
                                   float(route.headings[self._route_index]), self.cross_track,
                                   self.route_s / route.length, self.world.goal, ahead, obstacles, threats)
@@ -368,17 +376,23 @@ class UAVSuddenThreatEnv(gym.Env):
 
     def planner_view(self) -> PlannerView:
         """An immutable snapshot of what a classical planner may know now."""
+        self._require_reset()
         cfg = self.config
         physics = self.physics
         _, _, ids = self._sense()
-        rows = self.threat_states()[ids]
+        ids = ids.copy()
+        ids.flags.writeable = False
         c, s = math.cos(physics.heading), math.sin(physics.heading)
         return PlannerView(
             time=self.time,
-            uav_position=_readonly(np.array(physics.position)),
-            uav_velocity=_readonly(np.array((physics.speed * c, physics.speed * s))),
+            uav_position=readonly(physics.position),
+            uav_velocity=readonly((physics.speed * c, physics.speed * s)),
             uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
-            route=self.world.route.points, route_s=float(self.route_s), obstacles=self.world.obstacles,
-            threats=_readonly(rows), threat_ids=_readonly(ids), goal=self.world.goal, dt=cfg.dt,
+            route=self._views["route"], route_s=float(self.route_s), obstacles=self._views["obstacles"],
+            threats=readonly(self.threat_states()[ids]), threat_ids=ids, goal=self._views["goal"], dt=cfg.dt,
             cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
             max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)
+
+
+UAVSuddenThreatEnv.__doc__ = UAVSuddenThreatEnv.__doc__.replace(
+    "{observation_table}", OBSERVATION_TABLE.replace("\n", "\n    "))

@@ -4,17 +4,7 @@ All relative quantities are in the UAV's body frame (x forward, y left). Positio
 divided by the sensor range and clipped to [-1, 1] (things beyond the sensor range saturate); speeds are
 divided by the largest possible speed; the vector is float32 and always inside its ``Box``.
 
-| slots | name | meaning |
-|---|---|---|
-| 0 | speed | UAV speed / max_speed, in [0, 1] |
-| 1, 2 | heading_error | sin, cos of (UAV heading − route tangent heading at the UAV's projection) |
-| 3 | cross_track | signed distance from the route (left +) / sensor_range |
-| 4 | progress | route arc length reached / route length, in [0, 1] |
-| 5, 6 | goal_direction | unit vector to the goal, body frame |
-| 7 | goal_distance | distance to the goal / world diagonal, in [0, 1] |
-| 8 … 8+2K | route_ahead | K route points at 1…K × lookahead spacing ahead: x, y / sensor_range |
-| then 5 × M_o | obstacles | nearest known obstacles by clearance: x, y, clearance, radius (/ sensor_range), present |
-| then 8 × M_t | threats | nearest *visible* threats: x, y (/ sensor_range), relative vx, vy (/ (max_speed + max threat speed)), clearance, radius (/ sensor_range), dynamic (0/1), present |
+See ``OBSERVATION_TABLE`` below (also in the env's class docstring).
 
 Absent obstacles or threats (fewer than M) are all-zero rows, ``present`` = 0. Clearance is the distance
 between the UAV's and the circle's boundaries (negative when they overlap).
@@ -31,6 +21,24 @@ from gymnasium import spaces
 
 from uav_threat_env.config import EnvConfig
 
+OBSERVATION_TABLE = """\
+With K = ``route_lookahead_points``, M_o = ``observed_obstacles``, M_t = ``observed_threats`` (defaults 5, 4, 3:
+62 slots):
+
+| slots | name | meaning |
+|---|---|---|
+| 0 | speed | UAV speed / max_speed, in [0, 1] |
+| 1, 2 | heading_error | sin, cos of (UAV heading − route tangent heading at the UAV's projection) |
+| 3 | cross_track | signed distance from the route (left +) / sensor_range |
+| 4 | progress | route arc length reached / route length, in [0, 1] |
+| 5, 6 | goal_direction | unit vector to the goal, body frame |
+| 7 | goal_distance | distance to the goal / world diagonal, in [0, 1] |
+| 8 … 7+2K | route_ahead | K route points at 1…K × look-ahead spacing ahead: x, y / sensor_range |
+| 8+2K … 7+2K+5M_o | obstacles | per obstacle, nearest first by clearance: x, y, clearance, radius (/ sensor_range), present |
+| 8+2K+5M_o … 7+2K+5M_o+8M_t | threats | per *visible* threat, nearest first: x, y (/ sensor_range), relative vx, vy (/ (max_speed + max threat speed)), clearance, radius (/ sensor_range), dynamic (0/1), present |
+
+"""
+
 OBSTACLE_FEATURES = ("x", "y", "clearance", "radius", "present")
 THREAT_FEATURES = ("x", "y", "vx", "vy", "clearance", "radius", "dynamic", "present")
 EGO_SIZE = 8
@@ -41,22 +49,19 @@ class ObservationLayout:
     """Sizes and scales of the observation vector for one config."""
 
     lookahead_points: int
-    lookahead_spacing: float
     observed_obstacles: int
     observed_threats: int
     position_scale: float
     speed_scale: float
     max_speed: float
     world_diagonal: float
-    uav_radius: float
 
     @classmethod
     def from_config(cls, cfg: EnvConfig) -> ObservationLayout:
-        return cls(lookahead_points=cfg.route_lookahead_points, lookahead_spacing=cfg.route_lookahead_spacing,
-                   observed_obstacles=cfg.observed_obstacles, observed_threats=cfg.observed_threats,
-                   position_scale=cfg.sensor_range, speed_scale=cfg.max_speed + cfg.dynamic_speed_range[1],
-                   max_speed=cfg.max_speed, world_diagonal=cfg.world_size * math.sqrt(2.0),
-                   uav_radius=cfg.uav_radius)
+        return cls(lookahead_points=cfg.route_lookahead_points, observed_obstacles=cfg.observed_obstacles,
+                   observed_threats=cfg.observed_threats, position_scale=cfg.sensor_range,
+                   speed_scale=cfg.max_speed + cfg.dynamic_speed_range[1], max_speed=cfg.max_speed,
+                   world_diagonal=cfg.world_size * math.sqrt(2.0))
 
     @property
     def route_slice(self) -> slice:

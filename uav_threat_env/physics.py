@@ -84,20 +84,27 @@ class Physics:
         self._threat_bodies[threat_id] = body
         self._threats.append((threat_id, tuple(body.position), tuple(body.velocity), float(radius)))
 
-    def step(self, acceleration: float, yaw_rate: float, dt: float, substeps: int, max_speed: float) -> None:
-        """Advance ``dt`` seconds in ``substeps`` pymunk steps; speed saturates in [0, max_speed]."""
+    def step(self, acceleration: float, yaw_rate: float, dt: float, substeps: int, max_speed: float) -> float:
+        """Advance up to ``dt`` seconds in ``substeps`` pymunk steps; on a contact the UAV stops where it hit
+        and the rest of the step is not simulated. Speed saturates in [0, max_speed]. Returns the seconds
+        simulated."""
         h = dt / substeps
         body, space = self.body, self.space
         speed, heading = self.speed, self.heading
-        for _ in range(substeps):
+        taken = 0
+        while taken < substeps:
             speed = min(max(speed + acceleration * h, 0.0), max_speed)
             heading += yaw_rate * h
             body.velocity = (speed * math.cos(heading), speed * math.sin(heading))
             space.step(h)
+            taken += 1
+            if self.contact is not None:
+                break
         self.speed = speed
         self.heading = math.atan2(math.sin(heading), math.cos(heading))
         p = body.position
         self.position = (p.x, p.y)
+        return dt if taken == substeps else taken * h
 
     def threat_position(self, threat_id: int) -> tuple[float, float]:
         """Centre of an appeared threat as pymunk integrated it (m)."""

@@ -141,7 +141,8 @@ class Overlay:
 
     * ``paths``: an (N, P, 2) array or a sequence of N (P_i, 2) arrays, world frame, metres (P_i >= 2).
     * ``chosen``: index of the chosen path (drawn last, on top), or None.
-    * ``labels``: None or N strings, each drawn at its path's last point in the path's colour.
+    * ``labels``: None or N strings, each drawn in the path's colour at its point farthest from the line
+      joining its ends (so the labels of a cluster sharing both ends spread out).
     * ``colors``: None (cluster blue, chosen red), one colour for all paths, or N colours; a colour is a
       name Pillow knows, ``'#rrggbb'`` or an (r, g, b) tuple of ints.
     * ``widths``: None (scaled to the frame size, the chosen path thicker), one width, or N widths, in
@@ -267,6 +268,7 @@ class Renderer:
         self._trail_n = 0
         self._overlay = None
         self._overlay_px: list[list[float]] = []
+        self._label_px: list[tuple[float, float]] = []
         self._time_decimals = max(1, math.ceil(-math.log10(config.dt) - 1e-9))
         self._figure = None
         self._image_artist = None
@@ -317,7 +319,7 @@ class Renderer:
         self._static = self._draw_static(env.world)
         self._margins = [(box, self._static.crop(box)) for box in self._clip_boxes]
         self._trail_px, self._trail_n = [], 0
-        self._overlay, self._overlay_px = None, []
+        self._overlay, self._overlay_px, self._label_px = None, [], []
 
     def _draw_static(self, world):
         """The map layer, drawn at SUPERSAMPLE× and box-reduced."""
@@ -417,9 +419,11 @@ class Renderer:
             if overlay.paths:
                 lengths = [len(p) for p in overlay.paths]
                 flat = self.world_to_pixel(np.concatenate(overlay.paths))
-                self._overlay_px = [a.ravel().tolist() for a in np.split(flat, np.cumsum(lengths)[:-1])]
+                pieces = np.split(flat, np.cumsum(lengths)[:-1])
+                self._overlay_px = [a.ravel().tolist() for a in pieces]
+                self._label_px = [_farthest_from_chord(a) for a in pieces]
             else:
-                self._overlay_px = []
+                self._overlay_px, self._label_px = [], []
         chosen = overlay.chosen
         order = [i for i in range(len(self._overlay_px)) if i != chosen]
         if chosen is not None:
@@ -436,7 +440,7 @@ class Renderer:
             draw.line(self._overlay_px[i], fill=color, width=width, joint="curve" if width > 2 else None)
             label = overlay.labels[i] if overlay.labels is not None else ""
             if label:
-                x, y = self._overlay_px[i][-2:]
+                x, y = self._label_px[i]
                 x = min(max(x + 2, 0), self.width - self._small_text.length(label))
                 y = min(max(y - self._font_px, 0), self.height - self.hud_height - self._font_px)
                 self._small_text.draw(draw, (x, y), label, color)
@@ -571,3 +575,13 @@ class _GlyphText:
                 draw.bitmap((int(x + dx), y + dy), mask, fill=fill)
             x += advance
         return x
+
+
+def _farthest_from_chord(pixels: np.ndarray) -> tuple[float, float]:
+    """The point of a (P, 2) pixel path farthest from the segment joining its ends (its last point if the
+    path is straight), where its label goes."""
+    chord = pixels[-1] - pixels[0]
+    offset = pixels - pixels[0]
+    distance = np.abs(chord[0] * offset[:, 1] - chord[1] * offset[:, 0])
+    k = int(np.argmax(distance)) if distance.max() > 1.0 else len(pixels) - 1
+    return float(pixels[k, 0]), float(pixels[k, 1])

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.route import Route
 
@@ -47,6 +48,9 @@ class ThreatSchedule:
     """(T, 2) constant velocity (m/s); zero for static threats."""
     radius: np.ndarray
     """(T,) radius (m)."""
+    specs: tuple = ()
+    """The ``ThreatSpec`` of each threat. With time triggers the env places a threat from the UAV's actual
+    route progress when it fires, so ``spawn`` and ``velocity`` hold for a cruising UAV only."""
 
     def __len__(self) -> int:
         return len(self.radius)
@@ -55,12 +59,6 @@ class ThreatSchedule:
     def dynamic(self) -> np.ndarray:
         """(T,) True for moving threats."""
         return np.array([k != "static" for k in self.kind], dtype=bool)
-
-
-def _readonly(array) -> np.ndarray:
-    array = np.array(array, dtype=np.float64)
-    array.flags.writeable = False
-    return array
 
 
 def _normal(tangent: np.ndarray) -> np.ndarray:
@@ -147,8 +145,13 @@ def _draw_spec(cfg: EnvConfig, rng: np.random.Generator, route: Route, obstacles
 
 
 def _kinds(cfg: EnvConfig, rng: np.random.Generator) -> list[str]:
-    dynamic = ["along" if cfg.dynamic_mode == "along" else "crossing" if cfg.dynamic_mode == "crossing"
-               else ("along" if rng.random() < 0.5 else "crossing") for _ in range(cfg.num_dynamic_threats)]
+    """The kinds of the episode's threats; 'mixed' draws along or crossing per moving threat."""
+    dynamic = []
+    for _ in range(cfg.num_dynamic_threats):
+        if cfg.dynamic_mode == "mixed":
+            dynamic.append("along" if rng.random() < 0.5 else "crossing")
+        else:
+            dynamic.append(cfg.dynamic_mode)
     return ["static"] * cfg.num_static_threats + dynamic
 
 
@@ -177,8 +180,8 @@ def schedule_from_specs(cfg: EnvConfig, route: Route, specs: list[ThreatSpec]) -
     s_trigger = np.array([spec.s_trigger for spec in specs])
     trigger = s_trigger if cfg.trigger_mode == "progress" else s_trigger / cfg.cruise_speed
     side = [spec.side if spec.kind == "crossing" else float(np.sign(spec.lateral)) for spec in specs]
-    return ThreatSchedule(trigger=_readonly(trigger), trigger_mode=cfg.trigger_mode,
-                          kind=tuple(spec.kind for spec in specs), side=_readonly(side),
-                          spawn=_readonly(np.reshape([p[0] for p in placed], (-1, 2))),
-                          velocity=_readonly(np.reshape([p[1] for p in placed], (-1, 2))),
-                          radius=_readonly([spec.radius for spec in specs]))
+    return ThreatSchedule(trigger=readonly(trigger), trigger_mode=cfg.trigger_mode,
+                          kind=tuple(spec.kind for spec in specs), side=readonly(side),
+                          spawn=readonly(np.reshape([p[0] for p in placed], (-1, 2))),
+                          velocity=readonly(np.reshape([p[1] for p in placed], (-1, 2))),
+                          radius=readonly([spec.radius for spec in specs]), specs=tuple(specs))

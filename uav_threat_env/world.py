@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.route import Route, plan_route
 
@@ -13,6 +14,8 @@ from uav_threat_env.route import Route, plan_route
 ENDPOINT_FREE_RADIUS = 4.0
 #: Distance of start and goal from the map edge (m).
 ENDPOINT_EDGE_MARGIN = 5.0
+#: Batches of random circles drawn before giving up on placing the obstacles.
+OBSTACLE_BATCHES = 64
 
 
 @dataclass(frozen=True)
@@ -27,12 +30,6 @@ class World:
     """(2,) goal position (m)."""
     route: Route
     """The smoothed A* route from start to goal."""
-
-
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, dtype=np.float64)
-    array.flags.writeable = False
-    return array
 
 
 def draw_endpoints(cfg: EnvConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -53,7 +50,9 @@ def draw_obstacles(cfg: EnvConfig, rng: np.random.Generator, start: np.ndarray, 
     lo, hi = cfg.obstacle_radius_range
     keep_free = cfg.route_clearance + ENDPOINT_FREE_RADIUS
     chosen = np.empty((0, 3))
-    while len(chosen) < cfg.num_obstacles:
+    for _ in range(OBSTACLE_BATCHES):
+        if len(chosen) >= cfg.num_obstacles:
+            break
         batch = 4 * cfg.num_obstacles + 8
         circles = np.column_stack([rng.uniform(0.0, cfg.world_size, size=(batch, 2)),
                                    rng.uniform(lo, hi, size=batch)])
@@ -61,6 +60,11 @@ def draw_obstacles(cfg: EnvConfig, rng: np.random.Generator, start: np.ndarray, 
         gap_goal = np.linalg.norm(circles[:, :2] - goal, axis=1) - circles[:, 2]
         ok = (gap_start >= keep_free) & (gap_goal >= keep_free)
         chosen = np.vstack([chosen, circles[ok]])
+    else:
+        if len(chosen) < cfg.num_obstacles:
+            raise RuntimeError(f"could place only {len(chosen)} of num_obstacles={cfg.num_obstacles} obstacles "
+                               f"{keep_free:.1f} m clear of start and goal in {OBSTACLE_BATCHES} batches; lower "
+                               "num_obstacles, obstacle_radius_range or route_margin")
     return chosen[: cfg.num_obstacles]
 
 
@@ -72,7 +76,7 @@ def draw_world(cfg: EnvConfig, rng: np.random.Generator) -> World | None:
                        resolution=cfg.grid_resolution, spacing=cfg.route_spacing)
     if route is None:
         return None
-    return World(obstacles=_readonly(obstacles), start=_readonly(start), goal=_readonly(goal), route=route)
+    return World(obstacles=readonly(obstacles), start=readonly(start), goal=readonly(goal), route=route)
 
 
 def scenario_world(cfg: EnvConfig, scenario) -> World:
@@ -85,4 +89,4 @@ def scenario_world(cfg: EnvConfig, scenario) -> World:
     if route is None:
         raise RuntimeError(f"scenario {cfg.scenario!r} has no route with route_margin={cfg.route_margin} m, "
                            f"uav_radius={cfg.uav_radius} m")
-    return World(obstacles=_readonly(obstacles), start=_readonly(start), goal=_readonly(goal), route=route)
+    return World(obstacles=readonly(obstacles), start=readonly(start), goal=readonly(goal), route=route)
