@@ -1,0 +1,163 @@
+"""python -m train: every supported (algo, action) pair trains, resumes exactly, and bad input fails early."""
+
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback
+
+from baselines.sb3_policy import check_model
+from train import __main__ as cli
+from train.config import SUPPORTED, ConfigError, check_combination, resolve
+from train.trainer import train
+
+PAIRS = [(algo, action) for algo, actions in SUPPORTED.items() for action in actions]
+COMMON = ["policy_kwargs.net_arch=[16]", "eval.freq=0", "eval.episodes=1", "checkpoint.freq=0"]
+TINY = {
+    "ppo": ["hyperparams.n_steps=32", "hyperparams.batch_size=32", "hyperparams.n_epochs=1"],
+    "a2c": ["hyperparams.n_steps=8"],
+    "dqn": ["hyperparams.learning_starts=16", "hyperparams.buffer_size=500", "hyperparams.batch_size=16",
+            "hyperparams.target_update_interval=16"],
+    "sac": ["hyperparams.learning_starts=32", "hyperparams.buffer_size=500", "hyperparams.batch_size=16"],
+    "td3": ["hyperparams.learning_starts=32", "hyperparams.buffer_size=500", "hyperparams.batch_size=16"],
+}
+
+
+def tiny(algo, action, timesteps, n_envs=1, extra=()):
+    return resolve(algo, action, timesteps=timesteps, n_envs=n_envs, sets=[*COMMON, *TINY[algo], *extra])
+
+
+class Crash(BaseCallback):
+    """Kills the run (an exception out of learn) once ``at`` timesteps have passed."""
+
+    def __init__(self, at):
+        super().__init__()
+        self.at = at
+
+    def _on_step(self):
+        if self.num_timesteps >= self.at:
+            raise KeyboardInterrupt("killed")
+        return True
+
+
+@pytest.mark.parametrize("algo, action", PAIRS, ids=[f"{a}-{b}" for a, b in PAIRS])
+def test_smoke_training(algo, action, tmp_path):
+    timesteps = 40 if action == "candidate" else 96
+    model = train(tiny(algo, action, timesteps, n_envs=2 if algo in ("ppo", "a2c") else 1), tmp_path)
+    assert model.num_timesteps >= timesteps
+    metadata = check_model(tmp_path / "model.zip")
+    assert (metadata["algo"], metadata["action"]) == (algo, action)
+    assert (metadata["wrapper"] is None) == (action == "continuous")
+    if action == "candidate":
+        assert metadata["wrapper"]["observe_costs"] is True and metadata["wrapper"]["n_candidates"] == 17
+    config = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    assert config["algo"] == algo and config["n_timesteps"] == timesteps
+    assert {"python", "stable_baselines3", "torch", "gymnasium", "numpy", "uav_threat_env"} <= set(config["versions"])
+    assert config["env_kwargs"] == metadata["env"] == {"num_static_threats": 1, "num_dynamic_threats": 1,
+                                                       "dynamic_mode": "mixed"}
+    with np.load(tmp_path / "eval" / "evaluations.npz") as evaluations:
+        assert evaluations["successes"].shape == (1, 1)  # the evaluation at the end of training
+    assert any((tmp_path / "tb").iterdir())
+
+
+def test_resume_on_policy_continues_counter_and_normalisation(tmp_path):
+    # rollouts of 32 steps x 2 envs = 64 timesteps; checkpoints every 64; killed at 160 → resumed from 128
+    config = tiny("ppo", "continuous", 256, n_envs=2, extra=["checkpoint.freq=64", "eval.freq=64"])
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path, callbacks=(Crash(160),))
+    assert not (tmp_path / "model.zip").exists()
+    saved = tmp_path / "checkpoints" / "model_128_steps.vecnormalize.pkl"
+    with open(saved, "rb") as f:
+        count_at_checkpoint = pickle.load(f).obs_rms.count
+    model = train(config, tmp_path, resume=True)
+    assert model.num_timesteps == 256  # what the uninterrupted run reaches
+    assert model.get_vec_normalize_env().obs_rms.count >= count_at_checkpoint + 128
+    sessions = yaml.safe_load((tmp_path / "summary.yaml").read_text())["sessions"]
+    assert sessions[-1]["start_timesteps"] == 128 and sessions[-1]["resumed_from"].endswith("model_128_steps.zip")
+    with np.load(tmp_path / "eval" / "evaluations.npz") as evaluations:
+        assert list(evaluations["timesteps"]) == [64, 128, 192, 256]  # the killed session's 128 kept
+
+
+def test_resume_off_policy_keeps_the_replay_buffer(tmp_path):
+    config = tiny("sac", "continuous", 96, extra=["checkpoint.freq=32"])
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path, callbacks=(Crash(80),))
+    checkpoints = {p.name for p in (tmp_path / "checkpoints").iterdir()}
+    assert checkpoints == {"model_32_steps.zip", "model_64_steps.zip", "model_64_steps.replay_buffer.pkl"}
+    model = train(config, tmp_path, resume=True)
+    assert model.num_timesteps == 96
+    assert model.replay_buffer.size() == 96  # 64 restored + 32 new
+
+
+@pytest.mark.parametrize("algo, action", [("sac", "candidate"), ("td3", "candidate"), ("dqn", "continuous")])
+def test_algorithm_that_cannot_take_the_action_space(algo, action):
+    with pytest.raises(ConfigError, match=f"--algo {algo} cannot take --action {action}"):
+        check_combination(algo, action)
+
+
+def test_cli_bad_combination_exits_2_before_anything_starts(tmp_path):
+    out = tmp_path / "run"
+    done = subprocess.run([sys.executable, "-m", "train", "--algo", "sac", "--action", "candidate", "--out", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "--algo sac cannot take --action candidate (Discrete(n_candidates) actions)" in done.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.gama=0.9"],
+     "PPO takes no hyperparameter(s) ['gama']"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "env.num_obstacles=-1"], "EnvConfig.num_obstacles=-1"),
+    (["--algo", "ppo", "--action", "candidate", "--set", "wrapper.n_candidates=4"], "n_candidates"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "bogus=1"], "unknown key 'bogus'"),
+    (["--algo", "ppo", "--action", "continuous", "--timesteps", "0"],
+     "n_timesteps (--timesteps) must be an integer >= 1"),
+    (["--algo", "ppo", "--action", "continuous", "--config", "/nonexistent.yaml"], "/nonexistent.yaml"),
+    (["--algo", "dqn", "--action", "continuous"], "--algo dqn cannot take --action continuous"),
+    (["--resume"], "is not a training run"),
+])
+def test_cli_config_errors(argv, fragment, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.parse_args([*argv, "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert fragment in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_cli_refuses_to_overwrite_a_run(tmp_path, capsys):
+    (tmp_path / "config.yaml").write_text("algo: ppo\n")
+    with pytest.raises(SystemExit):
+        cli.parse_args(["--algo", "ppo", "--action", "continuous", "--out", str(tmp_path)])
+    assert "already holds a run" in capsys.readouterr().err
+
+
+def test_learning_curve_figure(tmp_path):
+    from train.learning_curve import main as plot
+
+    np.savez(tmp_path / "evaluations.npz", timesteps=[100, 200], results=[[1.0, 2.0], [3.0, 4.0]],
+             ep_lengths=[[5, 5], [6, 6]], successes=[[False, True], [True, True]])
+    plot([f"{tmp_path / 'evaluations.npz'}=demo", "--out", str(tmp_path / "curve.png")])
+    assert (tmp_path / "curve.png").stat().st_size > 5_000
+
+
+def test_export_and_learning_curve_of_a_run(tmp_path):
+    import gymnasium as gym
+
+    from baselines.sb3_policy import SB3Policy
+    from train.export import export_model
+    from train.learning_curve import main as plot
+    from uav_threat_env import ENV_ID
+
+    run = tmp_path / "run"
+    train(tiny("ppo", "continuous", 64, n_envs=2), run)
+    shipped = export_model(run / "model.zip", tmp_path / "models" / "agent.zip")
+    assert check_model(shipped)["vecnormalize"] == "agent.vecnormalize.pkl"
+    env = gym.make(ENV_ID, **check_model(shipped)["env"])
+    obs, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(SB3Policy(shipped, env).predict(obs)[0],
+                                  SB3Policy(run / "model.zip", env).predict(obs)[0])
+    plot([f"{run / 'eval' / 'evaluations.npz'}=tiny", "--baseline", "route-follow", "--out", str(tmp_path / "c.png")])
+    assert (tmp_path / "c.png").stat().st_size > 5_000

@@ -1,0 +1,95 @@
+"""python -m train: train a Stable-Baselines3 agent on UAVSuddenThreat-v0.
+
+    python -m train --algo {ppo,sac,td3,a2c,dqn} --action {continuous,candidate} --out runs/NAME
+                    [--timesteps N] [--n-envs K] [--seed S] [--config train/configs/FILE.yaml]
+                    [--set section.key=value ...] [--no-progress-bar] [--verbose 0|1]
+    python -m train --resume --out runs/NAME [--timesteps N]
+
+``continuous`` trains on the raw Box action (ppo, a2c, sac, td3); ``candidate`` on
+``baselines.wrappers.CandidateActionWrapper`` (Discrete: ppo, a2c, dqn). Hyperparameters come from
+``train/configs/<algo>.yaml`` (section per action type; see ``train.config``). The final model is
+``runs/NAME/model.zip`` (+ ``model.vecnormalize.pkl``), ready for ``uav-threat-bench --policies sb3:...``.
+``--resume`` continues a run from its newest checkpoint with its saved ``config.yaml`` (``--timesteps``
+may raise the total). Bad input exits with status 2 before anything starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from train.config import SUPPORTED, ConfigError, resolve, validate
+
+ACTION_CHOICES = ("continuous", "candidate")
+
+
+def parse_args(argv: list[str] | None = None):
+    parser = argparse.ArgumentParser(prog="python -m train", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--algo", help="one of " + ", ".join(SUPPORTED))
+    parser.add_argument("--action", help="one of " + ", ".join(ACTION_CHOICES))
+    parser.add_argument("--timesteps", type=int, help="total agent steps (decisions for candidate)")
+    parser.add_argument("--n-envs", type=int, help="parallel training envs")
+    parser.add_argument("--seed", type=int, help="seed of the model and of the training episode stream (default 0)")
+    parser.add_argument("--out", type=Path, required=True, help="run folder, e.g. runs/NAME")
+    parser.add_argument("--resume", action="store_true", help="continue --out from its newest checkpoint")
+    parser.add_argument("--config", help="YAML file in the layout of train/configs/<algo>.yaml")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a config key, e.g. hyperparams.gamma=0.98 or env.num_dynamic_threats=2")
+    parser.add_argument("--no-progress-bar", action="store_true", help="no SB3 progress bar (e.g. in a log file)")
+    parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1)")
+    args = parser.parse_args(argv)
+    try:
+        args.config_dict = _config(args)
+    except ConfigError as error:
+        parser.error(str(error))  # usage and message on stderr, exit status 2
+    return args
+
+
+def _config(args) -> dict:
+    out = args.out
+    if args.resume:
+        from train.trainer import read_config
+
+        config = read_config(out)
+        given = {"--algo": (args.algo, config["algo"]), "--action": (args.action, config["action"]),
+                 "--n-envs": (args.n_envs, config["n_envs"]), "--seed": (args.seed, config["seed"])}
+        for flag, (value, saved) in given.items():
+            if value is not None and value != saved:
+                raise ConfigError(f"--resume: {flag} {value} differs from the run's {saved} ({out}/config.yaml)")
+        if args.config or args.set:
+            raise ConfigError("--resume uses the run's config.yaml; --config and --set are not allowed with it")
+        if args.timesteps is not None:
+            config["n_timesteps"] = args.timesteps
+        validate(config)
+        return config
+    if args.algo is None or args.action is None:
+        raise ConfigError("--algo and --action are required (unless --resume)")
+    used = [name for name in ("config.yaml", "model.zip", "checkpoints") if (out / name).exists()]
+    if used:
+        raise ConfigError(f"--out {str(out)!r} already holds a run ({', '.join(used)}); pass --resume to continue "
+                          "it or choose another --out")
+    return resolve(args.algo, args.action, config_file=args.config, timesteps=args.timesteps, n_envs=args.n_envs,
+                   seed=0 if args.seed is None else args.seed, sets=args.set)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    from train.trainer import train
+
+    config = args.config_dict
+    model = train(config, args.out, resume=args.resume, progress_bar=not args.no_progress_bar,
+                  verbose=args.verbose)
+    import yaml
+
+    last = yaml.safe_load((args.out / "summary.yaml").read_text())["sessions"][-1]
+    rate = last["eval_success_rate"]
+    print(f"{config['algo']} / {config['action']}: {model.num_timesteps} timesteps "
+          f"({last['end_timesteps'] - last['start_timesteps']} this session) in {last['wall_time_s']:.1f} s; "
+          f"eval success {'n/a' if rate is None else f'{rate:.2f}'}, mean reward {last['eval_mean_reward']:.1f}; "
+          f"wrote {args.out}/model.zip", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,40 @@
+# PPO on UAVSuddenThreat-v0. rl-zoo3's layout: one file per algorithm, one section per action type.
+# Keys: see train/config.py. Chosen by 150 k-step (continuous) and 6 k-decision (candidate) pilot runs
+# on a 2-core CPU; models/README.md lists the pilots and their evaluation success rates.
+continuous:
+  n_timesteps: 600000
+  n_envs: 4
+  vec_env: dummy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  # log_std_init -1 (std 0.37 instead of 1): far fewer actions clipped at the [-1, 1] bounds early on;
+  # the pilots' largest gain (0.40 vs 0.33 eval success at 150 k steps, 0.30 vs 0.10 at 100 k).
+  policy_kwargs: {net_arch: {pi: [128, 128], vf: [128, 128]}, activation_fn: tanh, log_std_init: -1.0}
+  hyperparams:
+    n_steps: 512
+    batch_size: 256
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    learning_rate: 3.0e-4
+    clip_range: 0.2
+    ent_coef: 0.0
+  eval: {freq: 25000, episodes: 30}
+  checkpoint: {freq: 100000}
+
+candidate:
+  n_timesteps: 20000
+  n_envs: 4
+  vec_env: dummy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  wrapper: {n_candidates: 17, observe_costs: true}
+  policy_kwargs: {net_arch: [128, 128], activation_fn: tanh}
+  hyperparams:
+    n_steps: 128
+    batch_size: 128
+    n_epochs: 10
+    gamma: 0.95
+    gae_lambda: 0.95
+    learning_rate: 1.0e-3
+    ent_coef: 0.01
+  eval: {freq: 2000, episodes: 30}
+  checkpoint: {freq: 5000}

@@ -1,0 +1,80 @@
+"""Training and evaluation envs: the raw env or the candidate wrapper, seeded from the reserved ranges of
+``baselines.suites`` (training episodes from TRAIN_SEEDS, the evaluation suite from EVAL_SEEDS), vectorised
+with SB3's ``make_vec_env``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import partial
+
+import gymnasium as gym
+import numpy as np
+
+import uav_threat_env  # noqa: F401  (registers the env id, also in subprocesses)
+from baselines.suites import EVAL_SEEDS, TRAIN_SEEDS
+from uav_threat_env import ENV_ID
+
+
+class TrainSeeds(gym.Wrapper):
+    """Every episode is ``reset(seed=s)`` with ``s`` drawn from ``TRAIN_SEEDS`` by a stream that the first
+    seeded reset starts (``make_vec_env`` seeds env ``i`` with ``seed + i``)."""
+
+    def __init__(self, env: gym.Env, seeds: range = TRAIN_SEEDS) -> None:
+        super().__init__(env)
+        self.seeds = seeds
+        self._stream = None
+        self.episode_seed: int | None = None
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None or self._stream is None:
+            self._stream = np.random.default_rng(seed)
+        self.episode_seed = int(self._stream.integers(self.seeds.start, self.seeds.stop))
+        return self.env.reset(seed=self.episode_seed, options=options)
+
+
+class FixedSeeds(gym.Wrapper):
+    """Episodes cycle through a fixed seed list; ``rewind()`` starts it again, so that every evaluation
+    plays the same episodes."""
+
+    def __init__(self, env: gym.Env, seeds: Sequence[int]) -> None:
+        super().__init__(env)
+        if not len(seeds):
+            raise ValueError("FixedSeeds needs at least one seed")
+        self.seeds = [int(s) for s in seeds]
+        self._next = 0
+        self.episode_seed: int | None = None
+
+    def rewind(self) -> None:
+        self._next = 0
+
+    def reset(self, *, seed=None, options=None):
+        self.episode_seed = self.seeds[self._next % len(self.seeds)]
+        self._next += 1
+        return self.env.reset(seed=self.episode_seed, options=options)
+
+
+def eval_seeds(episodes: int) -> list[int]:
+    """The fixed evaluation suite: the first ``episodes`` seeds of EVAL_SEEDS."""
+    return list(EVAL_SEEDS[:episodes])
+
+
+def build_env(action: str, env_kwargs: dict, wrapper: dict, seeds: Sequence[int] | None = None) -> gym.Env:
+    """One env: ``gym.make`` with ``env_kwargs``, wrapped in ``CandidateActionWrapper(**wrapper)`` for
+    ``candidate``; seeded by ``FixedSeeds(seeds)``, or ``TrainSeeds`` when ``seeds`` is None."""
+    env = gym.make(ENV_ID, **env_kwargs)
+    if action == "candidate":
+        from baselines.wrappers import CandidateActionWrapper
+
+        env = CandidateActionWrapper(env, **wrapper)
+    return TrainSeeds(env) if seeds is None else FixedSeeds(env, seeds)
+
+
+def make_venv(action: str, env_kwargs: dict, wrapper: dict, n_envs: int, seed: int | None,
+              vec_env: str = "dummy", seeds: Sequence[int] | None = None):
+    """``make_vec_env`` of ``build_env`` (Monitor inside SB3's wrapping): DummyVecEnv or SubprocVecEnv."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    cls = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}[vec_env]
+    return make_vec_env(partial(build_env, action, dict(env_kwargs), dict(wrapper), seeds), n_envs=n_envs,
+                        seed=seed, vec_env_cls=cls)
