@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
-from uav_threat_env.observation import OBSERVATION_TABLE, CircleView, ObservationLayout, circle_view, select
+from uav_threat_env.observation import OBSERVATION_TABLE, ObservationLayout, Sensed
 from uav_threat_env.physics import Physics, substeps_for
 from uav_threat_env.scenarios import SCENARIOS
 from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, schedule_from_specs
@@ -126,7 +126,6 @@ class UAVSuddenThreatEnv(gym.Env):
         self._layout = ObservationLayout.from_config(self.config)
         self.observation_space = self._layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._no_threats = CircleView(np.empty((0, 2)), np.empty(0), np.empty((0, 3)), np.empty((0, 2)))
         self._no_ids = np.empty(0, dtype=np.int64)
         self.world: World | None = None
         self.schedule: ThreatSchedule | None = None
@@ -173,19 +172,21 @@ class UAVSuddenThreatEnv(gym.Env):
         # Views of the episode's fixed arrays for planner_view(): stable identity, and no way back to writing.
         self._views = {"route": readonly(route.points, copy=False), "obstacles": readonly(world.obstacles, copy=False),
                        "goal": readonly(world.goal, copy=False)}
-        self._obstacle_xy = np.ascontiguousarray(world.obstacles[:, :2])
-        self._obstacle_reach = world.obstacles[:, 2] + cfg.uav_radius
+        # Obstacle centres then appeared threats' centres (moved each step), with their radius + UAV radius.
+        self._n_obstacles = len(world.obstacles)
+        self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
+        self._reach = np.concatenate([world.obstacles[:, 2], schedule.radius]) + cfg.uav_radius
+        self._threat_velocity = schedule.velocity.copy()
         self._obstacle_constant = self._layout.obstacle_constants(world.obstacles[:, 2])
-        self._threat_reach = schedule.radius + cfg.uav_radius
         self._threat_constant = self._layout.threat_constants(schedule.radius, schedule.dynamic)
-        self._threat_table = np.column_stack([schedule.spawn, schedule.velocity, schedule.radius])
-        self._all_ids = np.arange(len(schedule))
-        self._threat_speed = np.linalg.norm(schedule.velocity, axis=1)
         spacing = route.length / (len(route.points) - 1)
         # The projection moves at most max_speed * dt per step: search that many segments, plus two.
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
-        self._lookahead_stride = max(1, round(cfg.route_lookahead_spacing / spacing))
-        self._lookahead_steps = self._lookahead_stride * np.arange(1, cfg.route_lookahead_points + 1)
+        stride = max(1, round(cfg.route_lookahead_spacing / spacing))
+        steps = stride * np.arange(1, cfg.route_lookahead_points + 1)
+        last = len(route.points) - 1
+        # (M, K, 2): the K look-ahead points for each route index, so a step only indexes it
+        self._ahead = route.points[np.minimum(np.arange(last + 1)[:, None] + steps[None, :], last)]
         self.physics = Physics(world.obstacles, cfg.world_size, cfg.uav_radius, world.start,
                                float(route.headings[0]), cfg.cruise_speed)
         self.time = 0.0
@@ -203,10 +204,9 @@ class UAVSuddenThreatEnv(gym.Env):
 
     def _first_observation(self) -> tuple[np.ndarray, dict]:
         threat_appeared = self._trigger_threats()
-        obstacles, threats, _ = self._sense()
+        sensed = self._sense()
         rewards = dict.fromkeys(REWARD_TERMS, 0.0)
-        return (self._observation(obstacles, threats),
-                self._info(obstacles, threats, threat_appeared, success=False, rewards=rewards))
+        return self._observation(sensed), self._info(sensed, threat_appeared, success=False, rewards=rewards)
 
     def _require_reset(self) -> None:
         if self.world is None:
@@ -220,7 +220,11 @@ class UAVSuddenThreatEnv(gym.Env):
         acceleration = accel * cfg.max_acceleration
         fastest = min(max(physics.speed, physics.speed + acceleration * cfg.dt), cfg.max_speed) + self._fastest_threat
         substeps = substeps_for(fastest, cfg.dt, cfg.uav_radius)
-        self.time += physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
+        elapsed = physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
+        self.time += elapsed
+        if self._next_threat:  # appeared threats move on at constant velocity, as pymunk moves them
+            k = self._n_obstacles
+            self._circles[k : k + self._next_threat] += self._threat_velocity[: self._next_threat] * elapsed
         self.steps += 1
         position = physics.position
         self.trail.append(position)
@@ -245,9 +249,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self.event = ("collision: " + self.collision if self.collision else "goal reached" if success
                       else "threat appeared" if threat_appeared else None)
         terminated = reached or self.collision is not None
-        obstacles, threats, _ = self._sense()
-        info = self._info(obstacles, threats, threat_appeared, success, rewards)
-        return self._observation(obstacles, threats), reward, terminated, False, info
+        sensed = self._sense()
+        return self._observation(sensed), reward, terminated, False, self._info(sensed, threat_appeared, success, rewards)
 
     def _validate_action(self, action) -> tuple[float, float]:
         a = np.asarray(action, dtype=np.float64)
@@ -267,13 +270,15 @@ class UAVSuddenThreatEnv(gym.Env):
         appeared = False
         while self._next_threat < len(schedule) and clock >= schedule.trigger[self._next_threat]:
             i = self._next_threat
+            spawn, velocity = schedule.spawn[i], schedule.velocity[i]
             if schedule.trigger_mode == "time":  # placed from where the UAV really is, not where a cruiser would be
                 spec = dataclasses.replace(schedule.specs[i], s_trigger=self.route_s)
-                self._threat_table[i, :4] = np.concatenate(place(spec, self.world.route, self.config.cruise_speed))
-            spawn, velocity = self._threat_table[i, :2], self._threat_table[i, 2:4]
+                spawn, velocity = place(spec, self.world.route, self.config.cruise_speed)
+            self._circles[self._n_obstacles + i] = spawn
+            self._threat_velocity[i] = velocity
             self.physics.add_threat(i, spawn, velocity, schedule.radius[i])
             self.appear_time[i] = self.time
-            self._fastest_threat = max(self._fastest_threat, float(self._threat_speed[i]))
+            self._fastest_threat = max(self._fastest_threat, math.hypot(*velocity))
             self._next_threat += 1
             appeared = True
         return appeared
@@ -281,51 +286,42 @@ class UAVSuddenThreatEnv(gym.Env):
     # --- state ---------------------------------------------------------------------------------------
     def threat_states(self) -> np.ndarray:
         """(T, 5) x, y, vx, vy, r of every threat that has appeared (visible or not)."""
-        n = self._next_threat
-        states = self._threat_table[:n].copy()
-        states[:, :2] += states[:, 2:4] * (self.time - self.appear_time[:n])[:, None]
-        return states
+        n, k = self._next_threat, self._n_obstacles
+        return np.column_stack([self._circles[k : k + n], self._threat_velocity[:n], self.schedule.radius[:n]])
 
-    def _sense(self) -> tuple[CircleView, CircleView, np.ndarray]:
-        """Known obstacles and visible threats relative to the UAV, and the visible threats' indices.
-        A threat is visible once it has appeared, while its boundary is within ``sensor_range``."""
-        position = self.physics.position
-        uav_radius = self.config.uav_radius
-        obstacles = circle_view(position, self._obstacle_xy, self._obstacle_reach, self._obstacle_constant)
-        n = self._next_threat
-        if n == 0:
-            return obstacles, self._no_threats, self._no_ids
-        states = self.threat_states()
-        threats = circle_view(position, states[:, :2], self._threat_reach[:n], self._threat_constant[:n],
-                              states[:, 2:4])
-        visible = threats.clearance <= self.config.sensor_range - uav_radius
-        if visible.all():
-            return obstacles, threats, self._all_ids[: self._next_threat]
-        return obstacles, select(threats, visible), np.flatnonzero(visible)
+    def _sense(self) -> Sensed:
+        """Every known obstacle and appeared threat relative to the UAV, in one pass, and which threats are
+        visible: appeared, boundary within ``sensor_range``."""
+        n = self._n_obstacles + self._next_threat
+        offset = self._circles[:n] - self.physics.position
+        clearance = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - self._reach[:n]
+        if self._next_threat == 0:
+            return Sensed(offset, clearance, self._no_ids)
+        limit = self.config.sensor_range - self.config.uav_radius
+        return Sensed(offset, clearance, np.flatnonzero(clearance[self._n_obstacles :] <= limit))
 
     def min_clearance(self) -> float:
         """Distance between the UAV's boundary and the nearest obstacle or visible threat boundary (m)."""
-        return self._min_clearance(*self._sense()[:2])
+        return self._min_clearance(self._sense())
 
-    @staticmethod
-    def _min_clearance(obstacles: CircleView, threats: CircleView) -> float:
-        nearest = math.inf
-        for view in (obstacles, threats):
-            if len(view.clearance):
-                nearest = min(nearest, float(view.clearance.min()))
-        return nearest
+    def _min_clearance(self, sensed: Sensed) -> float:
+        k, clearance, visible = self._n_obstacles, sensed.clearance, sensed.visible
+        if len(visible) == self._next_threat:  # nothing hidden: one reduction over all
+            return float(clearance.min()) if len(clearance) else math.inf
+        nearest = float(clearance[:k].min()) if k else math.inf
+        return min(nearest, float(clearance[k + visible].min())) if len(visible) else nearest
 
-    def _observation(self, obstacles: CircleView, threats: CircleView) -> np.ndarray:
+    def _observation(self, sensed: Sensed) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        ahead = route.points[np.minimum(self._route_index + self._lookahead_steps, len(route.points) - 1)]
         return self._layout.build(physics.position, physics.heading, physics.speed,
                                   float(route.headings[self._route_index]), self.cross_track,
-                                  self.route_s / route.length, self.world.goal, ahead, obstacles, threats)
+                                  self.route_s / route.length, self.world.goal, self._ahead[self._route_index],
+                                  sensed, self._n_obstacles, self._obstacle_constant, self._threat_velocity,
+                                  self._threat_constant)
 
-    def _info(self, obstacles: CircleView, threats: CircleView, threat_appeared: bool, success: bool,
-              rewards: dict) -> dict:
-        clearance = self._min_clearance(obstacles, threats)
+    def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:
+        clearance = self._min_clearance(sensed)
         return {
             "rewards": rewards,
             "cost": 1.0 if clearance < self.config.safety_margin else 0.0,
@@ -334,7 +330,7 @@ class UAVSuddenThreatEnv(gym.Env):
             "min_clearance": clearance,
             "route_progress": self.route_s / self.world.route.length,
             "time": self.time,
-            "visible_threats": len(threats.clearance),
+            "visible_threats": len(sensed.visible),
             "threat_appeared": threat_appeared,
         }
 
@@ -379,8 +375,7 @@ class UAVSuddenThreatEnv(gym.Env):
         self._require_reset()
         cfg = self.config
         physics = self.physics
-        _, _, ids = self._sense()
-        ids = ids.copy()
+        ids = self._sense().visible.copy()
         ids.flags.writeable = False
         c, s = math.cos(physics.heading), math.sin(physics.heading)
         return PlannerView(

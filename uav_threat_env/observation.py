@@ -88,9 +88,12 @@ class ObservationLayout:
         return spaces.Box(low=low, high=np.ones(self.size, dtype=np.float32), dtype=np.float32)
 
     def build(self, position: tuple[float, float], heading: float, speed: float, route_heading: float,
-              cross_track: float, progress: float, goal: np.ndarray, route_ahead: np.ndarray,
-              obstacles: CircleView, threats: CircleView) -> np.ndarray:
-        """The observation for one state; ``route_ahead`` (K, 2) world points; circles from ``circle_view``."""
+              cross_track: float, progress: float, goal: np.ndarray, route_ahead: np.ndarray, sensed: Sensed,
+              n_obstacles: int, obstacle_constant: np.ndarray, threat_velocity: np.ndarray,
+              threat_constant: np.ndarray) -> np.ndarray:
+        """The observation for one state. ``route_ahead`` (K, 2) world points; ``sensed`` from the env's one
+        pass over the obstacles (first ``n_obstacles`` rows) and the appeared threats; the constant columns
+        and threat velocities per row of each."""
         x, y = position
         c, s = math.cos(heading), math.sin(heading)
         inv = 1.0 / self.position_scale
@@ -104,21 +107,29 @@ class ObservationLayout:
                           c * gx + s * gy, c * gy - s * gx, goal_distance / self.world_diagonal)
         rot = np.array(((c * inv, -s * inv), (s * inv, c * inv)))  # world offset . rot = body offset / scale
         obs[self.route_slice] = (route_ahead - position).dot(rot).ravel()
-        if len(obstacles.clearance):
-            order = obstacles.clearance.argsort()[: self.observed_obstacles]
+        body = sensed.offset.dot(rot)  # every obstacle and appeared threat at once
+        clearance = sensed.clearance
+        if n_obstacles:
+            order = clearance[:n_obstacles].argsort()[: self.observed_obstacles]
             block = obs[self.obstacle_slice].reshape(self.observed_obstacles, len(OBSTACLE_FEATURES))
             n = len(order)
-            block[:n, 0:2] = obstacles.offset[order].dot(rot)
-            block[:n, 2] = obstacles.clearance[order] * inv
-            block[:n, 3:] = obstacles.constant[order]
-        if len(threats.clearance):
-            order = threats.clearance.argsort()[: self.observed_threats]
+            block[:n, 0:2] = body[order]
+            block[:n, 2] = clearance[order] * inv
+            block[:n, 3:] = obstacle_constant[order]
+        visible = sensed.visible
+        if len(visible):
+            threat_clearance = clearance[n_obstacles:]
+            if len(visible) < len(threat_clearance):
+                order = visible[threat_clearance[visible].argsort()[: self.observed_threats]]
+            else:
+                order = threat_clearance.argsort()[: self.observed_threats]
+            rows = order + n_obstacles
             block = obs[self.threat_slice].reshape(self.observed_threats, len(THREAT_FEATURES))
             n = len(order)
-            block[:n, 0:2] = threats.offset[order].dot(rot)
-            block[:n, 2:4] = (threats.velocity[order] - (speed * c, speed * s)).dot(rot) * self._velocity_factor
-            block[:n, 4] = threats.clearance[order] * inv
-            block[:n, 5:] = threats.constant[order]
+            block[:n, 0:2] = body[rows]
+            block[:n, 2:4] = (threat_velocity[order] - (speed * c, speed * s)).dot(rot) * self._velocity_factor
+            block[:n, 4] = clearance[rows] * inv
+            block[:n, 5:] = threat_constant[order]
         np.minimum(obs, 1.0, out=obs)
         return np.maximum(obs, -1.0, out=obs)
 
@@ -135,24 +146,11 @@ class ObservationLayout:
         return np.column_stack([np.minimum(radius / self.position_scale, 1.0), dynamic, np.ones(len(radius))])
 
 
-class CircleView(NamedTuple):
-    """Circles relative to the UAV: offsets (N, 2) world frame (m), clearances between boundaries (m),
-    their constant observation columns, and for threats velocities (N, 2) m/s."""
+class Sensed(NamedTuple):
+    """One pass over the circles around the UAV: offsets (N, 2) world frame (m) and clearances between
+    boundaries (m) of the known obstacles, then of the appeared threats; ``visible`` the indices of the
+    threats (0-based among the threats) that are visible."""
 
     offset: np.ndarray
     clearance: np.ndarray
-    constant: np.ndarray
-    velocity: np.ndarray | None = None
-
-
-def circle_view(position: tuple[float, float], centres: np.ndarray, reach: np.ndarray, constant: np.ndarray,
-                velocity: np.ndarray | None = None) -> CircleView:
-    """Offsets and clearances of circles from the UAV at ``position``; ``reach`` = radius + UAV radius."""
-    offset = centres - position
-    clearance = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - reach
-    return CircleView(offset, clearance, constant, velocity)
-
-
-def select(view: CircleView, mask: np.ndarray) -> CircleView:
-    """The circles of ``view`` where ``mask`` holds."""
-    return CircleView(*(None if a is None else a[mask] for a in view))
+    visible: np.ndarray
