@@ -177,8 +177,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
         self._reach = np.concatenate([world.obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         self._threat_velocity = schedule.velocity.copy()
-        self._obstacle_constant = self._layout.obstacle_constants(world.obstacles[:, 2])
-        self._threat_constant = self._layout.threat_constants(schedule.radius, schedule.dynamic)
+        self._obstacle_rows, self._threat_rows = self._layout.feature_tables(
+            world.obstacles[:, 2], schedule.radius, schedule.dynamic)
         spacing = route.length / (len(route.points) - 1)
         # The projection moves at most max_speed * dt per step: search that many segments, plus two.
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -317,8 +317,8 @@ class UAVSuddenThreatEnv(gym.Env):
         return self._layout.build(physics.position, physics.heading, physics.speed,
                                   float(route.headings[self._route_index]), self.cross_track,
                                   self.route_s / route.length, self.world.goal, self._ahead[self._route_index],
-                                  sensed, self._n_obstacles, self._obstacle_constant, self._threat_velocity,
-                                  self._threat_constant)
+                                  sensed, self._n_obstacles, self._obstacle_rows, self._threat_velocity,
+                                  self._threat_rows)
 
     def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:
         clearance = self._min_clearance(sensed)

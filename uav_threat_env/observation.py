@@ -89,11 +89,12 @@ class ObservationLayout:
 
     def build(self, position: tuple[float, float], heading: float, speed: float, route_heading: float,
               cross_track: float, progress: float, goal: np.ndarray, route_ahead: np.ndarray, sensed: Sensed,
-              n_obstacles: int, obstacle_constant: np.ndarray, threat_velocity: np.ndarray,
-              threat_constant: np.ndarray) -> np.ndarray:
+              n_obstacles: int, obstacle_rows: np.ndarray, threat_velocity: np.ndarray,
+              threat_rows: np.ndarray) -> np.ndarray:
         """The observation for one state. ``route_ahead`` (K, 2) world points; ``sensed`` from the env's one
-        pass over the obstacles (first ``n_obstacles`` rows) and the appeared threats; the constant columns
-        and threat velocities per row of each."""
+        pass over the obstacles (first ``n_obstacles`` rows) and the appeared threats; ``obstacle_rows`` and
+        ``threat_rows`` the episode's feature tables from ``feature_tables`` (their constant columns filled,
+        the others overwritten here)."""
         x, y = position
         c, s = math.cos(heading), math.sin(heading)
         inv = 1.0 / self.position_scale
@@ -111,11 +112,9 @@ class ObservationLayout:
         clearance = sensed.clearance
         if n_obstacles:
             order = clearance[:n_obstacles].argsort()[: self.observed_obstacles]
-            block = obs[self.obstacle_slice].reshape(self.observed_obstacles, len(OBSTACLE_FEATURES))
-            n = len(order)
-            block[:n, 0:2] = body[order]
-            block[:n, 2] = clearance[order] * inv
-            block[:n, 3:] = obstacle_constant[order]
+            obstacle_rows[:, 0:2] = body[:n_obstacles]
+            np.multiply(clearance[:n_obstacles], inv, out=obstacle_rows[:, 2])
+            obs[self.obstacle_slice.start : self.obstacle_slice.start + 5 * len(order)] = obstacle_rows[order].ravel()
         visible = sensed.visible
         if len(visible):
             threat_clearance = clearance[n_obstacles:]
@@ -123,13 +122,11 @@ class ObservationLayout:
                 order = visible[threat_clearance[visible].argsort()[: self.observed_threats]]
             else:
                 order = threat_clearance.argsort()[: self.observed_threats]
-            rows = order + n_obstacles
-            block = obs[self.threat_slice].reshape(self.observed_threats, len(THREAT_FEATURES))
-            n = len(order)
-            block[:n, 0:2] = body[rows]
-            block[:n, 2:4] = (threat_velocity[order] - (speed * c, speed * s)).dot(rot) * self._velocity_factor
-            block[:n, 4] = clearance[rows] * inv
-            block[:n, 5:] = threat_constant[order]
+            n = len(threat_clearance)
+            threat_rows[:n, 0:2] = body[n_obstacles:]
+            threat_rows[:n, 2:4] = (threat_velocity[:n] - (speed * c, speed * s)).dot(rot) * self._velocity_factor
+            np.multiply(threat_clearance, inv, out=threat_rows[:n, 4])
+            obs[self.threat_slice.start : self.threat_slice.start + 8 * len(order)] = threat_rows[order].ravel()
         np.minimum(obs, 1.0, out=obs)
         return np.maximum(obs, -1.0, out=obs)
 
@@ -137,13 +134,18 @@ class ObservationLayout:
     def _velocity_factor(self) -> float:
         return self.position_scale / self.speed_scale
 
-    def obstacle_constants(self, radius: np.ndarray) -> np.ndarray:
-        """(K, 2) the observation columns of known obstacles that never change: radius, present."""
-        return np.column_stack([np.minimum(radius / self.position_scale, 1.0), np.ones(len(radius))])
-
-    def threat_constants(self, radius: np.ndarray, dynamic: np.ndarray) -> np.ndarray:
-        """(T, 3) the observation columns of threats that never change: radius, dynamic, present."""
-        return np.column_stack([np.minimum(radius / self.position_scale, 1.0), dynamic, np.ones(len(radius))])
+    def feature_tables(self, obstacle_radius: np.ndarray, threat_radius: np.ndarray,
+                       threat_dynamic: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One episode's (K, 5) obstacle and (T, 8) threat feature rows (``OBSTACLE_FEATURES``,
+        ``THREAT_FEATURES``) with the columns that never change filled in: radius, dynamic, present."""
+        obstacles = np.zeros((len(obstacle_radius), len(OBSTACLE_FEATURES)))
+        obstacles[:, 3] = np.minimum(obstacle_radius / self.position_scale, 1.0)
+        obstacles[:, 4] = 1.0
+        threats = np.zeros((len(threat_radius), len(THREAT_FEATURES)))
+        threats[:, 5] = np.minimum(threat_radius / self.position_scale, 1.0)
+        threats[:, 6] = threat_dynamic
+        threats[:, 7] = 1.0
+        return obstacles, threats
 
 
 class Sensed(NamedTuple):
