@@ -23,6 +23,7 @@ demo: $(VENV)/.core
 	$(PY) -m baselines.demo
 
 test: $(VENV)/.full
+	$(PY) -m ruff check .
 	$(PY) -m pytest
 
 bench: $(VENV)/.core

@@ -250,7 +250,8 @@ class UAVSuddenThreatEnv(gym.Env):
                       else "threat appeared" if threat_appeared else None)
         terminated = reached or self.collision is not None
         sensed = self._sense()
-        return self._observation(sensed), reward, terminated, False, self._info(sensed, threat_appeared, success, rewards)
+        info = self._info(sensed, threat_appeared, success, rewards)
+        return self._observation(sensed), reward, terminated, False, info
 
     def _validate_action(self, action) -> tuple[float, float]:
         a = np.asarray(action, dtype=np.float64)
