@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 import gymnasium as gym
@@ -23,7 +24,7 @@ MODELS = Path(__file__).resolve().parent.parent / "models"
 
 def demo_policies() -> list[str]:
     """The built-in policies and every model shipped under models/."""
-    return [*POLICIES, *(f"sb3:{path}" for path in sorted(MODELS.glob("*.zip")))]
+    return [*POLICIES, *(f"sb3:{os.path.relpath(path)}" for path in sorted(MODELS.glob("*.zip")))]
 
 
 def main(argv: list[str] | None = None) -> None:
