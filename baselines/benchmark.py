@@ -62,13 +62,21 @@ def policy_names() -> list[str]:
     return [*POLICIES, "sb3:PATH.zip"]
 
 
-def check_policy(spec: str) -> None:
-    """Raise BenchmarkError unless ``spec`` names a built-in policy or a loadable SB3 model."""
+def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
+    """Raise BenchmarkError unless ``spec`` names a built-in policy or a loadable SB3 model that fits the
+    env of every suite in ``suites``."""
     if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import check_model
+        from baselines.sb3_policy import SB3Policy, check_model
 
+        path = spec[len(SB3_PREFIX):]
         try:
-            check_model(spec[len(SB3_PREFIX):])
+            check_model(path)
+            for name in suites:
+                env = gym.make(ENV_ID, **get_suite(name).env_kwargs(0))
+                try:
+                    SB3Policy(path, env)  # observation shape, action type: fails here, not in a worker
+                finally:
+                    env.close()
         except (FileNotFoundError, ValueError) as error:
             raise BenchmarkError(str(error)) from error
     elif spec not in POLICIES:
@@ -358,13 +366,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             raise BenchmarkError(f"--policies is empty; valid: {', '.join(policy_names())}")
         if not args.suites:
             raise BenchmarkError(f"--suites is empty; valid: {', '.join(SUITES)}")
-        for policy in args.policies:
-            check_policy(policy)
         for suite in args.suites:
             try:
                 get_suite(suite).seeds(args.episodes, args.seed_offset)
             except ValueError as error:
                 raise BenchmarkError(str(error)) from error
+        for policy in args.policies:
+            check_policy(policy, tuple(args.suites))
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
     return args

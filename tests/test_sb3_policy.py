@@ -119,6 +119,20 @@ def test_mismatched_env_names_both_shapes(continuous_model, candidate_model):
         SB3Policy(candidate_model, env)
 
 
+def test_benchmark_rejects_a_model_that_does_not_fit_the_suites_env(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "narrow"
+    train(resolve("ppo", "continuous", timesteps=64, n_envs=1, sets=[*TINY, "env.observed_threats=1"]), out)
+    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", "--policies", f"sb3:{out / 'model.zip'}",
+                           "--suites", "static", "--episodes", "1", "--out", str(tmp_path / "bench")],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "takes observations of shape (46,)" in done.stderr and "(62,)" in done.stderr
+    assert not (tmp_path / "bench").exists()
+
+
 # --- check_model -------------------------------------------------------------------------------------
 def _rewrite_metadata(source: Path, target: Path, change) -> Path:
     with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
