@@ -198,7 +198,6 @@ class UAVSuddenThreatEnv(gym.Env):
         self.collision: str | None = None
         self.trail = [tuple(map(float, world.start))]
         self.cumulative_reward = 0.0
-        self.last_action = np.zeros(2)
         self.overlay = None
         self.event: str | None = None
 
@@ -245,7 +244,6 @@ class UAVSuddenThreatEnv(gym.Env):
         }
         reward = sum(rewards.values())
         self.cumulative_reward += reward
-        self.last_action = np.array((accel, yaw))
         self.event = ("collision: " + self.collision if self.collision else "goal reached" if success
                       else "threat appeared" if threat_appeared else None)
         terminated = reached or self.collision is not None
