@@ -19,7 +19,7 @@ $(VENV)/.full: $(VENV)/.core
 	$(PIP) install --quiet -e ".[train,dev,video]"
 	touch $@
 
-demo: $(VENV)/.core
+demo: $(VENV)/.full  # the demo compares the shipped SB3 models too, so it needs the train extra
 	$(PY) -m baselines.demo
 
 test: $(VENV)/.full
