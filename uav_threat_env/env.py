@@ -194,6 +194,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=None)
         self.appear_time = np.full(len(schedule), np.nan)
         self._next_threat = 0
+        self._next_trigger = float(schedule.trigger[0]) if len(schedule) else math.inf
+        self._progress_triggers = schedule.trigger_mode == "progress"
         self._fastest_threat = 0.0
         self.collision: str | None = None
         self.trail = [tuple(map(float, world.start))]
@@ -252,7 +254,7 @@ class UAVSuddenThreatEnv(gym.Env):
         return self._observation(sensed), reward, terminated, False, info
 
     def _validate_action(self, action) -> tuple[float, float]:
-        a = np.asarray(action, dtype=np.float64)
+        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {a.shape}: {action!r}")
         accel, yaw = float(a[0]), float(a[1])
@@ -264,8 +266,10 @@ class UAVSuddenThreatEnv(gym.Env):
 
     def _trigger_threats(self) -> bool:
         """Make every threat whose trigger has fired appear; True if any did."""
+        clock = self.route_s if self._progress_triggers else self.time
+        if clock < self._next_trigger:  # the common case: nothing due
+            return False
         schedule = self.schedule
-        clock = self.route_s if schedule.trigger_mode == "progress" else self.time
         appeared = False
         while self._next_threat < len(schedule) and clock >= schedule.trigger[self._next_threat]:
             i = self._next_threat
@@ -280,6 +284,8 @@ class UAVSuddenThreatEnv(gym.Env):
             self._fastest_threat = max(self._fastest_threat, math.hypot(*velocity))
             self._next_threat += 1
             appeared = True
+        self._next_trigger = (float(schedule.trigger[self._next_threat]) if self._next_threat < len(schedule)
+                              else math.inf)
         return appeared
 
     # --- state ---------------------------------------------------------------------------------------
