@@ -7,6 +7,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from episodes import fly_episode
 from gymnasium.utils.env_checker import check_env
 
 import uav_threat_env  # noqa: F401
@@ -153,14 +154,7 @@ def test_planner_view_is_immutable_snapshot():
 
 def test_goal_reached_without_threats_is_success():
     env = gym.make(ENV_ID, num_static_threats=0)
-    obs, _ = env.reset(seed=11)
-    policy = RouteFollowPolicy(env)
-    total = 0.0
-    while True:
-        obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        total += reward
-        if terminated or truncated:
-            break
+    info, total, terminated = fly_episode(env, RouteFollowPolicy(env), seed=11)
     assert info["is_success"] and terminated
     assert info["rewards"]["goal"] == env.unwrapped.config.reward_goal
     assert total > env.unwrapped.world.route.length * 0.9  # progress reward ~ route length, plus goal
@@ -188,12 +182,7 @@ def test_collision_step_stops_the_uav_at_the_contact():
     env = gym.make(ENV_ID, num_static_threats=1).unwrapped
     worst = 0.0
     for seed in range(20):
-        obs, _ = env.reset(seed=seed)
-        policy = RouteFollowPolicy(env)
-        while True:
-            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-            if terminated or truncated:
-                break
+        info, _, _ = fly_episode(env, RouteFollowPolicy(env), seed)
         if info["collision"] in ("obstacle", "threat"):
             worst = min(worst, info["min_clearance"])
     assert worst > -env.config.uav_radius  # at most one sub-step (<= uav_radius of relative motion) deep

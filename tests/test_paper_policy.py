@@ -3,6 +3,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
 from baselines.paper_policy import ClusterPilot, PaperSplinePolicy
@@ -14,11 +15,7 @@ SEEDS = range(2_000_000, 2_000_030)
 
 
 def _episode(env, policy, seed):
-    obs, _ = env.reset(seed=seed)
-    while True:
-        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        if terminated or truncated:
-            return info
+    return fly_episode(env, policy, seed)[0]
 
 
 @pytest.mark.parametrize("overrides", [

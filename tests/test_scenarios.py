@@ -3,6 +3,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
 from baselines.policies import RouteFollowPolicy
@@ -25,11 +26,7 @@ def test_scenario_is_fixed_and_blocks_the_route(name):
     if len(kinds) == 2:
         side = 1 if name.endswith("left") else -1
         assert u.schedule.side[1] == side
-    policy = RouteFollowPolicy(env)
-    while True:
-        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        if terminated or truncated:
-            break
+    info, _, _ = fly_episode(env, RouteFollowPolicy(env), seed=1)
     assert info["collision"] == "threat"
 
 
