@@ -71,7 +71,11 @@ def draw_obstacles(cfg: EnvConfig, rng: np.random.Generator, start: np.ndarray, 
 def draw_world(cfg: EnvConfig, rng: np.random.Generator) -> World | None:
     """One map draw with its route, or None when A* finds no route (the caller redraws)."""
     start, goal = draw_endpoints(cfg, rng)
-    obstacles = draw_obstacles(cfg, rng, start, goal)
+    return _world(cfg, draw_obstacles(cfg, rng, start, goal), start, goal)
+
+
+def _world(cfg: EnvConfig, obstacles: np.ndarray, start: np.ndarray, goal: np.ndarray) -> World | None:
+    """The world of a map with its planned route, or None when there is no route."""
     route = plan_route(obstacles, start, goal, cfg.world_size, clearance=cfg.route_clearance,
                        resolution=cfg.grid_resolution, spacing=cfg.route_spacing)
     if route is None:
@@ -82,11 +86,8 @@ def draw_world(cfg: EnvConfig, rng: np.random.Generator) -> World | None:
 def scenario_world(cfg: EnvConfig, scenario) -> World:
     """The fixed map of a preset ``uav_threat_env.scenarios.Scenario`` with its route."""
     paper_map = scenario.paper_map
-    obstacles = scenario.obstacles()
-    start, goal = np.array(paper_map.start), np.array(paper_map.goal)
-    route = plan_route(obstacles, start, goal, cfg.world_size, clearance=cfg.route_clearance,
-                       resolution=cfg.grid_resolution, spacing=cfg.route_spacing)
-    if route is None:
+    world = _world(cfg, scenario.obstacles(), np.array(paper_map.start), np.array(paper_map.goal))
+    if world is None:
         raise RuntimeError(f"scenario {cfg.scenario!r} has no route with route_margin={cfg.route_margin} m, "
                            f"uav_radius={cfg.uav_radius} m")
-    return World(obstacles=readonly(obstacles), start=readonly(start), goal=readonly(goal), route=route)
+    return world
