@@ -1,0 +1,92 @@
+"""The observation, slot by slot, against a reference written from the documented table
+(``OBSERVATION_TABLE``) using only the planner's view and the config: a plain per-item loop, no shared code
+with the env's vectorised builder."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from uav_threat_env import ENV_ID
+
+
+def _body(dx, dy, heading):
+    """World offset -> body frame (x forward, y left)."""
+    c, s = math.cos(heading), math.sin(heading)
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+def _clip(values):
+    return [min(max(v, -1.0), 1.0) for v in values]
+
+
+def reference_observation(env) -> np.ndarray:
+    """The observation of the documented table, from ``planner_view()`` and the config."""
+    u = env.unwrapped
+    cfg, view = u.config, u.planner_view()
+    scale = cfg.sensor_range
+    x, y = view.uav_position
+    heading, speed = view.uav_heading, view.uav_speed
+    route = np.asarray(view.route)
+    # the route segment holding the UAV's projection (nearest point, full search)
+    best = (math.inf, 0)
+    for i in range(len(route) - 1):
+        (ax, ay), (bx, by) = route[i], route[i + 1]
+        dx, dy = bx - ax, by - ay
+        t = min(max(((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
+        best = min(best, (math.hypot(x - ax - t * dx, y - ay - t * dy), i))
+    i = best[1]
+    error = heading - u.world.route.headings[i]  # the route's own tangent at that sample
+    gx, gy = view.goal[0] - x, view.goal[1] - y
+    goal_distance = math.hypot(gx, gy)
+    obs = [speed / cfg.max_speed, math.sin(error), math.cos(error), u.cross_track / scale,
+           view.route_s / u.world.route.length, *_body(gx / goal_distance, gy / goal_distance, heading),
+           goal_distance / (cfg.world_size * math.sqrt(2.0))]
+    spacing = math.dist(route[0], route[1])
+    stride = max(1, round(cfg.route_lookahead_spacing / spacing))
+    for k in range(1, cfg.route_lookahead_points + 1):
+        px, py = route[min(i + k * stride, len(route) - 1)]
+        obs += _clip(v / scale for v in _body(px - x, py - y, heading))
+    rows = []
+    for ox, oy, r in view.obstacles:
+        clearance = math.hypot(ox - x, oy - y) - r - cfg.uav_radius
+        bx, by = _body(ox - x, oy - y, heading)
+        rows.append((clearance, _clip([bx / scale, by / scale, clearance / scale, r / scale]) + [1.0]))
+    rows = [row for _, row in sorted(rows)[: cfg.observed_obstacles]]
+    obs += [v for row in rows for v in row] + [0.0] * 5 * (cfg.observed_obstacles - len(rows))
+    velocity_scale = cfg.max_speed + cfg.dynamic_speed_range[1]
+    ux, uy = speed * math.cos(heading), speed * math.sin(heading)
+    rows = []
+    for (tx, ty, vx, vy, r), threat_id in zip(view.threats, view.threat_ids):
+        clearance = math.hypot(tx - x, ty - y) - r - cfg.uav_radius
+        bx, by = _body(tx - x, ty - y, heading)
+        bvx, bvy = _body(vx - ux, vy - uy, heading)
+        dynamic = float(u.schedule.dynamic[threat_id])
+        rows.append((clearance, _clip([bx / scale, by / scale, bvx / velocity_scale, bvy / velocity_scale,
+                                       clearance / scale, r / scale]) + [dynamic, 1.0]))
+    rows = [row for _, row in sorted(rows)[: cfg.observed_threats]]
+    obs += [v for row in rows for v in row] + [0.0] * 8 * (cfg.observed_threats - len(rows))
+    return np.clip(obs, -1.0, 1.0)  # the whole vector saturates
+
+
+@pytest.mark.parametrize("overrides", [
+    {},
+    {"num_static_threats": 2, "num_dynamic_threats": 3, "observed_threats": 2, "dynamic_mode": "mixed"},
+    {"num_obstacles": 2, "observed_obstacles": 5, "route_lookahead_points": 2, "trigger_mode": "time"},
+])
+def test_observation_matches_the_documented_table(overrides):
+    env = gym.make(ENV_ID, **overrides)
+    rng = np.random.default_rng(7)
+    checked = with_threats = 0
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(400):
+            np.testing.assert_allclose(obs, reference_observation(env), atol=2e-6, rtol=1e-5)
+            checked += 1
+            with_threats += env.unwrapped.planner_view().threat_ids.size > 0
+            action = np.clip(rng.normal([0.0, 0.0], [0.3, 0.5]), -1, 1).astype(np.float32)
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    assert with_threats >= 20 and checked >= 4 * 20  # the threat rows were exercised, not only empty ones
