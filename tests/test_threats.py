@@ -50,7 +50,7 @@ def test_route_follower_hits_the_threat_in_most_episodes(overrides):
 def test_threats_are_absent_before_their_trigger(mode):
     """Checked against the schedule's own trigger (route progress or time), not the env's bookkeeping."""
     env = gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1, trigger_mode=mode)
-    layout = env.unwrapped._layout
+    layout = env.unwrapped._observations.layout
     for seed in range(10):
         obs, _ = env.reset(seed=seed)
         u = env.unwrapped

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
-from uav_threat_env.observation import OBSERVATION_TABLE, ObservationLayout, Sensed
+from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, ObservationLayout, Sensed
 from uav_threat_env.physics import Physics, substeps_for
 from uav_threat_env.scenarios import SCENARIOS
 from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, schedule_from_specs
@@ -123,8 +123,8 @@ class UAVSuddenThreatEnv(gym.Env):
                              f"{', '.join(map(repr, self.metadata['render_modes']))}")
         self.render_mode = render_mode
         self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.config.dt}
-        self._layout = ObservationLayout.from_config(self.config)
-        self.observation_space = self._layout.space()
+        self._observations = ObservationBuilder(ObservationLayout.from_config(self.config))
+        self.observation_space = self._observations.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._no_ids = np.empty(0, dtype=np.int64)
         self.world: World | None = None
@@ -177,8 +177,7 @@ class UAVSuddenThreatEnv(gym.Env):
         self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
         self._reach = np.concatenate([world.obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         self._threat_velocity = schedule.velocity.copy()
-        self._obstacle_rows, self._threat_rows = self._layout.feature_tables(
-            world.obstacles[:, 2], schedule.radius, schedule.dynamic)
+        self._observations.start_episode(world.obstacles[:, 2], schedule.radius, schedule.dynamic)
         spacing = route.length / (len(route.points) - 1)
         # The projection moves at most max_speed * dt per step: search that many segments, plus two.
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -257,7 +256,7 @@ class UAVSuddenThreatEnv(gym.Env):
         a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {a.shape}: {action!r}")
-        accel, yaw = float(a[0]), float(a[1])
+        accel, yaw = a.tolist()
         if not (math.isfinite(accel) and math.isfinite(yaw)):
             raise ValueError(f"action must be finite, got {action!r}")
         if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):
@@ -299,11 +298,12 @@ class UAVSuddenThreatEnv(gym.Env):
         visible: appeared, boundary within ``sensor_range``."""
         n = self._n_obstacles + self._next_threat
         offset = self._circles[:n] - self.physics.position
-        clearance = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - self._reach[:n]
+        clearance = np.hypot(offset[:, 0], offset[:, 1])
+        clearance -= self._reach[:n]
         if self._next_threat == 0:
             return Sensed(offset, clearance, self._no_ids)
         limit = self.config.sensor_range - self.config.uav_radius
-        return Sensed(offset, clearance, np.flatnonzero(clearance[self._n_obstacles :] <= limit))
+        return Sensed(offset, clearance, (clearance[self._n_obstacles :] <= limit).nonzero()[0])
 
     def min_clearance(self) -> float:
         """Distance between the UAV's boundary and the nearest obstacle or visible threat boundary (m)."""
@@ -312,18 +312,17 @@ class UAVSuddenThreatEnv(gym.Env):
     def _min_clearance(self, sensed: Sensed) -> float:
         k, clearance, visible = self._n_obstacles, sensed.clearance, sensed.visible
         if len(visible) == self._next_threat:  # nothing hidden: one reduction over all
-            return float(clearance.min()) if len(clearance) else math.inf
-        nearest = float(clearance[:k].min()) if k else math.inf
-        return min(nearest, float(clearance[k + visible].min())) if len(visible) else nearest
+            return float(np.minimum.reduce(clearance)) if len(clearance) else math.inf
+        nearest = float(np.minimum.reduce(clearance[:k])) if k else math.inf
+        return min(nearest, float(np.minimum.reduce(clearance[k + visible]))) if len(visible) else nearest
 
     def _observation(self, sensed: Sensed) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        return self._layout.build(physics.position, physics.heading, physics.speed,
-                                  float(route.headings[self._route_index]), self.cross_track,
-                                  self.route_s / route.length, self.world.goal, self._ahead[self._route_index],
-                                  sensed, self._n_obstacles, self._obstacle_rows, self._threat_velocity,
-                                  self._threat_rows)
+        return self._observations.build(physics.position, physics.heading, physics.speed,
+                                        float(route.headings[self._route_index]), self.cross_track,
+                                        self.route_s / route.length, self.world.goal,
+                                        self._ahead[self._route_index], sensed, self._threat_velocity)
 
     def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:
         clearance = self._min_clearance(sensed)

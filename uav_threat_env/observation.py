@@ -87,65 +87,107 @@ class ObservationLayout:
         low[[0, 4, 7]] = 0.0
         return spaces.Box(low=low, high=np.ones(self.size, dtype=np.float32), dtype=np.float32)
 
+
+class ObservationBuilder:
+    """One env's observations: the layout, the episode's feature tables and a scratch vector.
+
+    A step costs about twenty numpy calls whatever the number of obstacles: every obstacle and appeared
+    threat is rotated into the body frame in one product, the nearest rows are gathered with one index
+    each into its view of the scratch vector, and a clipped float32 copy is returned (the caller may keep
+    it).
+    """
+
+    def __init__(self, layout: ObservationLayout) -> None:
+        self.layout = layout
+        self._size = layout.size
+        self._scratch = np.zeros(self._size)
+        self._views()
+        self.start_episode(np.empty(0), np.empty(0), np.empty(0, dtype=bool))
+
+    def _views(self) -> None:
+        layout, scratch = self.layout, self._scratch
+        self._route = scratch[layout.route_slice].reshape(layout.lookahead_points, 2)
+        self._obstacles = scratch[layout.obstacle_slice].reshape(layout.observed_obstacles, len(OBSTACLE_FEATURES))
+        self._threats = scratch[layout.threat_slice].reshape(layout.observed_threats, len(THREAT_FEATURES))
+
+    def start_episode(self, obstacle_radius: np.ndarray, threat_radius: np.ndarray,
+                      threat_dynamic: np.ndarray) -> None:
+        """The episode's (K, 5) obstacle and (T, 8) threat feature tables (``OBSTACLE_FEATURES``,
+        ``THREAT_FEATURES``) with the columns that never change filled in: radius, dynamic, present."""
+        scale = self.layout.position_scale
+        self._obstacle_table = np.zeros((len(obstacle_radius), len(OBSTACLE_FEATURES)))
+        self._obstacle_table[:, 3] = np.minimum(obstacle_radius / scale, 1.0)
+        self._obstacle_table[:, 4] = 1.0
+        self._threat_table = np.zeros((len(threat_radius), len(THREAT_FEATURES)))
+        self._threat_table[:, 5] = np.minimum(threat_radius / scale, 1.0)
+        self._threat_table[:, 6] = threat_dynamic
+        self._threat_table[:, 7] = 1.0
+        self._shown_obstacles = self._obstacles[: min(len(obstacle_radius), self.layout.observed_obstacles)]
+        self._obstacles[:] = 0.0
+        self._threats[:] = 0.0
+        self._threats_shown = 0
+
     def build(self, position: tuple[float, float], heading: float, speed: float, route_heading: float,
               cross_track: float, progress: float, goal: np.ndarray, route_ahead: np.ndarray, sensed: Sensed,
-              n_obstacles: int, obstacle_rows: np.ndarray, threat_velocity: np.ndarray,
-              threat_rows: np.ndarray) -> np.ndarray:
+              threat_velocity: np.ndarray) -> np.ndarray:
         """The observation for one state. ``route_ahead`` (K, 2) world points; ``sensed`` from the env's one
-        pass over the obstacles (first ``n_obstacles`` rows) and the appeared threats; ``obstacle_rows`` and
-        ``threat_rows`` the episode's feature tables from ``feature_tables`` (their constant columns filled,
-        the others overwritten here)."""
+        pass over the episode's obstacles then its appeared threats (whose velocities, m/s, are the first
+        rows of ``threat_velocity``)."""
+        layout = self.layout
         x, y = position
         c, s = math.cos(heading), math.sin(heading)
-        inv = 1.0 / self.position_scale
-        obs = np.zeros(self.size, dtype=np.float32)
+        inv = 1.0 / layout.position_scale
         error = heading - route_heading
         gx, gy = goal[0] - x, goal[1] - y
         goal_distance = math.hypot(gx, gy)
         if goal_distance > 0:
             gx, gy = gx / goal_distance, gy / goal_distance
-        obs[:EGO_SIZE] = (speed / self.max_speed, math.sin(error), math.cos(error), cross_track * inv, progress,
-                          c * gx + s * gy, c * gy - s * gx, goal_distance / self.world_diagonal)
+        scratch = self._scratch
+        scratch[:EGO_SIZE] = (speed / layout.max_speed, math.sin(error), math.cos(error), cross_track * inv,
+                              progress, c * gx + s * gy, c * gy - s * gx, goal_distance / layout.world_diagonal)
         rot = np.array(((c * inv, -s * inv), (s * inv, c * inv)))  # world offset . rot = body offset / scale
-        obs[self.route_slice] = (route_ahead - position).dot(rot).ravel()
+        np.dot(route_ahead - position, rot, out=self._route)
         body = sensed.offset.dot(rot)  # every obstacle and appeared threat at once
         clearance = sensed.clearance
-        if n_obstacles:
-            order = clearance[:n_obstacles].argsort()[: self.observed_obstacles]
-            obstacle_rows[:, 0:2] = body[:n_obstacles]
-            np.multiply(clearance[:n_obstacles], inv, out=obstacle_rows[:, 2])
-            obs[self.obstacle_slice.start : self.obstacle_slice.start + 5 * len(order)] = obstacle_rows[order].ravel()
+        k = len(self._obstacle_table)
+        if k:
+            table = self._obstacle_table
+            table[:, 0:2] = body[:k]
+            np.multiply(clearance[:k], inv, out=table[:, 2])
+            self._shown_obstacles[:] = table[clearance[:k].argsort()[: len(self._shown_obstacles)]]
         visible = sensed.visible
-        if len(visible):
-            threat_clearance = clearance[n_obstacles:]
-            if len(visible) < len(threat_clearance):
-                order = visible[threat_clearance[visible].argsort()[: self.observed_threats]]
-            else:
-                order = threat_clearance.argsort()[: self.observed_threats]
+        shown = min(len(visible), layout.observed_threats)
+        if shown:
+            threat_clearance = clearance[k:]
             n = len(threat_clearance)
-            threat_rows[:n, 0:2] = body[n_obstacles:]
-            threat_rows[:n, 2:4] = (threat_velocity[:n] - (speed * c, speed * s)).dot(rot) * self._velocity_factor
-            np.multiply(threat_clearance, inv, out=threat_rows[:n, 4])
-            obs[self.threat_slice.start : self.threat_slice.start + 8 * len(order)] = threat_rows[order].ravel()
-        np.minimum(obs, 1.0, out=obs)
-        return np.maximum(obs, -1.0, out=obs)
+            if len(visible) < n:
+                order = visible[threat_clearance[visible].argsort()[:shown]]
+            else:
+                order = threat_clearance.argsort()[:shown]
+            table = self._threat_table
+            table[:n, 0:2] = body[k:]
+            relative = threat_velocity[:n].dot(rot)  # body frame, divided by position_scale like positions
+            relative[:, 0] -= speed * inv  # minus the UAV's own velocity, (speed, 0) in its body frame
+            np.multiply(relative, layout.position_scale / layout.speed_scale, out=table[:n, 2:4])
+            np.multiply(threat_clearance, inv, out=table[:n, 4])
+            self._threats[:shown] = table[order]
+        if shown < self._threats_shown:
+            self._threats[shown : self._threats_shown] = 0.0
+        self._threats_shown = shown
+        return np.maximum(np.minimum(scratch, 1.0), -1.0).astype(np.float32)
 
-    @property
-    def _velocity_factor(self) -> float:
-        return self.position_scale / self.speed_scale
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for view in ("_route", "_obstacles", "_threats", "_shown_obstacles"):
+            del state[view]
+        state["shown_obstacle_rows"] = len(self._shown_obstacles)
+        return state
 
-    def feature_tables(self, obstacle_radius: np.ndarray, threat_radius: np.ndarray,
-                       threat_dynamic: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One episode's (K, 5) obstacle and (T, 8) threat feature rows (``OBSTACLE_FEATURES``,
-        ``THREAT_FEATURES``) with the columns that never change filled in: radius, dynamic, present."""
-        obstacles = np.zeros((len(obstacle_radius), len(OBSTACLE_FEATURES)))
-        obstacles[:, 3] = np.minimum(obstacle_radius / self.position_scale, 1.0)
-        obstacles[:, 4] = 1.0
-        threats = np.zeros((len(threat_radius), len(THREAT_FEATURES)))
-        threats[:, 5] = np.minimum(threat_radius / self.position_scale, 1.0)
-        threats[:, 6] = threat_dynamic
-        threats[:, 7] = 1.0
-        return obstacles, threats
+    def __setstate__(self, state: dict) -> None:
+        rows = state.pop("shown_obstacle_rows")
+        self.__dict__.update(state)
+        self._views()  # views of the scratch vector, which a copy would have turned into arrays of their own
+        self._shown_obstacles = self._obstacles[:rows]
 
 
 class Sensed(NamedTuple):
