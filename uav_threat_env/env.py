@@ -127,6 +127,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self.observation_space = self._observations.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._no_ids = np.empty(0, dtype=np.int64)
+        # a threat is visible when its centre-to-UAV clearance is within this (m): its boundary within range
+        self._visible_clearance = self.config.sensor_range - self.config.uav_radius
         self.world: World | None = None
         self.schedule: ThreatSchedule | None = None
         self.overlay = None
@@ -257,9 +259,9 @@ class UAVSuddenThreatEnv(gym.Env):
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {a.shape}: {action!r}")
         accel, yaw = a.tolist()
-        if not (math.isfinite(accel) and math.isfinite(yaw)):
-            raise ValueError(f"action must be finite, got {action!r}")
-        if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):
+        if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):  # NaN fails these comparisons too
+            if not (math.isfinite(accel) and math.isfinite(yaw)):
+                raise ValueError(f"action must be finite, got {action!r}")
             raise ValueError(f"action must lie in [-1, 1] per component (acceleration, yaw rate), got {action!r}")
         return accel, yaw
 
@@ -302,8 +304,7 @@ class UAVSuddenThreatEnv(gym.Env):
         clearance -= self._reach[:n]
         if self._next_threat == 0:
             return Sensed(offset, clearance, self._no_ids)
-        limit = self.config.sensor_range - self.config.uav_radius
-        return Sensed(offset, clearance, (clearance[self._n_obstacles :] <= limit).nonzero()[0])
+        return Sensed(offset, clearance, (clearance[self._n_obstacles :] <= self._visible_clearance).nonzero()[0])
 
     def min_clearance(self) -> float:
         """Distance between the UAV's boundary and the nearest obstacle or visible threat boundary (m)."""

@@ -149,11 +149,12 @@ class ObservationBuilder:
         np.dot(route_ahead - position, rot, out=self._route)
         body = sensed.offset.dot(rot)  # every obstacle and appeared threat at once
         clearance = sensed.clearance
+        scaled_clearance = clearance * inv
         k = len(self._obstacle_table)
         if k:
             table = self._obstacle_table
             table[:, 0:2] = body[:k]
-            np.multiply(clearance[:k], inv, out=table[:, 2])
+            table[:, 2] = scaled_clearance[:k]
             self._shown_obstacles[:] = table[clearance[:k].argsort()[: len(self._shown_obstacles)]]
         visible = sensed.visible
         shown = min(len(visible), layout.observed_threats)
@@ -169,7 +170,7 @@ class ObservationBuilder:
             relative = threat_velocity[:n].dot(rot)  # body frame, divided by position_scale like positions
             relative[:, 0] -= speed * inv  # minus the UAV's own velocity, (speed, 0) in its body frame
             np.multiply(relative, layout.position_scale / layout.speed_scale, out=table[:n, 2:4])
-            np.multiply(threat_clearance, inv, out=table[:n, 4])
+            table[:n, 4] = scaled_clearance[k:]
             self._threats[:shown] = table[order]
         if shown < self._threats_shown:
             self._threats[shown : self._threats_shown] = 0.0
