@@ -1328,6 +1328,7 @@ def evaluate_cluster(
     acceleration_history: ArrayLike | None = None,
     filter_sigma: float = 1.0,
     moving_threats: Literal["current", "predicted"] = "current",
+    map_size: float | None = None,
 ) -> ClusterEvaluation:
     """One planning step of the paper: the cluster (eqs. (1)-(7)), the four costs (8)-(19), (20), select.
 
@@ -1340,6 +1341,8 @@ def evaluate_cluster(
     previous planning steps of this cluster (``result.dynamic.acceleration``), oldest first.
     ``moving_threats``: "current" (the paper) tests moving threats in R at their current position;
     "predicted" (our extension, :func:`predicted_collision_indicator`) tests them in space-time at ``v0``.
+    ``map_size`` (our extension; None, the paper: no edge): side of the square map [0, map_size]^2 (m); a
+    candidate that comes closer than ``uav_radius`` to its edge collides (R = 1).
     """
     o = _point(start, "start")
     alpha, dx = cluster_frame(o, threat_center)
@@ -1384,6 +1387,9 @@ def evaluate_cluster(
     r_ind = _collision_indicator(pts, circles, pad, segs)
     if moving_threats == "predicted":
         r_ind = r_ind | _predicted_collision(pts, thr, pad, v0)
+    if map_size is not None:
+        side = _scalar(map_size, "map_size", low=0.0, strict=True)
+        r_ind = r_ind | ((pts < pad) | (pts > side - pad)).any(axis=(1, 2))
     kernel = gaussian_kernel(sigma, n // 2, normalisation)
     f_safe = _static_safety(r_ind.astype(float), kernel, 1.0)
 

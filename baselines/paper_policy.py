@@ -8,6 +8,9 @@ chosen candidate. Our extensions beyond the paper, which handles one threat at a
 enters the costs (R and the dynamic cost); the cluster surrounds the most urgent threatening one — a static
 threat's centre, or for a moving threat the point where it would meet the UAV flying straight on at its
 speed; each newly visible threat is a new decision point, and so is a moving threat whose velocity changes.
+The map edge counts as an obstacle in R. When every candidate of the cluster collides, longer clusters
+(``LONGER_CLUSTERS``) are tried before the least bad candidate is flown, and while it is flown every step is
+a decision point, since the threats move and a safe candidate may appear.
 """
 
 from __future__ import annotations
@@ -29,6 +32,10 @@ REJOIN_DISTANCE = 4.0
 PLAN_HORIZON = 60.0
 #: Target speed, as a fraction of cruise, when no candidate is feasible.
 FALLBACK_SPEED_FRACTION = 0.5
+#: Stretch factors tried, in order, when every candidate of a cluster collides: the cluster's threat point
+#: moved away from the UAV by this factor, so the common end point A lies beyond what blocks it (on
+#: ``multi``, success 0.67 -> 0.76 with the fallback re-planning; no other suite lost an episode).
+LONGER_CLUSTERS = (1.4, 1.8)
 
 
 def candidate_labels(n: int) -> list[str]:
@@ -81,10 +88,10 @@ class ClusterPilot:
 
     # --- decisions ---------------------------------------------------------------------------------
     def pending(self, view) -> Decision | None:
-        """A new decision when a threat appeared (or a moving threat changed velocity) and the current plan
-        conflicts with some visible threat; None otherwise."""
+        """A new decision when a threat appeared (or a moving threat changed velocity, or the pilot is flying
+        a fallback) and the current plan conflicts with some visible threat; None otherwise."""
         self.sync(view)
-        new = False
+        new = self.fallback  # flying the least bad candidate: look again every step
         for threat_id, row in zip(view.threat_ids.tolist(), view.threats):
             old = self._seen.get(threat_id)
             if old is None or np.hypot(*(row[2:4] - old)) > REPLAN_VELOCITY_CHANGE:
@@ -98,17 +105,29 @@ class ClusterPilot:
         threat_id, centre, radius = target
         if self.decision is None or self.decision.threat_id != threat_id:
             self._history = []  # the acceleration filter smooths re-plans of one cluster, not across clusters
-        scale = radius + view.uav_radius + self.margin
+        origin = np.asarray(view.uav_position)
+        first = None
+        for stretch in (1.0, *LONGER_CLUSTERS):
+            evaluation = self._evaluate(view, origin + stretch * (centre - origin), radius)
+            if not evaluation.collision.all():
+                return Decision(evaluation, threat_id)
+            if first is None:
+                first = evaluation
+        return Decision(first, threat_id)  # nothing clears: the paper's own cluster, least cost
+
+    def _evaluate(self, view, centre: np.ndarray, radius: float) -> paper.ClusterEvaluation:
+        """The cluster around ``centre`` scored with the planner's buffer, or with bare contact (as the paper
+        tests) when no candidate clears the buffer."""
+        omegas = paper.paper_omegas(self.n_candidates, radius + view.uav_radius + self.margin)
         history = np.array(self._history) if self._history else None
-        omegas = paper.paper_omegas(self.n_candidates, scale)
-        for pad in (self.margin, 0.0):  # bare contact, as the paper tests, when no candidate clears the buffer
+        for pad in (self.margin, 0.0):
             evaluation = paper.evaluate_cluster(
                 view.uav_position, centre, omegas, view.route, view.obstacles, view.threats,
                 uav_radius=view.uav_radius + pad, uav_heading=view.uav_heading, v0=view.cruise_speed,
-                acceleration_history=history, **self.cost_options)
+                acceleration_history=history, map_size=view.world_size, **self.cost_options)
             if not evaluation.collision.all():
                 break
-        return Decision(evaluation, threat_id)
+        return evaluation
 
     def _most_urgent(self, view):
         """(id, cluster centre, radius) of the visible threat that the current plan, flown at cruise speed,

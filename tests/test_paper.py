@@ -725,6 +725,22 @@ class TestPipeline:
         fine = P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3, coherence_points=401).f_coherence
         np.testing.assert_allclose(coarse, fine, rtol=5e-3, atol=1e-3)
 
+    def test_map_edge_collides_only_when_given(self):
+        # route along y = 3 near the map's bottom edge: the clockwise half of the cluster leaves the map
+        route = np.column_stack([np.linspace(0, 60, 121), np.full(121, 3.0)])
+        start, tc, w = [5.0, 3.0], [20.0, 3.0], P.paper_omegas(9, 2.0)
+        empty = np.empty((0, 3))
+        free = P.evaluate_cluster(start, tc, w, route, empty, np.empty((0, 5)), uav_radius=0.5)
+        edged = P.evaluate_cluster(start, tc, w, route, empty, np.empty((0, 5)), uav_radius=0.5, map_size=100.0)
+        below = (np.asarray(edged.candidates)[..., 1] < 0.5).any(axis=1)  # within the UAV radius of y = 0
+        assert below.any() and not below.all()
+        np.testing.assert_array_equal(free.collision, 0)
+        np.testing.assert_array_equal(edged.collision.astype(bool), below)
+        assert not below[edged.index]
+        for bad in (0.0, float("nan")):
+            with pytest.raises(ValueError, match="map_size"):
+                P.evaluate_cluster(start, tc, w, route, empty, np.empty((0, 5)), uav_radius=0.5, map_size=bad)
+
     def test_pipeline_validation(self):
         start, tc, _r, route, obs, thr = _scene(1)
         w = P.paper_omegas(9, 1.0)

@@ -6,10 +6,11 @@ import pytest
 from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
-from baselines.paper_policy import ClusterPilot, PaperSplinePolicy
+from baselines.paper_policy import LONGER_CLUSTERS, ClusterPilot, PaperSplinePolicy
 from baselines.policies import RouteFollowPolicy
 from baselines.wrappers import CandidateActionWrapper
 from uav_threat_env import ENV_ID
+from uav_threat_env.env import PlannerView
 
 SEEDS = range(2_000_000, 2_000_030)
 
@@ -112,3 +113,40 @@ def test_wrapper_episode_without_any_decision_ends_cleanly():
 def test_pilot_rejects_bad_settings():
     with pytest.raises(ValueError, match="margin"):
         ClusterPilot(margin=float("nan"))
+
+
+def _view(obstacles, threat=(30.0, 50.0, 2.0)):
+    """A planner's view: straight route along y = 50, the UAV at x = 10 flying along it, a static threat."""
+    route = np.column_stack([np.linspace(0.0, 100.0, 201), np.full(201, 50.0)])
+    return PlannerView(
+        time=0.0, uav_position=np.array([10.0, 50.0]), uav_velocity=np.array([8.0, 0.0]), uav_heading=0.0,
+        uav_speed=8.0, uav_radius=0.5, route=route, route_s=10.0, obstacles=np.array(obstacles, dtype=float),
+        threats=np.array([[threat[0], threat[1], 0.0, 0.0, threat[2]]]), threat_ids=np.array([0]),
+        goal=route[-1], dt=0.1, cruise_speed=8.0, max_speed=12.0, max_acceleration=4.0, max_yaw_rate=1.5,
+        world_size=100.0, sensor_range=40.0)
+
+
+def test_blocked_end_point_tries_a_longer_cluster():
+    # the paper's cluster around the threat at x = 30 ends at A = (40, 50): an obstacle there blocks all of it
+    view = _view([[40.0, 50.0, 3.0]])
+    decision = ClusterPilot().pending(view)
+    assert decision.evaluation.dx == pytest.approx(LONGER_CLUSTERS[0] * 20.0)
+    assert not decision.evaluation.collision[decision.evaluation.index]
+    clear = ClusterPilot().pending(_view([[40.0, 80.0, 3.0]]))  # nothing at A: the paper's own cluster
+    assert clear.evaluation.dx == pytest.approx(20.0)
+
+
+def test_fallback_is_replanned_every_step():
+    wall = [[x, y, 2.5] for x in range(20, 90, 4) for y in range(30, 72, 4) if (x, y) != (28, 50)]
+    view = _view(wall, threat=(28.0, 50.0, 2.0))
+    pilot = ClusterPilot()
+    decision = pilot.pending(view)
+    assert decision.evaluation.collision.all()  # nothing clears, however long the cluster
+    assert decision.evaluation.dx == pytest.approx(18.0)  # so the paper's own cluster is flown
+    pilot.commit(view, decision, decision.evaluation.index)
+    assert pilot.fallback and pilot.pending(view) is not None  # same threats, yet a new look
+    clear_view = _view([[40.0, 80.0, 3.0]])
+    pilot = ClusterPilot()
+    decision = pilot.pending(clear_view)
+    pilot.commit(clear_view, decision, decision.evaluation.index)
+    assert not pilot.fallback and pilot.pending(clear_view) is None
