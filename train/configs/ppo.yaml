@@ -1,5 +1,5 @@
 # PPO on UAVSuddenThreat-v0. rl-zoo3's layout: one file per algorithm, one section per action type.
-# Keys: see train/config.py. Chosen by 150 k-step (continuous) and 6 k-decision (candidate) pilot runs
+# Keys: see train/config.py. Chosen by 150-600 k-step (continuous) and 6 k-decision (candidate) pilot runs
 # on a 2-core CPU; models/README.md lists the pilots and their evaluation success rates.
 continuous:
   n_timesteps: 600000
@@ -15,8 +15,10 @@ continuous:
     n_epochs: 10
     gamma: 0.99
     gae_lambda: 0.95
-    learning_rate: 3.0e-4
-    clip_range: 0.2
+    # clip 0.1 and a linear lr decay: the second session's 300 k-step pilots (models/README.md) put
+    # clip 0.1 alone at 0.53 eval success against 0.30 for clip 0.2, and both together at 0.63 at 600 k.
+    learning_rate: lin_3e-4
+    clip_range: 0.1
     ent_coef: 0.0
   eval: {freq: 25000, episodes: 30}
   checkpoint: {freq: 100000}
