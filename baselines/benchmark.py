@@ -313,8 +313,9 @@ def plot_summary(results: list[dict], path: Path) -> None:
         ax.set_title(title)
         ax.set_ylim(0, 1.05)
         ax.grid(axis="y", alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()  # below both panels, clear of the bars
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(policies), 3), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.05 + 0.045 * math.ceil(len(policies) / 3), 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
