@@ -127,7 +127,8 @@ class UAVSuddenThreatEnv(gym.Env):
         self.observation_space = self._observations.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._no_ids = np.empty(0, dtype=np.int64)
-        # a threat is visible when its centre-to-UAV clearance is within this (m): its boundary within range
+        # a threat is visible when its boundary is within sensor_range of the UAV's centre: clearance (boundary
+        # to boundary, m) at most this
         self._visible_clearance = self.config.sensor_range - self.config.uav_radius
         self.world: World | None = None
         self.schedule: ThreatSchedule | None = None
