@@ -1370,6 +1370,7 @@ def evaluate_cluster(
         if theta_max > math.pi:
             raise ValueError(f"theta_max must be in [0, pi] radians, got {theta_max}")
     dyn_pars = _dynamic_params(pad, heading, v0, v_sign, a_lat_max, k_safe, v_k, a_max, filter_sigma)
+    side = None if map_size is None else _scalar(map_size, "map_size", low=0.0, strict=True)
 
     # cluster, eqs. (1), (2), (7)
     a, b = cubic_coefficients(w, dx)
@@ -1388,7 +1389,6 @@ def evaluate_cluster(
     if moving_threats == "predicted":
         r_ind = r_ind | _predicted_collision(pts, thr, pad, v0)
     if map_size is not None:
-        side = _scalar(map_size, "map_size", low=0.0, strict=True)
         r_ind = r_ind | ((pts < pad) | (pts > side - pad)).any(axis=(1, 2))
     kernel = gaussian_kernel(sigma, n // 2, normalisation)
     f_safe = _static_safety(r_ind.astype(float), kernel, 1.0)

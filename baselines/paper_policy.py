@@ -9,8 +9,10 @@ enters the costs (R and the dynamic cost); the cluster surrounds the most urgent
 threat's centre, or for a moving threat the point where it would meet the UAV flying straight on at its
 speed; each newly visible threat is a new decision point, and so is a moving threat whose velocity changes.
 The map edge counts as an obstacle in R. When every candidate of the cluster collides, longer clusters
-(``LONGER_CLUSTERS``) are tried before the least bad candidate is flown, and while it is flown every step is
-a decision point, since the threats move and a safe candidate may appear.
+(``LONGER_CLUSTERS``) are tried before the least bad candidate is flown; while it is flown the pilot looks
+again at every step and re-plans whenever the plan still conflicts with a visible threat, since the threats
+move and a safe candidate may appear. (A fallback forced by known obstacles or the map edge alone is not
+re-planned: the plan is only checked against threats.)
 """
 
 from __future__ import annotations
@@ -32,9 +34,11 @@ REJOIN_DISTANCE = 4.0
 PLAN_HORIZON = 60.0
 #: Target speed, as a fraction of cruise, when no candidate is feasible.
 FALLBACK_SPEED_FRACTION = 0.5
+#: Planning steps of one cluster whose accelerations the dynamic cost's Gaussian filter averages.
+ACCELERATION_WINDOW = 5
 #: Stretch factors tried, in order, when every candidate of a cluster collides: the cluster's threat point
 #: moved away from the UAV by this factor, so the common end point A lies beyond what blocks it (on
-#: ``multi``, success 0.67 -> 0.76 with the fallback re-planning; no other suite lost an episode).
+#: ``multi``, success 0.67 -> 0.75 with the fallback re-planning; no other suite lost an episode).
 LONGER_CLUSTERS = (1.4, 1.8)
 
 
@@ -50,6 +54,8 @@ class Decision:
 
     evaluation: paper.ClusterEvaluation
     threat_id: int
+    stretch: float = 1.0
+    """The cluster's threat point moved from the UAV by this factor (1: the paper's cluster)."""
     index: int | None = None
 
 
@@ -81,7 +87,7 @@ class ClusterPilot:
         self.controller.set_path(view.route)
         self._route_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(view.route, axis=0), axis=1))])
         self._seen: dict[int, np.ndarray] = {}
-        self._history: list[np.ndarray] = []
+        self._accelerations = paper.GaussianAccelerationFilter(window=ACCELERATION_WINDOW)
         self.decision: Decision | None = None
         self.fallback = False
         self.decisions = 0
@@ -103,23 +109,26 @@ class ClusterPilot:
         if target is None:
             return None
         threat_id, centre, radius = target
-        if self.decision is None or self.decision.threat_id != threat_id:
-            self._history = []  # the acceleration filter smooths re-plans of one cluster, not across clusters
         origin = np.asarray(view.uav_position)
         first = None
         for stretch in (1.0, *LONGER_CLUSTERS):
-            evaluation = self._evaluate(view, origin + stretch * (centre - origin), radius)
-            if not evaluation.collision.all():
-                return Decision(evaluation, threat_id)
+            decision = Decision(self._evaluate(view, origin + stretch * (centre - origin), radius, threat_id,
+                                               stretch), threat_id, stretch)
+            if not decision.evaluation.collision.all():
+                return decision
             if first is None:
-                first = evaluation
-        return Decision(first, threat_id)  # nothing clears: the paper's own cluster, least cost
+                first = decision
+        return first  # nothing clears: the paper's own cluster, least cost
 
-    def _evaluate(self, view, centre: np.ndarray, radius: float) -> paper.ClusterEvaluation:
+    def _evaluate(self, view, centre: np.ndarray, radius: float, threat_id: int,
+                  stretch: float) -> paper.ClusterEvaluation:
         """The cluster around ``centre`` scored with the planner's buffer, or with bare contact (as the paper
-        tests) when no candidate clears the buffer."""
+        tests) when no candidate clears the buffer. The acceleration filter smooths re-plans of one cluster
+        (same threat, same stretch), not across clusters."""
         omegas = paper.paper_omegas(self.n_candidates, radius + view.uav_radius + self.margin)
-        history = np.array(self._history) if self._history else None
+        last = self.decision
+        same_cluster = last is not None and (last.threat_id, last.stretch) == (threat_id, stretch)
+        history = self._accelerations.history if same_cluster else None
         for pad in (self.margin, 0.0):
             evaluation = paper.evaluate_cluster(
                 view.uav_position, centre, omegas, view.route, view.obstacles, view.threats,
@@ -159,11 +168,14 @@ class ClusterPilot:
         if not (isinstance(index, (int, np.integer)) and 0 <= index < n):
             raise ValueError(f"candidate index must be an integer in [0, {n - 1}], got {index!r}")
         decision.index = int(index)
+        last = self.decision
+        if last is None or (last.threat_id, last.stretch) != (decision.threat_id, decision.stretch):
+            self._accelerations.reset()
         self.decision = decision
         self.decisions += 1
         # Infeasible (eq. (11)) or colliding (R = 1): the least bad choice, flown slowly.
         self.fallback = bool(not decision.evaluation.feasible[index] or decision.evaluation.collision[index])
-        self._history.append(decision.evaluation.dynamic.acceleration)
+        self._accelerations.push(decision.evaluation.dynamic.acceleration)
         chosen = decision.evaluation.candidates[index]
         end = chosen[-1]
         nearest = int(np.argmin(np.sum((self._route - end) ** 2, axis=1)))

@@ -3,6 +3,7 @@
 import copy
 import pickle
 import warnings
+from decimal import Decimal
 
 import gymnasium as gym
 import numpy as np
@@ -112,6 +113,24 @@ def test_bad_actions_raise_clear_errors(action, fragment):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=fragment):
         env.step(action)
+
+
+@pytest.mark.parametrize("action", [
+    [0.5, -0.25], np.array([0.5, -0.25], dtype=np.float32), np.array([0.5, -0.25], dtype=np.longdouble),
+    np.array([Decimal("0.5"), Decimal("-0.25")], dtype=object), np.array(["0.5", "-0.25"]),
+])
+def test_any_numeric_array_is_taken_as_float64(action):
+    """Whatever the array's dtype, the step is the one of the float64 action: same state, float reward."""
+    reference, env = gym.make(ENV_ID).unwrapped, gym.make(ENV_ID).unwrapped
+    reference.reset(seed=0)
+    env.reset(seed=0)
+    expected = reference.step(np.array([0.5, -0.25]))
+    obs, reward, *_ = env.step(action)
+    assert type(reward) is float and type(env.physics.speed) is float
+    assert reward == pytest.approx(expected[1], rel=1e-6)
+    np.testing.assert_allclose(obs, expected[0], atol=1e-6)
+    with pytest.raises(ValueError, match=r"\[-1, 1\]"):
+        env.step(np.array([2, 0]))  # integers are checked like floats
 
 
 def test_reset_options_are_rejected_by_name():

@@ -1,6 +1,7 @@
 """The observation, slot by slot, against a reference written from the documented table
-(``OBSERVATION_TABLE``) using only the planner's view and the config: a plain per-item loop, no shared code
-with the env's vectorised builder."""
+(``OBSERVATION_TABLE``) from public state only (the planner's view, the route, the appeared threats, the
+config): a plain per-item loop that projects, senses and sorts on its own, no shared code with the env's
+vectorised builder or its bookkeeping."""
 
 import math
 
@@ -22,26 +23,30 @@ def _clip(values):
 
 
 def reference_observation(env) -> np.ndarray:
-    """The observation of the documented table, from ``planner_view()`` and the config."""
+    """The observation of the documented table, from ``planner_view()``, the route, ``threat_states()`` and
+    the config."""
     u = env.unwrapped
     cfg, view = u.config, u.planner_view()
     scale = cfg.sensor_range
     x, y = view.uav_position
     heading, speed = view.uav_heading, view.uav_speed
     route = np.asarray(view.route)
-    # the route segment holding the UAV's projection (nearest point, full search)
-    best = (math.inf, 0)
+    # the UAV's projection on the route polyline (nearest point, full search): segment, arc length, side
+    best = (math.inf, 0, 0.0, 0.0)
     for i in range(len(route) - 1):
         (ax, ay), (bx, by) = route[i], route[i + 1]
         dx, dy = bx - ax, by - ay
         t = min(max(((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
-        best = min(best, (math.hypot(x - ax - t * dx, y - ay - t * dy), i))
-    i = best[1]
+        best = min(best, (math.hypot(x - ax - t * dx, y - ay - t * dy), i, t, dx * (y - ay) - dy * (x - ax)))
+    distance, i, t, side = best
+    s = u.world.route.s  # arc length of the route's samples
+    arc = s[i] + t * (s[i + 1] - s[i])
+    cross_track = distance if side >= 0 else -distance  # left of the route is positive
     error = heading - u.world.route.headings[i]  # the route's own tangent at that sample
     gx, gy = view.goal[0] - x, view.goal[1] - y
     goal_distance = math.hypot(gx, gy)
-    obs = [speed / cfg.max_speed, math.sin(error), math.cos(error), u.cross_track / scale,
-           view.route_s / u.world.route.length, *_body(gx / goal_distance, gy / goal_distance, heading),
+    obs = [speed / cfg.max_speed, math.sin(error), math.cos(error), cross_track / scale,
+           arc / u.world.route.length, *_body(gx / goal_distance, gy / goal_distance, heading),
            goal_distance / (cfg.world_size * math.sqrt(2.0))]
     spacing = math.dist(route[0], route[1])
     stride = max(1, round(cfg.route_lookahead_spacing / spacing))
@@ -58,7 +63,9 @@ def reference_observation(env) -> np.ndarray:
     velocity_scale = cfg.max_speed + cfg.dynamic_speed_range[1]
     ux, uy = speed * math.cos(heading), speed * math.sin(heading)
     rows = []
-    for (tx, ty, vx, vy, r), threat_id in zip(view.threats, view.threat_ids):
+    for threat_id, (tx, ty, vx, vy, r) in enumerate(u.threat_states()):  # every appeared threat, in order
+        if math.hypot(tx - x, ty - y) - r > cfg.sensor_range:
+            continue  # visible: its boundary within sensor range
         clearance = math.hypot(tx - x, ty - y) - r - cfg.uav_radius
         bx, by = _body(tx - x, ty - y, heading)
         bvx, bvy = _body(vx - ux, vy - uy, heading)

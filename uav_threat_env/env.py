@@ -259,6 +259,8 @@ class UAVSuddenThreatEnv(gym.Env):
         a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {a.shape}: {action!r}")
+        if a.dtype != np.float32 and a.dtype != np.float64:  # ints, bools, objects, ...: as asarray(float64) would
+            a = a.astype(np.float64)
         accel, yaw = a.tolist()
         if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):  # NaN fails these comparisons too
             if not (math.isfinite(accel) and math.isfinite(yaw)):

@@ -15,8 +15,8 @@ continuous:
     n_epochs: 10
     gamma: 0.99
     gae_lambda: 0.95
-    # clip 0.1 and a linear lr decay: the second session's 300 k-step pilots (models/README.md) put
-    # clip 0.1 alone at 0.53 eval success against 0.30 for clip 0.2, and both together at 0.63 at 600 k.
+    # clip 0.1 and a linear lr decay: the second session's pilots (models/README.md) put clip 0.1 alone
+    # at 0.53 eval success at 300 k against 0.20 for clip 0.2, and both together at 0.63 at 600 k.
     learning_rate: lin_3e-4
     clip_range: 0.1
     ent_coef: 0.0
