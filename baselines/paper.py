@@ -1388,7 +1388,7 @@ def evaluate_cluster(
     r_ind = _collision_indicator(pts, circles, pad, segs)
     if moving_threats == "predicted":
         r_ind = r_ind | _predicted_collision(pts, thr, pad, v0)
-    if map_size is not None:
+    if side is not None:
         r_ind = r_ind | ((pts < pad) | (pts > side - pad)).any(axis=(1, 2))
     kernel = gaussian_kernel(sigma, n // 2, normalisation)
     f_safe = _static_safety(r_ind.astype(float), kernel, 1.0)

@@ -126,9 +126,7 @@ class ClusterPilot:
         tests) when no candidate clears the buffer. The acceleration filter smooths re-plans of one cluster
         (same threat, same stretch), not across clusters."""
         omegas = paper.paper_omegas(self.n_candidates, radius + view.uav_radius + self.margin)
-        last = self.decision
-        same_cluster = last is not None and (last.threat_id, last.stretch) == (threat_id, stretch)
-        history = self._accelerations.history if same_cluster else None
+        history = self._accelerations.history if self._continues(threat_id, stretch) else None
         for pad in (self.margin, 0.0):
             evaluation = paper.evaluate_cluster(
                 view.uav_position, centre, omegas, view.route, view.obstacles, view.threats,
@@ -137,6 +135,12 @@ class ClusterPilot:
             if not evaluation.collision.all():
                 break
         return evaluation
+
+    def _continues(self, threat_id: int, stretch: float) -> bool:
+        """Whether a cluster around ``threat_id`` at ``stretch`` re-plans the committed one (its accelerations
+        share the filter)."""
+        last = self.decision
+        return last is not None and (last.threat_id, last.stretch) == (threat_id, stretch)
 
     def _most_urgent(self, view):
         """(id, cluster centre, radius) of the visible threat that the current plan, flown at cruise speed,
@@ -168,8 +172,7 @@ class ClusterPilot:
         if not (isinstance(index, (int, np.integer)) and 0 <= index < n):
             raise ValueError(f"candidate index must be an integer in [0, {n - 1}], got {index!r}")
         decision.index = int(index)
-        last = self.decision
-        if last is None or (last.threat_id, last.stretch) != (decision.threat_id, decision.stretch):
+        if not self._continues(decision.threat_id, decision.stretch):
             self._accelerations.reset()
         self.decision = decision
         self.decisions += 1

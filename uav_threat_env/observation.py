@@ -99,7 +99,7 @@ class ObservationBuilder:
 
     def __init__(self, layout: ObservationLayout) -> None:
         self.layout = layout
-        self._size = layout.size
+        self._size = layout.size  # read once: the property walks the slices on every call
         self._scratch = np.zeros(self._size)
         self._views()
         self.start_episode(np.empty(0), np.empty(0), np.empty(0, dtype=bool))
