@@ -1,6 +1,7 @@
 """Training configurations: which algorithm takes which action type, the YAML files under
-``train/configs/`` (rl-zoo3's layout: one file per algorithm, one section per action type), command-line
-overrides, and their validation before anything starts.
+``train/configs/`` (``python -m train``'s own format: one file per algorithm, one section per action type;
+rl-zoo3 reads ``train/zoo/*.yml`` instead), command-line overrides, and their validation before anything
+starts.
 
 A section (``continuous:`` or ``candidate:``) holds, all optional (defaults in ``DEFAULTS``):
 

@@ -1,6 +1,7 @@
-# PPO on UAVSuddenThreat-v0. rl-zoo3's layout: one file per algorithm, one section per action type.
-# Keys: see train/config.py. Chosen by 150-600 k-step (continuous) and 6 k-decision (candidate) pilot runs
-# on a 2-core CPU; models/README.md lists the pilots and their evaluation success rates.
+# PPO on UAVSuddenThreat-v0 for python -m train: its own format (keys: train/config.py), one section per
+# action type. Not an rl-zoo3 file; train/zoo/ppo.yml holds the continuous section in rl-zoo3's format.
+# Chosen by 150-600 k-step (continuous) and 6 k-decision (candidate) pilot runs on a 2-core CPU;
+# models/README.md lists the pilots and their evaluation success rates.
 continuous:
   n_timesteps: 600000
   n_envs: 4

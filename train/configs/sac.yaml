@@ -1,5 +1,6 @@
 # SAC on UAVSuddenThreat-v0: Box actions only, so the continuous action type only. Supported and
 # smoke-tested, not tuned (an off-policy learner costs ~1 gradient step per env step on this CPU).
+# python -m train's format (keys: train/config.py); train/zoo/sac.yml holds the same numbers in rl-zoo3's.
 continuous:
   n_timesteps: 200000
   n_envs: 1
