@@ -3,6 +3,7 @@
 import pickle
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -118,12 +119,97 @@ def test_cli_bad_combination_exits_2_before_anything_starts(tmp_path):
     (["--algo", "ppo", "--action", "continuous", "--config", "/nonexistent.yaml"], "/nonexistent.yaml"),
     (["--algo", "dqn", "--action", "continuous"], "--algo dqn cannot take --action continuous"),
     (["--resume"], "is not a training run"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.gamma=abc"],
+     "hyperparams.gamma must be a number in [0, 1], got 'abc'"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.gamma=1.5"],
+     "hyperparams.gamma must be a number in [0, 1], got 1.5"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.n_steps=-4"],
+     "hyperparams.n_steps must be an integer >= 1, got -4"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.batch_size=1"],
+     "hyperparams.batch_size must be an integer >= 2, got 1"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.n_epochs=true"],
+     "hyperparams.n_epochs must be an integer >= 1, got True"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.learning_rate=lin_x"],
+     "hyperparams.learning_rate must be a number > 0 or lin_<number > 0>, got 'lin_x'"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.gae_lambda=lin_0.9"],
+     "hyperparams.gae_lambda must be a number in [0, 1], got 'lin_0.9'"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.clip_range=0"],
+     "hyperparams.clip_range must be a number > 0 or lin_<number > 0>, got 0"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.ent_coef=auto"],
+     "hyperparams.ent_coef must be a number >= 0, got 'auto'"),
+    (["--algo", "sac", "--action", "continuous", "--set", "hyperparams.learning_starts=-3"],
+     "hyperparams.learning_starts must be an integer >= 0, got -3"),
+    (["--algo", "sac", "--action", "continuous", "--set", "hyperparams.tau=0"],
+     "hyperparams.tau must be a number in (0, 1], got 0"),
+    (["--algo", "sac", "--action", "continuous", "--set", "hyperparams.ent_coef=auto_-1"],
+     "hyperparams.ent_coef must be a number >= 0, auto or auto_<number > 0>, got 'auto_-1'"),
+    (["--algo", "sac", "--action", "continuous", "--set", "hyperparams.train_freq=[4, steps]"],
+     "hyperparams.train_freq must be an integer >= 1 or [integer >= 1, step|episode], got [4, 'steps']"),
+    (["--algo", "td3", "--action", "continuous", "--set", "hyperparams.action_noise=normal_x"],
+     "hyperparams.action_noise must be null or normal_<sigma >= 0>, got 'normal_x'"),
+    (["--algo", "dqn", "--action", "candidate", "--set", "hyperparams.exploration_final_eps=2"],
+     "hyperparams.exploration_final_eps must be a number in [0, 1], got 2"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "normalize.clip_obs=-1"],
+     "normalize.clip_obs must be a number > 0, got -1"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "policy_kwargs.net_arch=abc"],
+     "PPO cannot be built with these policy, policy_kwargs and hyperparams settings"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "policy=Nonsense"], "Policy Nonsense unknown"),
 ])
 def test_cli_config_errors(argv, fragment, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         cli.parse_args([*argv, "--out", str(tmp_path / "run")])
     assert exit_info.value.code == 2
     assert fragment in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_cli_config_file_that_is_not_text(tmp_path, capsys):
+    binary = tmp_path / "model.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(SystemExit) as exit_info:
+        cli.parse_args(["--algo", "ppo", "--action", "continuous", "--config", str(binary), "--out",
+                        str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert f"config file '{binary}' is not a UTF-8 text file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("where, fragment", [("under-a-file", "is a file, not a directory"),
+                                             ("a-file", "is a file, not a run folder"),
+                                             ("proc", "cannot be written")])
+def test_cli_out_that_cannot_be_written(where, fragment, tmp_path, capsys):
+    (tmp_path / "file").write_text("")
+    out = {"under-a-file": tmp_path / "file" / "run", "a-file": tmp_path / "file", "proc": Path("/proc/run")}[where]
+    with pytest.raises(SystemExit) as exit_info:
+        cli.parse_args(["--algo", "ppo", "--action", "continuous", "--out", str(out)])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert f"--out '{out}'" in err and fragment in err
+    assert [p.name for p in tmp_path.iterdir()] == ["file"]
+
+
+def test_cli_bad_hyperparameter_exits_2_without_traceback_and_a_rerun_works(tmp_path):
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "train", "--algo", "ppo", "--action", "continuous", "--out", str(out),
+            "--timesteps", "64", "--n-envs", "2", "--no-progress-bar", *[f"--set={s}" for s in COMMON + TINY["ppo"]]]
+    bad = subprocess.run([*argv, "--set", "hyperparams.n_steps=-4"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert "hyperparams.n_steps must be an integer >= 1, got -4" in bad.stderr
+    assert not out.exists()
+    good = subprocess.run(argv, capture_output=True, text=True)
+    assert good.returncode == 0, good.stderr
+    assert check_model(out / "model.zip")["algo"] == "ppo"
+
+
+def test_nothing_is_written_when_the_model_cannot_be_built(tmp_path, monkeypatch):
+    from train import trainer
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("no model")
+
+    config = tiny("ppo", "continuous", 64)
+    monkeypatch.setattr(trainer, "build_model", broken)
+    with pytest.raises(RuntimeError, match="no model"):
+        train(config, tmp_path / "run")
     assert not (tmp_path / "run").exists()
 
 

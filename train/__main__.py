@@ -9,8 +9,9 @@
 ``baselines.wrappers.CandidateActionWrapper`` (Discrete: ppo, a2c, dqn). Hyperparameters come from
 ``train/configs/<algo>.yaml`` (section per action type; see ``train.config``). The final model is
 ``runs/NAME/model.zip`` (+ ``model.vecnormalize.pkl``), ready for ``uav-threat-bench --policies sb3:...``.
-``--resume`` continues a run from its newest checkpoint with its saved ``config.yaml`` (``--timesteps``
-may raise the total). Bad input exits with status 2 before anything starts.
+``--resume`` continues a run from its newest intact checkpoint with its saved ``config.yaml``
+(``--timesteps`` may raise the total); a run already at its total is left as it is (status 0). Bad input
+exits with status 2 before anything starts.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from train.config import SUPPORTED, ConfigError, resolve, validate
+from train.config import SUPPORTED, ConfigError, check_out, resolve, validate
 
 ACTION_CHOICES = ("continuous", "candidate")
 
@@ -49,6 +50,7 @@ def parse_args(argv: list[str] | None = None):
 
 def _config(args) -> dict:
     out = args.out
+    check_out(out)
     if args.resume:
         from train.trainer import read_config
 
@@ -76,11 +78,18 @@ def _config(args) -> dict:
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
-    from train.trainer import train
+    from train.trainer import NothingToTrain, train
 
     config = args.config_dict
-    model = train(config, args.out, resume=args.resume, progress_bar=not args.no_progress_bar,
-                  verbose=args.verbose)
+    try:
+        model = train(config, args.out, resume=args.resume, progress_bar=not args.no_progress_bar,
+                      verbose=args.verbose)
+    except ConfigError as error:
+        print(f"python -m train: error: {error}", file=sys.stderr)  # as argparse's errors: status 2
+        sys.exit(2)
+    except NothingToTrain as done:
+        print(done, file=sys.stderr)
+        return
     import yaml
 
     last = yaml.safe_load((args.out / "summary.yaml").read_text())["sessions"][-1]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import re
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -48,13 +49,21 @@ class SuiteEvalCallback(EvalCallback):
     def _restore(self, path: Path, up_to: int) -> None:
         if not path.is_file():
             return
-        with np.load(path) as saved:
-            keep = saved["timesteps"] <= up_to
-            self.evaluations_timesteps = [int(t) for t in saved["timesteps"][keep]]
-            self.evaluations_results = [list(r) for r in saved["results"][keep]]
-            self.evaluations_length = [list(n) for n in saved["ep_lengths"][keep]]
-            if "successes" in saved:
-                self.evaluations_successes = [list(s) for s in saved["successes"][keep]]
+        try:
+            with np.load(path) as archive:
+                saved = {key: archive[key] for key in archive.files}
+        except Exception as error:  # damaged, e.g. by a kill during np.savez
+            kept = path.with_name(path.stem + ".damaged.npz")
+            os.replace(path, kept)
+            print(f"--resume: cannot read {path} ({type(error).__name__}: {error}); moved it to {kept.name}, "
+                  "the evaluation log starts afresh", file=sys.stderr)
+            return
+        keep = saved["timesteps"] <= up_to
+        self.evaluations_timesteps = [int(t) for t in saved["timesteps"][keep]]
+        self.evaluations_results = [list(r) for r in saved["results"][keep]]
+        self.evaluations_length = [list(n) for n in saved["ep_lengths"][keep]]
+        if "successes" in saved:
+            self.evaluations_successes = [list(s) for s in saved["successes"][keep]]
 
     def _init_callback(self) -> None:
         super()._init_callback()

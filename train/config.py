@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import copy
 import inspect
+import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -76,15 +78,41 @@ def check_combination(algo: str, action: str) -> None:
 
 def load_yaml(path: str | Path) -> dict:
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ConfigError(f"config file {str(path)!r} does not exist")
+    if not path.is_file():
+        raise ConfigError(f"config file {str(path)!r} is not a file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"config file {str(path)!r} is not a UTF-8 text file") from None
+    except OSError as error:
+        raise ConfigError(f"config file {str(path)!r} cannot be read: {error.strerror}") from None
     except yaml.YAMLError as error:
         raise ConfigError(f"config file {str(path)!r} is not valid YAML: {error}") from error
     if not isinstance(data, dict):
         raise ConfigError(f"config file {str(path)!r} must be a mapping with sections {', '.join(ACTIONS)}")
     return data
+
+
+def check_out(out: str | Path) -> None:
+    """ConfigError unless ``out`` is a directory, or can be made one, that this process can write into:
+    a probe directory is made and removed in ``out``, or in its nearest existing ancestor."""
+    import tempfile
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} is a file, not a run folder")
+    base = out.absolute()
+    while not base.exists():
+        base = base.parent
+    if not base.is_dir():
+        raise ConfigError(f"--out {str(out)!r} cannot be made: {str(base)!r} is a file, not a directory")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".write-probe-", dir=base))
+    except OSError as error:
+        raise ConfigError(f"--out {str(out)!r} cannot be written: making a directory in {str(base)!r} fails "
+                          f"({error.strerror})") from None
 
 
 def _merge(base: dict, update: dict) -> dict:
@@ -155,7 +183,8 @@ def _integer(config: dict, key: str, low: int, value: Any = None, name: str | No
 
 
 def validate(config: dict) -> None:
-    """ConfigError naming the bad key and the valid values; builds one env to check env and wrapper settings."""
+    """ConfigError naming the bad key and the valid values. Checks the keys' types and ranges, then builds
+    the envs and the model once (no files) for what only SB3 and the env know."""
     check_combination(config["algo"], config["action"])
     _integer(config, "n_timesteps", 1, name="n_timesteps (--timesteps)")
     _integer(config, "n_envs", 1, name="n_envs (--n-envs)")
@@ -171,6 +200,11 @@ def validate(config: dict) -> None:
         bad = sorted(set(normalize) - set(allowed))
         if bad:
             raise ConfigError(f"unknown normalize key(s) {bad}; valid: {', '.join(allowed)} (gamma is the algorithm's)")
+        for key, value in normalize.items():
+            flag = key.startswith("norm_")
+            if not (isinstance(value, bool) if flag else _in_range(value, 0, math.inf, False)):
+                raise ConfigError(f"normalize.{key} must be {'true or false' if flag else 'a number > 0'}, "
+                                  f"got {value!r}")
     for section, keys in (("eval", ("freq", "episodes")), ("checkpoint", ("freq", "keep_replay_buffers"))):
         value = config[section]
         if not isinstance(value, dict) or set(value) - set(keys):
@@ -182,11 +216,94 @@ def validate(config: dict) -> None:
     for key in ("env", "wrapper", "policy_kwargs", "hyperparams"):
         if not isinstance(config[key], dict):
             raise ConfigError(f"{key} must be a mapping, got {config[key]!r}")
+    if not isinstance(config["policy"], str):
+        raise ConfigError(f"policy must be an SB3 policy name (e.g. MlpPolicy), got {config['policy']!r}")
     activation = config["policy_kwargs"].get("activation_fn")
     if activation is not None and activation not in ACTIVATIONS:
         raise ConfigError(f"policy_kwargs.activation_fn must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     _check_hyperparams(config)
-    _check_env(config)
+    _check_env_and_model(config)
+
+
+#: Range rules of the hyperparameters, by name (the same meaning in every algorithm that takes it).
+#: Integers: the minimum. Numbers: (low, high, low included); high is included.
+INT_MINIMUM = {"n_steps": 1, "batch_size": 1, "n_epochs": 1, "buffer_size": 1, "learning_starts": 0,
+               "target_update_interval": 1, "policy_delay": 1, "stats_window_size": 1, "sde_sample_freq": -1}
+NUMBER_RANGE = {"gamma": (0, 1, True), "gae_lambda": (0, 1, True), "tau": (0, 1, False),
+                "exploration_fraction": (0, 1, True), "exploration_initial_eps": (0, 1, True),
+                "exploration_final_eps": (0, 1, True), "learning_rate": (0, math.inf, False),
+                "clip_range": (0, math.inf, False), "clip_range_vf": (0, math.inf, False),
+                "ent_coef": (0, math.inf, True), "vf_coef": (0, math.inf, True),
+                "max_grad_norm": (0, math.inf, False), "rms_prop_eps": (0, math.inf, False),
+                "target_kl": (0, math.inf, False), "target_policy_noise": (0, math.inf, True),
+                "target_noise_clip": (0, math.inf, True)}
+BOOLEANS = ("normalize_advantage", "use_sde", "use_rms_prop", "optimize_memory_usage", "use_sde_at_warmup")
+NULLABLE = ("clip_range_vf", "target_kl", "action_noise")
+#: Keys that take ``lin_X`` (a linear schedule from X to 0).
+SCHEDULES = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _range_text(low: float, high: float, low_included: bool) -> str:
+    if high == math.inf:
+        return f"{'>=' if low_included else '>'} {low}"
+    return f"in {'[' if low_included else '('}{low}, {high}]"
+
+
+def _in_range(value: Any, low: float, high: float, low_included: bool) -> bool:
+    return _is_number(value) and (value >= low if low_included else value > low) and value <= high
+
+
+def _suffix_number(value: str, prefix: str) -> float | None:
+    try:
+        return float(value[len(prefix):]) if value.startswith(prefix) else None
+    except ValueError:
+        return None
+
+
+def _hyperparam_error(algo: str, key: str, value: Any) -> str | None:
+    """What is wrong with ``hyperparams.key=value`` for ``algo`` (None: nothing this table knows of)."""
+    if value is None:
+        return None if key in NULLABLE else "may not be null"
+    if key == "ent_coef" and algo == "sac" and isinstance(value, str):
+        start = _suffix_number(value, "auto_") if value != "auto" else 1.0
+        return None if start is not None and start > 0 else "must be a number >= 0, auto or auto_<number > 0>"
+    if key == "target_entropy":
+        return None if value == "auto" or _is_number(value) else "must be auto or a number"
+    if key == "action_noise":
+        sigma = _suffix_number(value, "normal_") if isinstance(value, str) else None
+        return None if sigma is not None and sigma >= 0 else "must be null or normal_<sigma >= 0>"
+    if key == "gradient_steps":
+        return None if _is_int(value) and (value >= 1 or value == -1) else "must be an integer >= 1, or -1"
+    if key == "train_freq":
+        if _is_int(value) and value >= 1:
+            return None
+        if isinstance(value, list) and len(value) == 2 and _is_int(value[0]) and value[0] >= 1 \
+                and value[1] in ("step", "episode"):
+            return None
+        return "must be an integer >= 1 or [integer >= 1, step|episode]"
+    if key in INT_MINIMUM:
+        minimum = INT_MINIMUM[key]
+        if algo == "ppo" and key == "batch_size":
+            minimum = 2  # PPO's advantage normalisation needs two samples per minibatch
+        return None if _is_int(value) and value >= minimum else f"must be an integer >= {minimum}"
+    if key in NUMBER_RANGE:
+        bounds = NUMBER_RANGE[key]
+        text = _range_text(*bounds)
+        if key in SCHEDULES:
+            start = _suffix_number(value, "lin_") if isinstance(value, str) else value
+            return None if _in_range(start, *bounds) else f"must be a number {text} or lin_<number {text}>"
+        return None if _in_range(value, *bounds) else f"must be a number {text}"
+    if key in BOOLEANS:
+        return None if isinstance(value, bool) else "must be true or false"
+    return None
 
 
 def _check_hyperparams(config: dict) -> None:
@@ -202,11 +319,13 @@ def _check_hyperparams(config: dict) -> None:
     if reserved:
         raise ConfigError(f"hyperparams may not set {reserved}; use the config's own keys")
     for key, value in config["hyperparams"].items():
-        if isinstance(value, str) and value.startswith(("lin_", "normal_")):
-            try:
-                float(value.split("_", 1)[1])
-            except ValueError:
-                raise ConfigError(f"hyperparams.{key}={value!r}: expected lin_<number> or normal_<number>") from None
+        error = _hyperparam_error(config["algo"], key, value)
+        if error:
+            raise ConfigError(f"hyperparams.{key} {error}, got {value!r}")
+    if config["algo"] == "ppo":
+        n_steps = config["hyperparams"].get("n_steps", 2048)
+        if n_steps * config["n_envs"] < 2:
+            raise ConfigError(f"PPO needs hyperparams.n_steps * n_envs >= 2, got {n_steps} * {config['n_envs']}")
 
 
 def env_kwargs(config: dict) -> dict:
@@ -219,11 +338,29 @@ def env_kwargs(config: dict) -> dict:
     return {**(SUITES[suite].overrides if suite else {}), **config["env"]}
 
 
-def _check_env(config: dict) -> None:
-    from train.envs import build_env
+def _check_env_and_model(config: dict) -> None:
+    """Build the envs and the model once as the trainer would (a dry run: replay buffer of 1, no files)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+    from baselines.sb3_policy import algo_class
+    from train.envs import build_env
+    from train.trainer import build_model
+
+    kwargs = env_kwargs(config)
     try:
-        env = build_env(config["action"], env_kwargs(config), config["wrapper"])
+        envs = [build_env(config["action"], kwargs, config["wrapper"]) for _ in range(min(config["n_envs"], 2))]
     except (TypeError, ValueError) as error:
         raise ConfigError(f"bad env or wrapper settings: {error}") from error
-    env.close()
+    venv = DummyVecEnv([lambda env=env: env for env in envs])
+    try:
+        if config["normalize"] is not False:
+            venv = VecNormalize(venv, gamma=config["hyperparams"].get("gamma", 0.99), **config["normalize"])
+        dry = {**config, "hyperparams": {**config["hyperparams"], "buffer_size": 1}}
+        if "buffer_size" not in inspect.signature(algo_class(config["algo"]).__init__).parameters:
+            dry["hyperparams"].pop("buffer_size")
+        build_model(dry, venv, verbose=0)
+    except (TypeError, ValueError, AssertionError, KeyError) as error:
+        raise ConfigError(f"{ALGOS[config['algo']]} cannot be built with these policy, policy_kwargs and "
+                          f"hyperparams settings: {type(error).__name__}: {error}") from error
+    finally:
+        venv.close()

@@ -14,10 +14,13 @@ import platform
 import subprocess
 import sys
 import time
+import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import yaml
+from stable_baselines3.common.logger import TensorBoardOutputFormat
 
 from baselines.sb3_policy import FORMAT, METADATA_KEY, algo_class
 from train.callbacks import RolloutCheckpointCallback, SuiteEvalCallback, checkpoint_stem, checkpoints
@@ -64,23 +67,29 @@ def model_metadata(config: dict, wrapper_settings: dict | None, version_info: di
             "env": env_kwargs(config), "vecnormalize": None, "versions": version_info}
 
 
+def _atomic(path: str | Path, write: Callable[[str], object]) -> Path:
+    """``write(tmp)`` then rename ``tmp`` to ``path``: a kill leaves the old file or the new one, never a part."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".partial")
+    write(str(tmp))
+    os.replace(tmp, path)
+    return path
+
+
 def save_model(model, stem: Path, replay_buffer: bool = False) -> Path:
     """``stem.zip`` with the metadata (naming ``stem.vecnormalize.pkl`` when normalising), the statistics,
-    and ``stem.replay_buffer.pkl`` when asked and off-policy. The zip is written last and atomically."""
+    and ``stem.replay_buffer.pkl`` when asked and off-policy; each written atomically, the zip last."""
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     normalizer = model.get_vec_normalize_env()
     metadata = dict(getattr(model, METADATA_KEY))
     metadata["vecnormalize"] = stem.name + VECNORMALIZE_SUFFIX if normalizer is not None else None
     if normalizer is not None:
-        normalizer.save(str(stem) + VECNORMALIZE_SUFFIX)
+        _atomic(str(stem) + VECNORMALIZE_SUFFIX, normalizer.save)
     if replay_buffer and getattr(model, "replay_buffer", None) is not None:
-        model.save_replay_buffer(str(stem) + REPLAY_BUFFER_SUFFIX)
+        _atomic(str(stem) + REPLAY_BUFFER_SUFFIX, model.save_replay_buffer)
     setattr(model, METADATA_KEY, metadata)
-    tmp = stem.with_name(stem.name + ".partial.zip")
-    model.save(tmp)
-    os.replace(tmp, str(stem) + ".zip")
-    return Path(str(stem) + ".zip")
+    return _atomic(str(stem) + ".zip", model.save)
 
 
 def _schedule(value):
@@ -116,6 +125,21 @@ def _policy_kwargs(config: dict) -> dict:
     return kwargs
 
 
+def set_torch_threads(config: dict) -> None:
+    """The process's torch CPU threads per ``config["torch_threads"]``; called before any model is built or
+    loaded (evaluation runs in the same process; SubprocVecEnv workers run no torch)."""
+    import torch
+
+    torch.set_num_threads(config["torch_threads"])
+
+
+def build_model(config: dict, venv, **kwargs):
+    """A new model of ``config`` on ``venv``; ``kwargs`` (seed, tensorboard_log, verbose) to the constructor."""
+    set_torch_threads(config)
+    return algo_class(config["algo"])(config["policy"], venv, device="cpu", policy_kwargs=_policy_kwargs(config),
+                                      **kwargs, **_hyperparams(config, venv.action_space.shape))
+
+
 def stream_seed(seed: int, start_timesteps: int) -> int:
     """Seed of the training envs' episode-seed streams; a resumed session draws fresh episodes."""
     if start_timesteps == 0:
@@ -123,86 +147,167 @@ def stream_seed(seed: int, start_timesteps: int) -> int:
     return int(np.random.SeedSequence([seed, start_timesteps]).generate_state(1)[0] % 1_000_000)
 
 
+def _write_text(path: Path, text: str) -> None:
+    _atomic(path, lambda tmp: Path(tmp).write_text(text))
+
+
 def write_config(out: Path, config: dict, version_info: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
     resolved = {**config, "env_kwargs": env_kwargs(config), "versions": version_info}
-    (out / "config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False, default_flow_style=None))
+    _write_text(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False, default_flow_style=None))
 
 
 def read_config(out: Path) -> dict:
     path = Path(out) / "config.yaml"
     if not path.is_file():
         raise ConfigError(f"--resume: {str(path)!r} does not exist; {str(out)!r} is not a training run")
-    config = yaml.safe_load(path.read_text())
+    try:
+        config = yaml.safe_load(path.read_text())
+    except (UnicodeDecodeError, yaml.YAMLError) as error:
+        raise ConfigError(f"--resume: {str(path)!r} is not a readable config: {error}") from None
+    if not isinstance(config, dict):
+        raise ConfigError(f"--resume: {str(path)!r} is not a run configuration")
     for derived in ("versions", "env_kwargs"):
         config.pop(derived, None)
     return config
 
 
+class NothingToTrain(Exception):
+    """A resumed run's checkpoint has reached ``n_timesteps`` already; nothing was written."""
+
+
+def _load_checkpoint(cls, config: dict, stem: Path, verbose: int):
+    """(model without env, VecNormalize statistics or None) of checkpoint ``stem``; raises if any part the
+    run needs is missing or unreadable."""
+    import pickle
+
+    with zipfile.ZipFile(str(stem) + ".zip") as archive:
+        damaged = archive.testzip()
+    if damaged is not None:
+        raise ValueError(f"{damaged!r} in the zip fails its CRC check")
+    normalizer = None
+    if config["normalize"] is not False:
+        with open(str(stem) + VECNORMALIZE_SUFFIX, "rb") as f:
+            normalizer = pickle.load(f)
+    model = cls.load(str(stem) + ".zip", device="cpu", verbose=verbose)
+    if getattr(model, "replay_buffer", None) is not None:
+        buffer = Path(str(stem) + REPLAY_BUFFER_SUFFIX)
+        if not buffer.is_file():
+            raise FileNotFoundError(f"no replay buffer {buffer.name} (kept for the newest "
+                                    f"{config['checkpoint']['keep_replay_buffers']} checkpoint(s) only)")
+        model.load_replay_buffer(buffer)
+    return model, normalizer
+
+
+def resume_point(cls, config: dict, out: Path, verbose: int = 0):
+    """(timesteps, zip, model, VecNormalize or None) of the newest checkpoint in ``out/checkpoints`` that
+    loads completely, saying on stderr which newer ones were skipped and why; (0, None, None, None) without
+    checkpoints. ConfigError when none loads."""
+    found = checkpoints(out / "checkpoints")
+    if not found:
+        print(f"--resume: no checkpoint in {out / 'checkpoints'}; starting from scratch", file=sys.stderr)
+        return 0, None, None, None
+    reasons = []
+    for steps, path in reversed(found):
+        try:
+            model, normalizer = _load_checkpoint(cls, config, checkpoint_stem(path.parent, steps), verbose)
+        except Exception as error:  # any damage: truncated, empty, flipped bytes, a missing part
+            reasons.append(f"{path.name}: {type(error).__name__}: {error}")
+            print(f"--resume: skipping damaged checkpoint {path} ({reasons[-1].split(': ', 1)[1]})",
+                  file=sys.stderr)
+            continue
+        if reasons:
+            print(f"--resume: resuming from {path}, the newest intact checkpoint", file=sys.stderr)
+        return steps, path, model, normalizer
+    raise ConfigError(f"--resume: no checkpoint in {out / 'checkpoints'} loads ({'; '.join(reasons)}); "
+                      "nothing was changed")
+
+
+class _TensorBoardFrom(TensorBoardOutputFormat):
+    """SB3's TensorBoard output with ``SummaryWriter(purge_step=...)``: TensorBoard drops the events an
+    interrupted session logged at or after the step a resumed session starts from."""
+
+    def __init__(self, folder: str, purge_step: int | None) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.writer = SummaryWriter(log_dir=folder, purge_step=purge_step)
+        self._is_closed = False
+
+
+def _logger(out: Path, verbose: int, purge_step: int | None):
+    """SB3's logger (stdout when verbose) writing TensorBoard events to ``out/tb/run_1``."""
+    from stable_baselines3.common.logger import configure
+
+    folder = str(out / "tb" / "run_1")
+    logger = configure(folder, ["stdout"] if verbose else [])
+    logger.output_formats.append(_TensorBoardFrom(folder, purge_step))
+    return logger
+
+
 def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: bool = False, verbose: int = 0,
           callbacks: tuple = ()):
     """Train per ``config`` (``train.config.resolve``) into ``out``; returns the model. With ``resume``,
-    continue from the newest checkpoint in ``out/checkpoints`` (timestep counter, VecNormalize statistics,
-    replay buffer) up to ``config["n_timesteps"]`` in total. Extra SB3 ``callbacks`` are appended."""
-    import torch
+    continue from the newest intact checkpoint in ``out/checkpoints`` (timestep counter, VecNormalize
+    statistics, replay buffer, TensorBoard log) up to ``config["n_timesteps"]`` in total; NothingToTrain
+    when it is there already. Nothing is written to ``out`` until the envs and the model are built. Extra
+    SB3 ``callbacks`` are appended."""
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecNormalize
 
     started = time.perf_counter()
     out = Path(out)
-    torch.set_num_threads(config["torch_threads"])
+    set_torch_threads(config)
     cls = algo_class(config["algo"])
-    found = checkpoints(out / "checkpoints") if resume else []
-    start_steps, checkpoint = found[-1] if found else (0, None)
-    if resume and checkpoint is None:
-        print(f"--resume: no checkpoint in {out / 'checkpoints'}; starting from scratch", file=sys.stderr)
+    start_steps, checkpoint, model, normalizer = resume_point(cls, config, out, verbose) if resume else \
+        (0, None, None, None)
     version_info = versions()
-    write_config(out, config, version_info)
 
     kwargs = env_kwargs(config)
     venv = make_venv(config["action"], kwargs, config["wrapper"], config["n_envs"],
                      stream_seed(config["seed"], start_steps), config["vec_env"])
     wrapper_settings = venv.get_attr("settings", indices=0)[0] if config["action"] == "candidate" else None
-    eval_env = make_venv(config["action"], kwargs, config["wrapper"], 1, None, "dummy",
-                         seeds=eval_seeds(config["eval"]["episodes"]))
     normalize = config["normalize"]
     gamma = config["hyperparams"].get("gamma", 0.99)
     if normalize is not False:
-        if checkpoint is not None:
-            venv = VecNormalize.load(str(checkpoint_stem(checkpoint.parent, start_steps)) + VECNORMALIZE_SUFFIX, venv)
-            venv.training = True
+        if normalizer is not None:
+            normalizer.set_venv(venv)
+            normalizer.training = True
+            venv = normalizer
         else:
             venv = VecNormalize(venv, gamma=gamma, **normalize)
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=gamma,
-                                **{k: v for k, v in normalize.items() if k not in ("norm_reward",)})
 
-    tensorboard = str(out / "tb")
-    if checkpoint is not None:
-        model = cls.load(checkpoint, env=venv, device="cpu", tensorboard_log=tensorboard, verbose=verbose)
-        buffer = Path(str(checkpoint_stem(checkpoint.parent, start_steps)) + REPLAY_BUFFER_SUFFIX)
-        if getattr(model, "replay_buffer", None) is not None:
-            if not buffer.is_file():
-                raise FileNotFoundError(f"--resume: checkpoint {str(checkpoint)!r} has no replay buffer "
-                                        f"{str(buffer)!r}")
-            model.load_replay_buffer(buffer)
+    if model is not None:
+        model.set_env(venv)
         model.set_random_seed(stream_seed(config["seed"], start_steps))
     else:
-        model = cls(config["policy"], venv, seed=config["seed"], device="cpu", tensorboard_log=tensorboard,
-                    verbose=verbose, policy_kwargs=_policy_kwargs(config),
-                    **_hyperparams(config, venv.action_space.shape))
+        model = build_model(config, venv, seed=config["seed"], verbose=verbose)
     setattr(model, METADATA_KEY, model_metadata(config, wrapper_settings, version_info))
+    if model.num_timesteps >= config["n_timesteps"]:
+        message = (f"--resume: nothing is left to train: checkpoint {checkpoint} is at {model.num_timesteps} "
+                   f"timesteps, n_timesteps is {config['n_timesteps']}")
+        if not (out / MODEL).is_file():
+            save_model(model, out / Path(MODEL).stem)
+            message += f"; wrote the missing {out / MODEL} from it"
+        venv.close()
+        raise NothingToTrain(message)
 
+    eval_env = make_venv(config["action"], kwargs, config["wrapper"], 1, None, "dummy",
+                         seeds=eval_seeds(config["eval"]["episodes"]))
+    if normalize is not False:
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=gamma,
+                                **{k: v for k, v in normalize.items() if k not in ("norm_reward",)})
+    write_config(out, config, version_info)
+    model.set_logger(_logger(out, verbose, start_steps if checkpoint is not None else None))
     evaluation = SuiteEvalCallback(eval_env, config["eval"]["freq"], config["eval"]["episodes"], out / "eval",
                                    resume_from=start_steps if checkpoint is not None else None)
     checkpointing = RolloutCheckpointCallback(config["checkpoint"]["freq"], out / "checkpoints", save_model,
                                               config["checkpoint"]["keep_replay_buffers"])
-    remaining = config["n_timesteps"] - model.num_timesteps
     session = {"start_timesteps": int(model.num_timesteps)}
-    if remaining > 0:
-        model.learn(remaining, callback=CallbackList([evaluation, checkpointing, *callbacks]),
-                    reset_num_timesteps=checkpoint is None, progress_bar=progress_bar, tb_log_name="run")
-        checkpointing.save_now()
+    model.learn(config["n_timesteps"] - model.num_timesteps, callback=CallbackList([evaluation, checkpointing,
+                *callbacks]), reset_num_timesteps=checkpoint is None, progress_bar=progress_bar)
+    checkpointing.save_now()
     save_model(model, out / Path(MODEL).stem)
+    model.logger.close()
     venv.close()
     eval_env.close()
     wall = time.perf_counter() - started
@@ -218,4 +323,4 @@ def _append_summary(out: Path, session: dict) -> None:
     path = out / "summary.yaml"
     sessions = (yaml.safe_load(path.read_text()) or {}).get("sessions", []) if path.is_file() else []
     sessions.append(session)
-    path.write_text(yaml.safe_dump({"sessions": sessions}, sort_keys=False))
+    _write_text(path, yaml.safe_dump({"sessions": sessions}, sort_keys=False))
