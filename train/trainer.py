@@ -71,7 +71,11 @@ def _atomic(path: str | Path, write: Callable[[str], object]) -> Path:
     """``write(tmp)`` then rename ``tmp`` to ``path``: a kill leaves the old file or the new one, never a part."""
     path = Path(path)
     tmp = path.with_name(path.name + ".partial")
-    write(str(tmp))
+    try:
+        write(str(tmp))
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     os.replace(tmp, path)
     return path
 
@@ -212,20 +216,20 @@ def resume_point(cls, config: dict, out: Path, verbose: int = 0):
         try:
             model, normalizer = _load_checkpoint(cls, config, checkpoint_stem(path.parent, steps), verbose)
         except Exception as error:  # any damage: truncated, empty, flipped bytes, a missing part
-            reasons.append(f"{path.name}: {type(error).__name__}: {error}")
-            print(f"--resume: skipping damaged checkpoint {path} ({reasons[-1].split(': ', 1)[1]})",
-                  file=sys.stderr)
+            reason = f"{type(error).__name__}: {error}"
+            reasons.append(f"{path.name}: {reason}")
+            print(f"--resume: skipping checkpoint {path} ({reason})", file=sys.stderr)
             continue
         if reasons:
             print(f"--resume: resuming from {path}, the newest intact checkpoint", file=sys.stderr)
         return steps, path, model, normalizer
-    raise ConfigError(f"--resume: no checkpoint in {out / 'checkpoints'} loads ({'; '.join(reasons)}); "
+    raise ConfigError(f"--resume: no checkpoint in {out / 'checkpoints'} can be resumed ({'; '.join(reasons)}); "
                       "nothing was changed")
 
 
 class _TensorBoardFrom(TensorBoardOutputFormat):
     """SB3's TensorBoard output with ``SummaryWriter(purge_step=...)``: TensorBoard drops the events an
-    interrupted session logged at or after the step a resumed session starts from."""
+    interrupted session logged at or after ``purge_step``."""
 
     def __init__(self, folder: str, purge_step: int | None) -> None:
         from torch.utils.tensorboard import SummaryWriter
@@ -297,7 +301,8 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=gamma,
                                 **{k: v for k, v in normalize.items() if k not in ("norm_reward",)})
     write_config(out, config, version_info)
-    model.set_logger(_logger(out, verbose, start_steps if checkpoint is not None else None))
+    # SB3 logs at step N before a checkpoint at N is taken, and a resumed session's first log is after N
+    model.set_logger(_logger(out, verbose, start_steps + 1 if checkpoint is not None else None))
     evaluation = SuiteEvalCallback(eval_env, config["eval"]["freq"], config["eval"]["episodes"], out / "eval",
                                    resume_from=start_steps if checkpoint is not None else None)
     checkpointing = RolloutCheckpointCallback(config["checkpoint"]["freq"], out / "checkpoints", save_model,
