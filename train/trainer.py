@@ -2,8 +2,9 @@
 
 Layout of ``out/``: ``config.yaml`` (resolved configuration and versions), ``model.zip`` and
 ``model.vecnormalize.pkl`` (the final model), ``checkpoints/`` (``model_<N>_steps.zip`` with its
-``.vecnormalize.pkl`` and, off-policy, ``.replay_buffer.pkl``), ``eval/evaluations.npz``, ``tb/``
-(TensorBoard), ``summary.yaml`` (timesteps and wall time of each session).
+``.vecnormalize.pkl`` and, off-policy, ``.replay_buffer.pkl``), ``eval/evaluations.npz``, ``tb/run_1``
+(TensorBoard; a resumed session continues it after its checkpoint's step), ``summary.yaml`` (timesteps and
+wall time of each session). Files are written atomically (a temporary name, then renamed).
 """
 
 from __future__ import annotations
