@@ -187,16 +187,16 @@ def test_cli_out_that_cannot_be_written(where, fragment, tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["file"]
 
 
-def test_cli_bad_hyperparameter_exits_2_without_traceback_and_a_rerun_works(tmp_path):
+def test_cli_bad_hyperparameter_exits_2_and_a_rerun_works(tmp_path, capsys):
     out = tmp_path / "run"
-    argv = [sys.executable, "-m", "train", "--algo", "ppo", "--action", "continuous", "--out", str(out),
-            "--timesteps", "64", "--n-envs", "2", "--no-progress-bar", *[f"--set={s}" for s in COMMON + TINY["ppo"]]]
-    bad = subprocess.run([*argv, "--set", "hyperparams.n_steps=-4"], capture_output=True, text=True)
-    assert bad.returncode == 2 and "Traceback" not in bad.stderr
-    assert "hyperparams.n_steps must be an integer >= 1, got -4" in bad.stderr
+    argv = ["--algo", "ppo", "--action", "continuous", "--out", str(out), "--timesteps", "64", "--n-envs", "2",
+            "--no-progress-bar", *[f"--set={s}" for s in COMMON + TINY["ppo"]]]
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main([*argv, "--set", "hyperparams.n_steps=-4"])
+    assert exit_info.value.code == 2
+    assert "hyperparams.n_steps must be an integer >= 1, got -4" in capsys.readouterr().err
     assert not out.exists()
-    good = subprocess.run(argv, capture_output=True, text=True)
-    assert good.returncode == 0, good.stderr
+    cli.main(argv)
     assert check_model(out / "model.zip")["algo"] == "ppo"
 
 

@@ -302,8 +302,10 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=gamma,
                                 **{k: v for k, v in normalize.items() if k not in ("norm_reward",)})
     write_config(out, config, version_info)
-    # SB3 logs at step N before a checkpoint at N is taken, and a resumed session's first log is after N
-    model.set_logger(_logger(out, verbose, start_steps + 1 if checkpoint is not None else None))
+    # SB3 logs at step N before a checkpoint at N is taken, and a resumed session's first log is after N;
+    # resumed without a checkpoint, it starts again at 0
+    purge_step = (start_steps + 1 if checkpoint is not None else 0) if resume else None
+    model.set_logger(_logger(out, verbose, purge_step))
     evaluation = SuiteEvalCallback(eval_env, config["eval"]["freq"], config["eval"]["episodes"], out / "eval",
                                    resume_from=start_steps if checkpoint is not None else None)
     checkpointing = RolloutCheckpointCallback(config["checkpoint"]["freq"], out / "checkpoints", save_model,
