@@ -31,6 +31,7 @@ from train.envs import eval_seeds, make_venv
 MODEL = "model.zip"
 VECNORMALIZE_SUFFIX = ".vecnormalize.pkl"
 REPLAY_BUFFER_SUFFIX = ".replay_buffer.pkl"
+OFF_POLICY = ("sac", "td3", "dqn")
 
 
 def versions() -> dict:
@@ -224,8 +225,10 @@ def resume_point(cls, config: dict, out: Path, verbose: int = 0):
         if reasons:
             print(f"--resume: resuming from {path}, the newest intact checkpoint", file=sys.stderr)
         return steps, path, model, normalizer
+    hint = "; off-policy runs resume only from a checkpoint with its replay buffer (checkpoint.keep_replay_buffers " \
+        "sets how many are kept)" if config["algo"] in OFF_POLICY else ""
     raise ConfigError(f"--resume: no checkpoint in {out / 'checkpoints'} can be resumed ({'; '.join(reasons)}); "
-                      "nothing was changed")
+                      f"nothing was changed; train afresh into another --out{hint}")
 
 
 class _TensorBoardFrom(TensorBoardOutputFormat):
