@@ -102,13 +102,16 @@ def test_resume_with_nothing_left_to_train_leaves_the_run_as_it_is(timesteps, tm
     assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before
 
 
-def test_resume_writes_a_missing_final_model_from_the_last_checkpoint(tmp_path):
+def test_resume_with_nothing_left_to_train_and_no_final_model_names_the_checkpoint(tmp_path):
     run = tmp_path / "run"
     train(config(128), run)
     (run / "model.zip").unlink()
-    with pytest.raises(NothingToTrain, match="wrote the missing"):
+    before = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+    checkpoint = run / "checkpoints" / "model_128_steps.zip"
+    with pytest.raises(NothingToTrain, match=f"the checkpoint is the model .python -m train.export {checkpoint} "):
         train(config(128), run, resume=True)
-    assert check_model(run / "model.zip")["algo"] == "ppo"
+    assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before
+    assert check_model(checkpoint)["vecnormalize"] == "model_128_steps.vecnormalize.pkl"
 
 
 def scalar_steps(run):

@@ -294,8 +294,8 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
         message = (f"--resume: nothing is left to train: checkpoint {checkpoint} is at {model.num_timesteps} "
                    f"timesteps, n_timesteps is {config['n_timesteps']}")
         if not (out / MODEL).is_file():
-            save_model(model, out / Path(MODEL).stem)
-            message += f"; wrote the missing {out / MODEL} from it"
+            message += (f"; {out / MODEL} is missing, the checkpoint is the model "
+                        f"(python -m train.export {checkpoint} models/NAME.zip copies it)")
         venv.close()
         raise NothingToTrain(message)
 
