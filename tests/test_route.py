@@ -369,3 +369,19 @@ def test_plan_route_never_raises_and_any_route_is_safe(circles, start, goal, res
     route = plan_route(obstacles, start, goal, WORLD, clearance=CLEARANCE, resolution=resolution)
     if route is not None:
         assert_route_safe(route, obstacles, CLEARANCE)
+
+
+def test_occupancy_grid_per_obstacle_windows_match_the_full_broadcast():
+    """Each circle is rasterised over the cells within its reach only: the same cells as testing every cell
+    of every circle, for circles inside, across and outside the map edge and centred on cell boundaries."""
+    rng = np.random.default_rng(5)
+    obstacles = np.column_stack([rng.uniform(-15.0, WORLD + 15.0, (60, 2)), rng.uniform(0.0, 12.0, 60)])
+    obstacles[:20, :2] = np.round(obstacles[:20, :2] / RESOLUTION) * RESOLUTION
+    inflation = 1.7
+    centres = (np.arange(50) + 0.5) * RESOLUTION
+    dx = centres[None, :, None] - obstacles[:, 0, None, None]
+    dy = centres[None, None, :] - obstacles[:, 1, None, None]
+    reach = obstacles[:, 2, None, None] + inflation
+    near_edge = np.minimum(centres, WORLD - centres) < inflation
+    expected = np.any(dx * dx + dy * dy <= reach * reach, axis=0) | near_edge[:, None] | near_edge[None, :]
+    assert np.array_equal(occupancy_grid(obstacles, WORLD, RESOLUTION, inflation), expected)

@@ -41,11 +41,14 @@ def occupancy_grid(obstacles, world_size: float, resolution: float, inflation: f
     centres = (np.arange(n) + 0.5) * resolution
     near_edge = np.minimum(centres, world_size - centres) < inflation
     blocked = near_edge[:, None] | near_edge[None, :]
-    if len(obstacles):
-        dx = centres[None, :, None] - obstacles[:, 0, None, None]  # (K, n, 1)
-        dy = centres[None, None, :] - obstacles[:, 1, None, None]  # (K, 1, n)
-        reach = obstacles[:, 2, None, None] + inflation
-        blocked |= np.any(dx * dx + dy * dy <= reach * reach, axis=0)
+    # One obstacle at a time, over the cells within reach plus one (memory and work ~ the circle, not K n^2).
+    for x, y, r in obstacles.tolist():
+        reach = r + inflation
+        ix = slice(*np.searchsorted(centres, (x - reach - resolution, x + reach + resolution)))
+        iy = slice(*np.searchsorted(centres, (y - reach - resolution, y + reach + resolution)))
+        dx = centres[ix, None] - x
+        dy = centres[None, iy] - y
+        blocked[ix, iy] |= dx * dx + dy * dy <= reach * reach
     return blocked
 
 
