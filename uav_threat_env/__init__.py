@@ -8,10 +8,11 @@ from gymnasium.envs.registration import register, registry
 
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.env import MAX_EPISODE_STEPS, PlannerView, UAVSuddenThreatEnv
+from uav_threat_env.world import ScenarioError
 
 ENV_ID = "UAVSuddenThreat-v0"
 
 if ENV_ID not in registry:
     register(id=ENV_ID, entry_point="uav_threat_env.env:UAVSuddenThreatEnv", max_episode_steps=MAX_EPISODE_STEPS)
 
-__all__ = ["ENV_ID", "EnvConfig", "MAX_EPISODE_STEPS", "PlannerView", "UAVSuddenThreatEnv"]
+__all__ = ["ENV_ID", "EnvConfig", "MAX_EPISODE_STEPS", "PlannerView", "ScenarioError", "UAVSuddenThreatEnv"]

@@ -1,8 +1,11 @@
 """EnvConfig: every tunable of the environment, with units, defaults and validation.
 
 One frozen dataclass. ``EnvConfig.from_kwargs(**overrides)`` is how ``gym.make`` keyword arguments become a
-config: an unknown name raises ``TypeError`` listing the valid ones, an out-of-range value raises
-``ValueError`` naming the field and its allowed range. Nothing is clamped.
+config: an unknown name raises ``TypeError`` listing the valid ones, a value of the wrong type raises
+``TypeError`` naming the field and the expected type, an out-of-range value raises ``ValueError`` naming the
+field and its allowed range. Nothing is clamped. The upper bounds keep the work of one reset and one step
+bounded for every valid config (see ``MAX_GRID_CELLS_PER_SIDE``, ``MAX_ROUTE_SAMPLES_PER_SIDE`` and the
+field docstrings).
 """
 
 from __future__ import annotations
@@ -13,8 +16,22 @@ import numbers
 from dataclasses import dataclass, fields
 from typing import Any
 
+import numpy as np
+
 TRIGGER_MODES = ("progress", "time")
 DYNAMIC_MODES = ("along", "crossing", "mixed")
+#: Distance of start and goal from the map edge (m); ``world.draw_endpoints`` draws them this far inside.
+ENDPOINT_EDGE_MARGIN = 5.0
+#: Largest ``start_goal_min_distance`` as a fraction of the diagonal of the area start and goal are drawn in:
+#: a uniform pair reaches 0.8 of it with probability ~0.5 %, so the 16,384 pairs of one draw all fail with
+#: probability ~1e-35.
+START_GOAL_FRACTION = 0.8
+#: Largest ``world_size / grid_resolution``: A* grid cells per side (the grid has at most its square).
+MAX_GRID_CELLS_PER_SIDE = 500
+#: Largest ``world_size / route_spacing``: bounds the route's samples (a route is a few map sides long).
+MAX_ROUTE_SAMPLES_PER_SIDE = 5000
+#: Largest absolute reward weight: every reward term, and their sum, stays finite (in float32 too).
+MAX_REWARD_WEIGHT = 1e6
 
 
 @dataclass(frozen=True)
@@ -23,37 +40,42 @@ class EnvConfig:
 
     # --- world -------------------------------------------------------------------------------------
     world_size: float = 100.0
-    """Side of the square map [0, world_size]² (m)."""
+    """Side of the square map [0, world_size]² (m), in [20, 1000]."""
     num_obstacles: int = 12
-    """Number of known circular obstacles."""
+    """Number of known circular obstacles, in [0, 500]."""
     obstacle_radius_range: tuple[float, float] = (3.0, 7.0)
     """Radius range of known obstacles (m), drawn uniformly."""
     start_goal_min_distance: float = 80.0
-    """Minimum straight-line distance between start and goal (m)."""
+    """Minimum straight-line distance between start and goal (m), at most ``START_GOAL_FRACTION`` (0.8) of the
+    diagonal of the area start and goal are drawn in: (world_size - 10) × √2 × 0.8."""
     max_map_attempts: int = 50
-    """Redraws of the map allowed when no route exists or threats cannot be placed."""
+    """Map draws allowed at reset when no route exists or threats cannot be placed, in [1, 100]; when all
+    fail, reset raises ``uav_threat_env.ScenarioError``."""
 
     # --- route ---------------------------------------------------------------------------------------
     grid_resolution: float = 2.0
-    """A* occupancy-grid cell size (m)."""
+    """A* occupancy-grid cell size (m), with world_size / grid_resolution in [10, 500] cells per side."""
     route_margin: float = 1.5
     """Clearance the route keeps beyond the UAV radius from every known obstacle (m)."""
     route_spacing: float = 0.5
-    """Arc-length spacing of the resampled route (m)."""
+    """Arc-length spacing of the resampled route (m), at most min(1 m, grid_resolution) and at least
+    world_size / 5000."""
 
     # --- UAV -----------------------------------------------------------------------------------------
     uav_radius: float = 0.5
-    """Overall UAV radius (m)."""
+    """Overall UAV radius (m), in [0.05, world_size/10); the physics takes a sub-step per uav_radius of
+    relative motion."""
     cruise_speed: float = 8.0
     """Nominal speed (m/s); the paper's v0. The UAV starts at it."""
     max_speed: float = 12.0
-    """Maximum forward speed (m/s); speeds saturate in [0, max_speed]."""
+    """Maximum forward speed (m/s), at most 100; speeds saturate in [0, max_speed]."""
     max_acceleration: float = 4.0
     """Forward acceleration at action[0] = ±1 (m/s²)."""
     max_yaw_rate: float = 1.5
     """Yaw rate at action[1] = ±1 (rad/s), positive counter-clockwise."""
     dt: float = 0.1
-    """Control period, one env step (s)."""
+    """Control period, one env step (s), in (0, 1]. With max_speed <= 100 m/s, threat speeds <= 50 m/s and
+    uav_radius >= 0.05 m a step takes at most 3000 physics sub-steps."""
     goal_radius: float = 2.0
     """Distance to the goal that counts as reached (m)."""
 
@@ -65,9 +87,9 @@ class EnvConfig:
 
     # --- sudden threats ------------------------------------------------------------------------------
     num_static_threats: int = 1
-    """Static sudden threats per episode."""
+    """Static sudden threats per episode, in [0, 100]."""
     num_dynamic_threats: int = 0
-    """Constant-velocity sudden threats per episode."""
+    """Constant-velocity sudden threats per episode, in [0, 100]."""
     threat_radius_range: tuple[float, float] = (2.0, 3.5)
     """Radius range of sudden threats (m)."""
     trigger_mode: str = "progress"
@@ -81,7 +103,7 @@ class EnvConfig:
     dynamic_mode: str = "mixed"
     """'along' (the paper's: head-on along the route tangent, offset left or right), 'crossing', or 'mixed'."""
     dynamic_speed_range: tuple[float, float] = (3.0, 6.0)
-    """Speed range of moving threats (m/s)."""
+    """Speed range of moving threats (m/s), within (0, 50]."""
     dynamic_lead_range: tuple[float, float] = (12.0, 22.0)
     """Arc distance from the trigger point to the point where a moving threat would meet the UAV (m)."""
 
@@ -91,19 +113,19 @@ class EnvConfig:
 
     # --- observation ---------------------------------------------------------------------------------
     route_lookahead_points: int = 5
-    """Route points ahead in the observation (K)."""
+    """Route points ahead in the observation (K), in [1, 100]."""
     route_lookahead_spacing: float = 5.0
     """Arc spacing of the look-ahead points (m), rounded to a whole number of route samples."""
     observed_obstacles: int = 4
-    """Nearest known obstacles in the observation."""
+    """Nearest known obstacles in the observation, in [1, 500]."""
     observed_threats: int = 3
-    """Nearest visible threats in the observation."""
+    """Nearest visible threats in the observation, in [1, 200]."""
 
     # --- rendering -----------------------------------------------------------------------------------
     render_size: tuple[int, int] = (600, 600)
     """Frame width and height (pixels) of ``render()``."""
 
-    # --- reward weights ------------------------------------------------------------------------------
+    # --- reward weights: each finite with |weight| <= MAX_REWARD_WEIGHT = 1e6 ---------------------------
     reward_progress: float = 1.0
     """Per metre of route progress."""
     reward_goal: float = 50.0
@@ -116,7 +138,7 @@ class EnvConfig:
     """Times the cross-track error (m), per step."""
 
     def __post_init__(self) -> None:
-        _coerce_numbers(self)
+        _coerce_types(self)
         _validate(self)
 
     @classmethod
@@ -131,10 +153,6 @@ class EnvConfig:
         unknown = sorted(set(overrides) - set(valid))
         if unknown:
             raise TypeError(f"unknown EnvConfig field(s) {unknown}; valid names: {', '.join(valid)}")
-        for name in ("obstacle_radius_range", "threat_radius_range", "trigger_progress_range",
-                     "static_ahead_range", "dynamic_speed_range", "dynamic_lead_range", "render_size"):
-            if name in overrides and isinstance(overrides[name], list):
-                overrides[name] = tuple(overrides[name])
         return dataclasses.replace(base or cls(), **overrides)
 
     @property
@@ -143,19 +161,37 @@ class EnvConfig:
         return self.uav_radius + self.route_margin
 
 
-def _coerce_numbers(cfg: EnvConfig) -> None:
-    """numpy integers and floats become Python ones; a value of the wrong type is named as such."""
+_EXPECTED = {"int": "an integer", "float": "a real number", "str": "a string", "str | None": "a string or None",
+             "tuple[float, float]": "a pair of real numbers (tuple, list or array of length 2)",
+             "tuple[int, int]": "a pair of integers (tuple, list or array of length 2)"}
+
+
+def _coerce_types(cfg: EnvConfig) -> None:
+    """numpy numbers become Python ones and pairs tuples of them; a value of the wrong type raises TypeError."""
     for f in fields(cfg):
         value = getattr(cfg, f.name)
-        if f.type not in ("int", "float") or isinstance(value, bool):
-            continue  # bools reach the range checks, which reject them by name
-        if f.type == "int" and isinstance(value, numbers.Integral):
-            object.__setattr__(cfg, f.name, int(value))
-        elif f.type == "float" and isinstance(value, numbers.Real):
-            object.__setattr__(cfg, f.name, float(value))
+        if f.type in ("str", "str | None"):
+            ok = isinstance(value, str) or (value is None and f.type == "str | None")
+        elif f.type in ("int", "float"):
+            ok = _is_number(value, f.type)
+            if ok:
+                object.__setattr__(cfg, f.name, int(value) if f.type == "int" else float(value))
         else:
-            raise ValueError(f"EnvConfig.{f.name}={value!r} has the wrong type {type(value).__name__}; "
-                             f"allowed: {'an integer' if f.type == 'int' else 'a real number'}")
+            item = "int" if f.type == "tuple[int, int]" else "float"
+            ok = ((isinstance(value, (tuple, list)) or (isinstance(value, np.ndarray) and value.ndim == 1))
+                  and len(value) == 2 and all(_is_number(v, item) for v in value))
+            if ok:
+                object.__setattr__(cfg, f.name, tuple(int(v) if item == "int" else float(v) for v in value))
+        if not ok:
+            raise TypeError(f"EnvConfig.{f.name}={value!r} has the wrong type {type(value).__name__}; "
+                            f"expected {_EXPECTED[f.type]}")
+
+
+def _is_number(value: Any, kind: str) -> bool:
+    """An integer (kind 'int') or real number (kind 'float'), numpy ones included; bools are neither."""
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    return isinstance(value, numbers.Integral if kind == "int" else numbers.Real)
 
 
 def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
@@ -175,33 +211,43 @@ def _check_range(cfg: EnvConfig, name: str, low: float, high: float, allowed: st
 
 
 def _validate(cfg: EnvConfig) -> None:
-    positive = ("world_size", "grid_resolution", "route_spacing", "uav_radius", "cruise_speed", "max_speed",
-                "max_acceleration", "max_yaw_rate", "dt", "goal_radius", "sensor_range",
-                "route_lookahead_spacing")
-    for name in positive:
+    positive = {"world_size": 1000.0, "grid_resolution": math.inf, "route_spacing": math.inf, "uav_radius": math.inf,
+                "cruise_speed": math.inf, "max_speed": 100.0, "max_acceleration": math.inf,
+                "max_yaw_rate": math.inf, "dt": 1.0, "goal_radius": math.inf, "sensor_range": math.inf,
+                "route_lookahead_spacing": math.inf}
+    for name, high in positive.items():
         value = getattr(cfg, name)
-        _check(_finite(value) and value > 0, name, value, "a finite number > 0")
-    counts = {"num_obstacles": 0, "num_static_threats": 0, "num_dynamic_threats": 0,
-              "max_map_attempts": 1, "route_lookahead_points": 1,
-              "observed_obstacles": 1, "observed_threats": 1}
-    for name, low in counts.items():
+        _check(_finite(value) and 0 < value <= high, name, value,
+               "a finite number > 0" + (f" and <= {high:g}" if high < math.inf else ""))
+    counts = {"num_obstacles": (0, 500), "num_static_threats": (0, 100), "num_dynamic_threats": (0, 100),
+              "max_map_attempts": (1, 100), "route_lookahead_points": (1, 100),
+              "observed_obstacles": (1, 500), "observed_threats": (1, 200)}
+    for name, (low, high) in counts.items():
         value = getattr(cfg, name)
-        _check(isinstance(value, int) and not isinstance(value, bool) and value >= low,
-               name, value, f"an integer >= {low}")
+        _check(low <= value <= high, name, value, f"an integer in [{low}, {high}]")
     for name in ("route_margin", "safety_margin", "start_goal_min_distance"):
         value = getattr(cfg, name)
         _check(_finite(value) and value >= 0, name, value, "a finite number >= 0")
     for f in fields(cfg):
         if f.name.startswith("reward_"):
             value = getattr(cfg, f.name)
-            _check(_finite(value), f.name, value, "a finite number")
+            _check(_finite(value) and abs(value) <= MAX_REWARD_WEIGHT, f.name, value,
+                   f"a finite number in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}] (the reward stays finite)")
 
     w = cfg.world_size
-    edge = 5.0  # world.ENDPOINT_EDGE_MARGIN: start and goal keep this far from the map edge
+    edge = ENDPOINT_EDGE_MARGIN
     _check(w >= 4 * edge, "world_size", w, f">= {4 * edge} m (start and goal keep {edge} m from the edge)")
-    usable = 0.9 * (w - 2 * edge) * math.sqrt(2)
+    usable = START_GOAL_FRACTION * (w - 2 * edge) * math.sqrt(2)
     _check(cfg.start_goal_min_distance <= usable, "start_goal_min_distance", cfg.start_goal_min_distance,
-           f"<= 0.9 × diagonal of the area start and goal are drawn in = {usable:.1f} m")
+           f"<= {START_GOAL_FRACTION} × diagonal of the area start and goal are drawn in = {usable:.1f} m "
+           "(world_size fixes that area)")
+    cells = w / cfg.grid_resolution
+    _check(cells <= MAX_GRID_CELLS_PER_SIDE, "grid_resolution", cfg.grid_resolution,
+           f">= world_size / {MAX_GRID_CELLS_PER_SIDE} = {w / MAX_GRID_CELLS_PER_SIDE:g} m (at most "
+           f"{MAX_GRID_CELLS_PER_SIDE} A* cells per side; world_size={w:g} m)")
+    _check(w / cfg.route_spacing <= MAX_ROUTE_SAMPLES_PER_SIDE, "route_spacing", cfg.route_spacing,
+           f">= world_size / {MAX_ROUTE_SAMPLES_PER_SIDE} = {w / MAX_ROUTE_SAMPLES_PER_SIDE:g} m (it bounds the "
+           f"route's samples; world_size={w:g} m)")
     _check(cfg.goal_radius <= cfg.start_goal_min_distance / 4 or cfg.start_goal_min_distance == 0,
            "goal_radius", cfg.goal_radius,
            f"<= start_goal_min_distance / 4 = {cfg.start_goal_min_distance / 4:.1f} m")
@@ -236,6 +282,11 @@ def _validate(cfg: EnvConfig) -> None:
         changed = [f.name for f in fields(cfg) if f.name in FIXED_FIELDS and getattr(cfg, f.name) != f.default]
         _check(not changed, "scenario", cfg.scenario,
                f"a scenario fixes {', '.join(FIXED_FIELDS)}; do not also set {', '.join(changed)}")
+        _check(_scenario_has_route(cfg), "route_margin", cfg.route_margin,
+               f"a value for which scenario {cfg.scenario!r} has a route: its fixed map has none keeping "
+               f"uav_radius + route_margin = {cfg.route_clearance:g} m from the obstacles on a "
+               f"grid_resolution={cfg.grid_resolution:g} m grid (lower route_margin or uav_radius, or refine "
+               "grid_resolution)")
     # A triggered threat must be visible at once: it appears inside the sensor range.
     r_hi = cfg.threat_radius_range[1]
     _check_range(cfg, "static_ahead_range", cfg.uav_radius + r_hi, cfg.sensor_range,
@@ -248,3 +299,15 @@ def _validate(cfg: EnvConfig) -> None:
                      f"uav_radius + threat_radius_range[1] = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
                      f"(sensor_range - uav_radius) / (1 + dynamic_speed_range[1] / cruise_speed) = {lead_hi:.2f} m, "
                      "so a moving threat spawns inside the sensor range")
+
+
+def _scenario_has_route(cfg: EnvConfig) -> bool:
+    """True when the preset's fixed map has a route for this config (planned once: it is deterministic)."""
+    from uav_threat_env.scenarios import SCENARIOS
+    from uav_threat_env.world import ScenarioError, scenario_world
+
+    try:
+        scenario_world(cfg, SCENARIOS[cfg.scenario])
+    except ScenarioError:
+        return False
+    return True

@@ -17,11 +17,22 @@ from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, Ob
 from uav_threat_env.physics import Physics, substeps_for
 from uav_threat_env.scenarios import SCENARIOS
 from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, schedule_from_specs
-from uav_threat_env.world import World, draw_world, scenario_world
+from uav_threat_env.world import ScenarioError, World, draw_world, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
 MAX_EPISODE_STEPS = 400
 REWARD_TERMS = ("progress", "goal", "collision", "control", "deviation")
+#: Why a map draw fails at reset: (what the ``ScenarioError`` message counts, the fields that help).
+MAP_FAILURES = {
+    "endpoints": ("without start and goal start_goal_min_distance apart", ("start_goal_min_distance",)),
+    "obstacles": ("without room for the obstacles clear of start and goal",
+                  ("num_obstacles", "obstacle_radius_range", "route_margin")),
+    "route": ("without a route", ("num_obstacles", "obstacle_radius_range", "route_margin", "uav_radius",
+                                  "grid_resolution")),
+    "threats": ("without room for the threats on the route",
+                ("num_static_threats", "num_dynamic_threats", "threat_radius_range", "trigger_progress_range",
+                 "static_ahead_range", "dynamic_lead_range", "route_margin", "start_goal_min_distance")),
+}
 
 
 @dataclass(frozen=True)
@@ -106,7 +117,10 @@ class UAVSuddenThreatEnv(gym.Env):
     ## Arguments
     ``gym.make("UAVSuddenThreat-v0", render_mode=None, config=None, **overrides)``: any field of
     ``uav_threat_env.EnvConfig`` as a keyword (an unknown name raises ``TypeError`` listing the valid
-    ones; a value out of range raises ``ValueError`` naming the field and the allowed range).
+    ones; a value of the wrong type raises ``TypeError``, a value out of range ``ValueError``, naming the
+    field and the allowed range). A valid config for which ``reset`` cannot draw a map in
+    ``max_map_attempts`` draws raises ``uav_threat_env.ScenarioError`` (a ``RuntimeError``) naming the
+    fields to change.
 
     ## Version History
     * v0: initial release.
@@ -152,21 +166,22 @@ class UAVSuddenThreatEnv(gym.Env):
         return self._first_observation()
 
     def _draw(self, cfg: EnvConfig) -> tuple[World, ThreatSchedule]:
-        """A random map with a route and placeable threats, redrawn up to ``max_map_attempts`` times."""
+        """A random map with a route and placeable threats, redrawn up to ``max_map_attempts`` times; raises
+        ``ScenarioError`` naming the fields to change when every draw fails."""
+        failures = dict.fromkeys(MAP_FAILURES, 0)
         for _ in range(cfg.max_map_attempts):
             world = draw_world(cfg, self.np_random)
-            if world is None:
+            if isinstance(world, str):
+                failures[world] += 1
                 continue
             schedule = draw_schedule(cfg, self.np_random, world.route, world.obstacles, world.goal)
             if schedule is not None:
-                break
-        else:
-            raise RuntimeError(
-                f"no map with a route and placeable threats in max_map_attempts={cfg.max_map_attempts} draws: "
-                "fewer or smaller obstacles (num_obstacles, obstacle_radius_range), or room on the route for the "
-                "threats (trigger_progress_range ends earlier, shorter static_ahead_range / dynamic_lead_range, "
-                "longer start_goal_min_distance)")
-        return world, schedule
+                return world, schedule
+            failures["threats"] += 1
+        counts = ", ".join(f"{n} {MAP_FAILURES[kind][0]}" for kind, n in failures.items() if n)
+        fields = ", ".join(dict.fromkeys(f for kind, n in failures.items() if n for f in MAP_FAILURES[kind][1]))
+        raise ScenarioError(f"no map drawn in max_map_attempts={cfg.max_map_attempts} draws ({counts}); change "
+                            f"{fields}, or raise max_map_attempts")
 
     def _start_episode(self) -> None:
         """Episode state for the drawn world and schedule: physics, clocks, per-episode tables."""

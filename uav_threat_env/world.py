@@ -7,15 +7,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from uav_threat_env.arrays import readonly
-from uav_threat_env.config import EnvConfig
+from uav_threat_env.config import ENDPOINT_EDGE_MARGIN, EnvConfig
 from uav_threat_env.route import Route, plan_route
 
 #: Distance kept free of obstacles around the start and the goal, beyond the route clearance (m).
 ENDPOINT_FREE_RADIUS = 4.0
-#: Distance of start and goal from the map edge (m).
-ENDPOINT_EDGE_MARGIN = 5.0
 #: Batches of random circles drawn before giving up on placing the obstacles.
 OBSTACLE_BATCHES = 64
+
+
+class ScenarioError(RuntimeError):
+    """A valid config for which reset cannot draw a map: no route, or no room for the obstacles or threats,
+    in ``max_map_attempts`` draws. The message names the fields to change."""
 
 
 @dataclass(frozen=True)
@@ -32,8 +35,9 @@ class World:
     """The smoothed A* route from start to goal."""
 
 
-def draw_endpoints(cfg: EnvConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Start and goal inside the map, at least ``start_goal_min_distance`` apart."""
+def draw_endpoints(cfg: EnvConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
+    """Start and goal inside the map, at least ``start_goal_min_distance`` apart, or None when 64 batches of
+    pairs hold none that far apart."""
     low, high = ENDPOINT_EDGE_MARGIN, cfg.world_size - ENDPOINT_EDGE_MARGIN
     for _ in range(64):
         pairs = rng.uniform(low, high, size=(256, 2, 2))
@@ -41,12 +45,13 @@ def draw_endpoints(cfg: EnvConfig, rng: np.random.Generator) -> tuple[np.ndarray
         if far.any():
             start, goal = pairs[np.argmax(far)]
             return start, goal
-    raise RuntimeError(f"could not place start and goal {cfg.start_goal_min_distance} m apart in a "
-                       f"{cfg.world_size} m map")
+    return None
 
 
-def draw_obstacles(cfg: EnvConfig, rng: np.random.Generator, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """``num_obstacles`` circles uniform in the map, none within reach of start or goal."""
+def draw_obstacles(cfg: EnvConfig, rng: np.random.Generator, start: np.ndarray,
+                   goal: np.ndarray) -> np.ndarray | None:
+    """``num_obstacles`` circles uniform in the map, none within reach of start or goal, or None when
+    ``OBSTACLE_BATCHES`` batches hold too few such circles."""
     lo, hi = cfg.obstacle_radius_range
     keep_free = cfg.route_clearance + ENDPOINT_FREE_RADIUS
     chosen = np.empty((0, 3))
@@ -62,16 +67,22 @@ def draw_obstacles(cfg: EnvConfig, rng: np.random.Generator, start: np.ndarray, 
         chosen = np.vstack([chosen, circles[ok]])
     else:
         if len(chosen) < cfg.num_obstacles:
-            raise RuntimeError(f"could place only {len(chosen)} of num_obstacles={cfg.num_obstacles} obstacles "
-                               f"{keep_free:.1f} m clear of start and goal in {OBSTACLE_BATCHES} batches; lower "
-                               "num_obstacles, obstacle_radius_range or route_margin")
+            return None
     return chosen[: cfg.num_obstacles]
 
 
-def draw_world(cfg: EnvConfig, rng: np.random.Generator) -> World | None:
-    """One map draw with its route, or None when A* finds no route (the caller redraws)."""
-    start, goal = draw_endpoints(cfg, rng)
-    return _world(cfg, draw_obstacles(cfg, rng, start, goal), start, goal)
+def draw_world(cfg: EnvConfig, rng: np.random.Generator) -> World | str:
+    """One map draw with its route, or what failed (the caller redraws): "endpoints" (no start and goal
+    ``start_goal_min_distance`` apart), "obstacles" (too few circles clear of them) or "route" (A* found none)."""
+    endpoints = draw_endpoints(cfg, rng)
+    if endpoints is None:
+        return "endpoints"
+    start, goal = endpoints
+    obstacles = draw_obstacles(cfg, rng, start, goal)
+    if obstacles is None:
+        return "obstacles"
+    world = _world(cfg, obstacles, start, goal)
+    return "route" if world is None else world
 
 
 def _world(cfg: EnvConfig, obstacles: np.ndarray, start: np.ndarray, goal: np.ndarray) -> World | None:
@@ -88,6 +99,7 @@ def scenario_world(cfg: EnvConfig, scenario) -> World:
     paper_map = scenario.paper_map
     world = _world(cfg, scenario.obstacles(), np.array(paper_map.start), np.array(paper_map.goal))
     if world is None:
-        raise RuntimeError(f"scenario {cfg.scenario!r} has no route with route_margin={cfg.route_margin} m, "
-                           f"uav_radius={cfg.uav_radius} m")
+        raise ScenarioError(f"scenario {cfg.scenario!r} has no route with route_margin={cfg.route_margin} m, "
+                            f"uav_radius={cfg.uav_radius} m, grid_resolution={cfg.grid_resolution} m: lower "
+                            "route_margin or uav_radius, or refine grid_resolution")
     return world
