@@ -116,10 +116,23 @@ def test_bad_actions_raise_clear_errors(action, fragment):
 
 
 @pytest.mark.parametrize("action", [
-    [0.5, -0.25], np.array([0.5, -0.25], dtype=np.float32), np.array([0.5, -0.25], dtype=np.longdouble),
-    np.array([Decimal("0.5"), Decimal("-0.25")], dtype=object), np.array(["0.5", "-0.25"]),
+    np.array([0.5 + 0j, -0.25]), np.array(["0.5", "-0.25"]), ["0.5", "-0.25"], np.array([b"0.5", b"0"]),
+    np.array([Decimal("0.5"), Decimal("-0.25")], dtype=object), np.array([1, 0], dtype="timedelta64[s]"),
+    np.array(["2026-01-01", "2026-01-02"], dtype="datetime64[D]"), np.array([True, False]), [True, False],
 ])
-def test_any_numeric_array_is_taken_as_float64(action):
+def test_non_real_action_dtypes_raise_type_error(action):
+    env = gym.make(ENV_ID).unwrapped
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="action must hold real numbers .*got dtype"):
+        env.step(action)
+    assert env.steps == 0  # refused before any work
+
+
+@pytest.mark.parametrize("action", [
+    [0.5, -0.25], (0.5, -0.25), np.array([0.5, -0.25], dtype=np.float32),
+    np.array([0.5, -0.25], dtype=np.longdouble), np.array([0.5, -0.25], dtype=np.float16),
+])
+def test_any_real_array_is_taken_as_float64(action):
     """Whatever the array's dtype, the step is the one of the float64 action: same state, float reward."""
     reference, env = gym.make(ENV_ID).unwrapped, gym.make(ENV_ID).unwrapped
     reference.reset(seed=0)
@@ -131,6 +144,8 @@ def test_any_numeric_array_is_taken_as_float64(action):
     np.testing.assert_allclose(obs, expected[0], atol=1e-6)
     with pytest.raises(ValueError, match=r"\[-1, 1\]"):
         env.step(np.array([2, 0]))  # integers are checked like floats
+    with pytest.raises(ValueError, match=r"\[-1, 1\]"):
+        env.step(np.array([0, 255], dtype=np.uint8))
 
 
 def test_reset_options_are_rejected_by_name():

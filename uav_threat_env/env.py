@@ -83,7 +83,9 @@ class UAVSuddenThreatEnv(gym.Env):
     | 0 | forward acceleration | ± ``max_acceleration`` m/s² (speed saturates in [0, ``max_speed``]) |
     | 1 | yaw rate, counter-clockwise positive | ± ``max_yaw_rate`` rad/s |
 
-    An action that is not a finite 2-vector inside [-1, 1] raises ``ValueError``; nothing is clipped.
+    Any integer or floating dtype is taken as float64; any other dtype (bool, complex, str, bytes, object,
+    datetime, timedelta) raises ``TypeError``. An action that is not a finite 2-vector inside [-1, 1] raises
+    ``ValueError``; nothing is clipped.
 
     ## Observation Space
     A flat float32 ``Box`` in [-1, 1] (speed, progress, goal distance in [0, 1]), body frame (x forward,
@@ -271,11 +273,14 @@ class UAVSuddenThreatEnv(gym.Env):
         return self._observation(sensed), reward, terminated, False, info
 
     def _validate_action(self, action) -> tuple[float, float]:
-        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
+        a = action if type(action) is np.ndarray else np.asarray(action)
+        if a.dtype != np.float32 and a.dtype != np.float64:
+            if a.dtype.kind not in "iuf":  # bool, complex, str, bytes, object, datetime, timedelta, ...
+                raise TypeError(f"action must hold real numbers (an integer or floating dtype), got dtype "
+                                f"{a.dtype}: {action!r}")
+            a = a.astype(np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {a.shape}: {action!r}")
-        if a.dtype != np.float32 and a.dtype != np.float64:  # ints, bools, objects, ...: as asarray(float64) would
-            a = a.astype(np.float64)
         accel, yaw = a.tolist()
         if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):  # NaN fails these comparisons too
             if not (math.isfinite(accel) and math.isfinite(yaw)):
