@@ -60,6 +60,7 @@ def test_unknown_keyword_lists_valid_names():
         ("route_margin", 50.0, "world_size/10"),
         ("route_spacing", 5.0, "clearance is verified at the samples"),
         ("route_lookahead_spacing", 0.1, "route_spacing"),
+        ("route_lookahead_spacing", 1e19, "<= world_size"),
         ("dt", 0.0, "> 0"),
         ("dt", float("nan"), "> 0"),
         ("world_size", -5.0, "> 0"),

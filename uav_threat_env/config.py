@@ -115,7 +115,8 @@ class EnvConfig:
     route_lookahead_points: int = 5
     """Route points ahead in the observation (K), in [1, 100]."""
     route_lookahead_spacing: float = 5.0
-    """Arc spacing of the look-ahead points (m), rounded to a whole number of route samples."""
+    """Arc spacing of the look-ahead points (m), in [route_spacing, world_size], rounded to a whole number of
+    route samples."""
     observed_obstacles: int = 4
     """Nearest known obstacles in the observation, in [1, 500]."""
     observed_threats: int = 3
@@ -255,9 +256,9 @@ def _validate(cfg: EnvConfig) -> None:
     _check(cfg.route_margin <= w / 10, "route_margin", cfg.route_margin, f"<= world_size/10 = {w / 10} m")
     _check(cfg.route_spacing <= min(1.0, cfg.grid_resolution), "route_spacing", cfg.route_spacing,
            f"<= min(1 m, grid_resolution = {cfg.grid_resolution} m): clearance is verified at the samples")
-    _check(cfg.route_lookahead_spacing >= cfg.route_spacing, "route_lookahead_spacing",
+    _check(cfg.route_spacing <= cfg.route_lookahead_spacing <= w, "route_lookahead_spacing",
            cfg.route_lookahead_spacing, f">= route_spacing = {cfg.route_spacing} m (look-ahead points are "
-           "route samples)")
+           f"route samples) and <= world_size = {w:g} m")
     _check_range(cfg, "obstacle_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
     _check_range(cfg, "threat_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
     _check(cfg.uav_radius < w / 10, "uav_radius", cfg.uav_radius, f"< world_size/10 = {w / 10} m")
