@@ -2,6 +2,7 @@
 value and sign of every reward term, the goal distance at success, the time limit, and fast threats that
 cannot pass through the UAV."""
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -124,3 +125,150 @@ def test_substeps_bound_relative_motion_per_check_by_the_uav_radius():
         n = substeps_for(speed, dt, radius)
         assert speed * dt / n <= radius and (n == 1 or speed * dt / (n - 1) > radius)
     assert math.isfinite(substeps_for(150.0, 1.0, 0.05))
+
+
+def _crash_straight_into_the_edge(env, seed):
+    """Brake, turn about in place, accelerate and coast straight until the map edge stops the UAV; returns
+    the UAV positions and times after each step."""
+    env.reset(seed=seed)
+    view = env.planner_view()
+    positions, times = [view.uav_position.copy()], [view.time]
+    plan = [(-1.0, 0.0)] * 20 + [(-1.0, 1.0)] * 21 + [(1.0, 0.0)] * 20 + [(0.0, 0.0)] * 300
+    for action in plan:
+        _, _, terminated, _, info = env.step(np.array(action))
+        positions.append(env.planner_view().uav_position.copy())
+        times.append(info["time"])
+        if terminated:
+            break
+    assert info["collision"] == "boundary"
+    return np.array(positions), np.array(times), info
+
+
+def test_a_step_cut_short_by_a_contact_counts_only_the_time_simulated():
+    """Coasting at cruise speed, each step covers speed × the time it adds, the contact step included."""
+    cut_short = 0
+    for seed in range(4):
+        env = gym.make(ENV_ID, num_obstacles=0, **NO_THREATS).unwrapped
+        positions, times, _ = _crash_straight_into_the_edge(env, seed)
+        step = np.linalg.norm(positions[-1] - positions[-2])
+        elapsed = times[-1] - times[-2]
+        speed = env.planner_view().uav_speed
+        assert speed == pytest.approx(env.config.cruise_speed)
+        assert step == pytest.approx(speed * elapsed, rel=1e-9)
+        assert 0.0 < elapsed <= env.config.dt + 1e-12
+        cut_short += elapsed < env.config.dt - 1e-9
+    assert cut_short >= 1  # the check above was exercised on a partial step
+
+
+def test_reaching_the_goal_on_a_collision_step_is_no_success():
+    """The goal is moved to where the UAV hits the edge, the goal radius shorter than its last step:
+    the UAV is within reach of the goal only on the step it collides."""
+    probe = gym.make(ENV_ID, num_obstacles=0, **NO_THREATS).unwrapped
+    positions, _, _ = _crash_straight_into_the_edge(probe, seed=1)
+    radius = 0.5 * float(np.linalg.norm(positions[-1] - positions[-2]))
+    env = gym.make(ENV_ID, num_obstacles=0, goal_radius=radius, **NO_THREATS).unwrapped
+    env.reset(seed=1)
+    env.world = dataclasses.replace(env.world, goal=positions[-1])  # same map: the goal radius draws nothing
+    plan = [(-1.0, 0.0)] * 20 + [(-1.0, 1.0)] * 21 + [(1.0, 0.0)] * 20 + [(0.0, 0.0)] * 300
+    for action in plan:
+        _, reward, terminated, _, info = env.step(np.array(action))
+        if terminated:
+            break
+    assert np.array_equal(env.planner_view().uav_position, positions[-1])
+    assert info["collision"] == "boundary" and not info["is_success"]
+    assert info["rewards"]["goal"] == 0.0 and info["rewards"]["collision"] == env.config.reward_collision
+
+
+def test_starting_state():
+    env = gym.make(ENV_ID).unwrapped
+    obs, info = env.reset(seed=3)
+    view = env.planner_view()
+    assert np.array_equal(view.uav_position, env.world.start) and view.time == 0.0 and info["time"] == 0.0
+    assert view.uav_heading == env.world.route.headings[0]
+    assert view.uav_speed == env.config.cruise_speed and obs[0] == np.float32(8.0 / 12.0)
+    assert info["rewards"] == dict.fromkeys(uav_threat_env.env.REWARD_TERMS, 0.0)
+    assert info["route_progress"] == 0.0 and not info["threat_appeared"] and info["visible_threats"] == 0
+
+
+def test_threat_appeared_flags_exactly_the_step_its_trigger_is_reached():
+    env = gym.make(ENV_ID, num_static_threats=1).unwrapped
+    for seed in range(3):
+        env.reset(seed=seed)
+        route, trigger = env.world.route, float(env.schedule.trigger[0])
+        policy = RouteFollowPolicy(env)
+        flagged, reached = [], []
+        for _ in range(400):
+            _, _, terminated, _, info = env.step(policy.predict(None)[0])
+            flagged.append(info["threat_appeared"])
+            reached.append(route.project(env.planner_view().uav_position)[0] >= trigger)
+            if terminated:
+                break
+        first = reached.index(True)
+        assert flagged == [i == first for i in range(len(flagged))]
+
+
+def test_a_threat_triggered_at_the_start_appears_at_reset():
+    env = gym.make(ENV_ID, num_static_threats=1, trigger_progress_range=(0.0, 0.0)).unwrapped
+    _, info = env.reset(seed=0)
+    assert info["threat_appeared"] and info["visible_threats"] == 1 and env.appear_time[0] == 0.0
+    _, _, _, _, info = env.step(np.zeros(2))
+    assert not info["threat_appeared"] and info["visible_threats"] == 1
+
+
+def test_action_units_are_max_acceleration_and_max_yaw_rate():
+    env = gym.make(ENV_ID, max_acceleration=3.0, max_yaw_rate=0.8, num_obstacles=0, **NO_THREATS).unwrapped
+    env.reset(seed=0)
+    before = env.planner_view()
+    env.step(np.array([0.5, -0.25]))
+    after = env.planner_view()
+    assert after.uav_speed == pytest.approx(before.uav_speed + 0.5 * 3.0 * 0.1)
+    assert after.uav_heading == pytest.approx(before.uav_heading - 0.25 * 0.8 * 0.1)
+    assert after.time == pytest.approx(0.1)
+
+
+def test_time_triggered_threats_are_placed_from_where_the_uav_really_is():
+    """A UAV that dawdles is behind a cruiser when a time trigger fires: the static threat still sits its
+    drawn distance ahead of the UAV's actual route progress, not of the cruiser's."""
+    env = gym.make(ENV_ID, num_static_threats=1, trigger_mode="time").unwrapped
+    checked = 0
+    for seed in range(3):
+        env.reset(seed=seed)
+        policy = RouteFollowPolicy(env)
+        for step in range(400):
+            action = np.array([-1.0, 0.0]) if step < 15 else policy.predict(None)[0]
+            _, _, terminated, _, info = env.step(action)
+            if info["threat_appeared"]:
+                break
+        assert info["threat_appeared"] and not terminated
+        route, spec = env.world.route, env.schedule.specs[0]
+        s_uav = route.project(env.planner_view().uav_position)[0]
+        s_threat = route.project(env.planner_view().threats[0, :2])[0]
+        assert spec.s_trigger - s_uav > 3.0  # well behind a cruiser
+        assert s_threat - s_uav == pytest.approx(spec.distance, abs=0.5)
+        checked += 1
+    assert checked == 3
+
+
+def test_clearance_and_cost_count_only_visible_threats():
+    """The UAV turns aside and stops; a head-on threat passes it and flies on out of sensor range. At every
+    step the visible threats, ``min_clearance`` and ``cost`` agree with the threat's geometry."""
+    env = gym.make(ENV_ID, num_obstacles=0, num_static_threats=0, num_dynamic_threats=1, dynamic_mode="along",
+                   trigger_progress_range=(0.0, 0.0), safety_margin=3.0).unwrapped
+    cfg = env.config
+    gone = costly = 0
+    for seed in range(6):
+        env.reset(seed=seed)
+        for step in range(150):
+            _, _, terminated, _, info = env.step(np.array([-1.0, 1.0]) if step < 20 else np.array([-1.0, 0.0]))
+            if terminated:
+                break
+            view = env.planner_view()
+            x, y, _, _, r = env.threat_states()[0]
+            clearance = math.hypot(x - view.uav_position[0], y - view.uav_position[1]) - r - cfg.uav_radius
+            visible = clearance <= cfg.sensor_range - cfg.uav_radius
+            assert info["visible_threats"] == int(visible)
+            assert info["min_clearance"] == (pytest.approx(clearance) if visible else math.inf)
+            assert info["cost"] == float(visible and clearance < cfg.safety_margin)
+            costly += info["cost"] == 1.0
+        gone += not terminated and not visible
+    assert gone >= 2 and costly >= 1  # the hidden case and the costly one were exercised
