@@ -189,3 +189,12 @@ def test_maps_that_cannot_be_drawn_raise_scenario_error_naming_fields(overrides,
                        rf" draws .*change .*{fields}.*, or raise max_map_attempts"):
         env.reset(seed=0)
     assert issubclass(uav_threat_env.ScenarioError, RuntimeError)  # callers catching RuntimeError still work
+
+
+def test_moving_threat_lead_bound_keeps_the_spawn_inside_the_sensor_range():
+    """A moving threat spawns lead × (1 + speed / cruise_speed) ahead of the UAV's centre, which must be
+    within sensor_range - uav_radius: the largest lead is accepted, one just beyond it refused."""
+    largest = (40.0 - 0.5) / (1.0 + 6.0 / 8.0)
+    EnvConfig(num_dynamic_threats=1, dynamic_lead_range=(12.0, largest))
+    with pytest.raises(ValueError, match="dynamic_lead_range"):
+        EnvConfig(num_dynamic_threats=1, dynamic_lead_range=(12.0, largest + 0.01))

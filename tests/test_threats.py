@@ -6,7 +6,7 @@ import pytest
 
 import uav_threat_env  # noqa: F401
 from baselines.policies import RouteFollowPolicy
-from uav_threat_env import ENV_ID
+from uav_threat_env import ENV_ID, EnvConfig
 
 
 def _fly(env, seed):
@@ -111,3 +111,67 @@ def test_moving_threat_position_matches_pymunk():
             assert np.allclose(env.threat_states()[0, :2], env.physics.threat_position(0), atol=1e-9)
         if terminated:
             break
+
+
+def test_threat_geometry_relative_to_the_route():
+    """Static threats are offset sideways by up to ``static_lateral_fraction`` of their radius, to both
+    sides; 'along' threats fly head-on against the route tangent at the meeting point, 'crossing' ones
+    perpendicular to it; triggers lie in ``trigger_progress_range`` of the route (time: at cruise speed)."""
+    env = gym.make(ENV_ID, num_static_threats=2, num_dynamic_threats=2, trigger_mode="time").unwrapped
+    cfg = env.config
+    offsets, kinds = [], set()
+    for seed in range(20):
+        env.reset(seed=seed)
+        s, route = env.schedule, env.world.route
+        fraction = s.trigger * cfg.cruise_speed / route.length
+        assert np.all((cfg.trigger_progress_range[0] - 1e-9 <= fraction)
+                      & (fraction <= cfg.trigger_progress_range[1] + 1e-9))
+        for i, (kind, spec) in enumerate(zip(s.kind, s.specs)):
+            tangent = route.tangent_at(spec.s_trigger + spec.distance)
+            kinds.add(kind)
+            if kind == "static":
+                offsets.append(route.project(s.spawn[i])[1] / (cfg.static_lateral_fraction * s.radius[i]))
+            elif kind == "along":
+                assert s.velocity[i] @ tangent == pytest.approx(-np.linalg.norm(s.velocity[i]))
+            else:
+                assert s.velocity[i] @ tangent == pytest.approx(0.0, abs=1e-9)
+    assert kinds == {"static", "along", "crossing"}
+    assert min(offsets) < -0.5 and max(offsets) > 0.5 and max(map(abs, offsets)) <= 1.0 + 1e-6
+
+
+def test_threats_keep_clear_of_the_goal():
+    """A threat's meeting point keeps its radius + goal_radius + uav_radius + GOAL_KEEP_FREE from the goal,
+    also when the triggers are late enough for the threats to crowd the route's end."""
+    from uav_threat_env.threats import GOAL_KEEP_FREE, draw_schedule
+
+    env = gym.make(ENV_ID, num_static_threats=1, trigger_progress_range=(0.7, 0.7)).unwrapped
+    cfg = env.config
+    rng = np.random.default_rng(0)
+    near = 0
+    for seed in range(15):
+        env.reset(seed=seed)
+        world = env.world
+        for _ in range(20):
+            schedule = draw_schedule(cfg, rng, world.route, world.obstacles, world.goal)
+            if schedule is None:
+                continue
+            spec = schedule.specs[0]
+            gap = np.linalg.norm(world.route.point_at(spec.s_trigger + spec.distance) - world.goal)
+            keep = spec.radius + cfg.goal_radius + cfg.uav_radius
+            assert gap >= keep + GOAL_KEEP_FREE
+            near += gap < keep + 2 * GOAL_KEEP_FREE
+    assert near >= 5  # draws close to the limit were made
+
+
+def test_side_gap_needs_one_free_side_only():
+    from uav_threat_env.threats import _has_side_gap
+
+    cfg = EnvConfig()
+    centre, normal, radius = np.array([50.0, 50.0]), np.array([0.0, 1.0]), 3.0
+    left = np.array([[50.0, 56.0, 2.0]])  # covers the probe on the left of the threat
+    right = np.array([[50.0, 44.0, 2.0]])
+    assert _has_side_gap(cfg, centre, radius, normal, np.empty((0, 3)))
+    assert _has_side_gap(cfg, centre, radius, normal, left) and _has_side_gap(cfg, centre, radius, normal, right)
+    assert not _has_side_gap(cfg, centre, radius, normal, np.vstack([left, right]))
+    above = np.array([[50.0, 9.0, 2.0]])
+    assert not _has_side_gap(cfg, np.array([50.0, 3.0]), radius, normal, above)  # map edge below, obstacle above
