@@ -44,7 +44,7 @@ class EnvConfig:
     num_obstacles: int = 12
     """Number of known circular obstacles, in [0, 500]."""
     obstacle_radius_range: tuple[float, float] = (3.0, 7.0)
-    """Radius range of known obstacles (m), drawn uniformly."""
+    """Radius range of known obstacles (m), drawn uniformly, within (0, world_size/4]."""
     start_goal_min_distance: float = 80.0
     """Minimum straight-line distance between start and goal (m), at most ``START_GOAL_FRACTION`` (0.8) of the
     diagonal of the area start and goal are drawn in: (world_size - 10) × √2 × 0.8."""
@@ -56,7 +56,7 @@ class EnvConfig:
     grid_resolution: float = 2.0
     """A* occupancy-grid cell size (m), with world_size / grid_resolution in [10, 500] cells per side."""
     route_margin: float = 1.5
-    """Clearance the route keeps beyond the UAV radius from every known obstacle (m)."""
+    """Clearance the route keeps beyond the UAV radius from every known obstacle (m), in [0, world_size/10]."""
     route_spacing: float = 0.5
     """Arc-length spacing of the resampled route (m), at most min(1 m, grid_resolution) and at least
     world_size / 5000."""
@@ -91,7 +91,7 @@ class EnvConfig:
     num_dynamic_threats: int = 0
     """Constant-velocity sudden threats per episode, in [0, 100]."""
     threat_radius_range: tuple[float, float] = (2.0, 3.5)
-    """Radius range of sudden threats (m)."""
+    """Radius range of sudden threats (m), within (0, world_size/4]."""
     trigger_mode: str = "progress"
     """'progress': a threat appears when the UAV's route progress passes its trigger; 'time': at a time."""
     trigger_progress_range: tuple[float, float] = (0.15, 0.55)
