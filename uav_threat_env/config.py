@@ -11,6 +11,7 @@ field docstrings).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from dataclasses import dataclass, fields
@@ -302,8 +303,10 @@ def _validate(cfg: EnvConfig) -> None:
                      "so a moving threat spawns inside the sensor range")
 
 
+@functools.lru_cache(maxsize=64)
 def _scenario_has_route(cfg: EnvConfig) -> bool:
-    """True when the preset's fixed map has a route for this config (planned once: it is deterministic)."""
+    """True when the preset's fixed map has a route for this config (planned once per config: it is
+    deterministic)."""
     from uav_threat_env.scenarios import SCENARIOS
     from uav_threat_env.world import ScenarioError, scenario_world
 
