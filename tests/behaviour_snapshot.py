@@ -1,0 +1,126 @@
+"""The behaviour snapshot: a fixed benchmark run and the paper figures' numbers, to prove a refactor changed
+nothing. ``python tests/behaviour_snapshot.py --record`` writes ``tests/data/behaviour_snapshot.json``;
+``--check`` reruns it in full and lists every difference; the test suite checks a prefix of it.
+
+Benchmark rows keep every column but the timing ones (``decision_ms_*``); floats are compared exactly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+SNAPSHOT = ROOT / "tests" / "data" / "behaviour_snapshot.json"
+POLICIES = ("random", "route-follow", "paper", "paper-literal", "sb3:models/ppo_continuous.zip",
+            "sb3:models/ppo_candidate.zip")
+EPISODES = 20
+
+
+def _suites() -> list[str]:
+    from baselines.suites import SUITES
+
+    return list(SUITES)
+
+
+def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2) -> list[dict]:
+    """Every non-timing column of ``run_benchmark`` for ``policies`` × every suite."""
+    from baselines.benchmark import run_benchmark
+
+    cwd = os.getcwd()
+    os.chdir(ROOT)  # the model paths are relative to the repository
+    try:
+        rows = run_benchmark(list(policies), _suites(), episodes, workers=workers, progress=False)
+    finally:
+        os.chdir(cwd)
+    return [{k: v for k, v in row.items() if not k.startswith("decision_ms")} for row in rows]
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in np.asarray(values, dtype=float).ravel()]
+
+
+def _evaluation(ev) -> dict:
+    return {"index": int(ev.index), "f_safe": _floats(ev.f_safe), "f_smooth": _floats(ev.f_smooth),
+            "f_coherence": _floats(ev.f_coherence), "f_dynamic": _floats(ev.f_dynamic),
+            "total": _floats(ev.total), "feasible": [bool(f) for f in np.asarray(ev.feasible)],
+            "candidates": _floats(ev.candidates)}
+
+
+def paper_numbers() -> dict:
+    """Per case of ``baselines.paper_figures``: the evaluations, the f_dynamic-free choices, the flights."""
+    from baselines import paper_figures
+
+    results = paper_figures.compute_results()
+    cases = {}
+    for key, res in results.items():
+        cases[key] = {
+            "without": _evaluation(res.without),
+            "with": {v: _evaluation(ev) for v, ev in res.with_.items()},
+            "no_fdyn": {v: int(i) for v, i in res.no_fdyn.items()},
+            "flights": {v: {"chosen": int(f.chosen), "trail": _floats(f.trail), "min_gap_moving": f.min_gap_moving,
+                            "min_clearance": f.min_clearance, "success": f.success, "collision": f.collision}
+                        for v, f in res.flights.items()},
+        }
+    for res in results.values():
+        res.env.close()
+    return {"cases": cases, "table1": paper_figures.table1_rows(results)}
+
+
+def snapshot(episodes: int = EPISODES, workers: int = 2) -> dict:
+    return {"episodes": episodes, "policies": list(POLICIES), "benchmark": benchmark_rows(episodes=episodes,
+            workers=workers), "paper": paper_numbers()}
+
+
+def _json(data) -> str:
+    return json.dumps(data, indent=None, sort_keys=True, allow_nan=True)
+
+
+def load() -> dict:
+    return json.loads(SNAPSHOT.read_text())
+
+
+def differences(expected, actual, where: str = "") -> list[str]:
+    """Paths at which two JSON-like values differ (floats exactly, NaN equal to NaN)."""
+    if isinstance(expected, dict) and isinstance(actual, dict):
+        out = [f"{where}/{k}: missing" for k in expected if k not in actual]
+        out += [f"{where}/{k}: unexpected" for k in actual if k not in expected]
+        for k in expected:
+            if k in actual:
+                out += differences(expected[k], actual[k], f"{where}/{k}")
+        return out
+    if isinstance(expected, list) and isinstance(actual, list):
+        if len(expected) != len(actual):
+            return [f"{where}: length {len(expected)} != {len(actual)}"]
+        return [d for i, (e, a) in enumerate(zip(expected, actual)) for d in differences(e, a, f"{where}[{i}]")]
+    if isinstance(expected, float) and isinstance(actual, float) and np.isnan(expected) and np.isnan(actual):
+        return []
+    return [] if expected == actual and type(expected) is type(actual) else [f"{where}: {expected!r} != {actual!r}"]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    mode = parser.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--record", action="store_true", help=f"write {SNAPSHOT.relative_to(ROOT)}")
+    mode.add_argument("--check", action="store_true", help="rerun in full and list the differences")
+    args = parser.parse_args(argv)
+    data = json.loads(_json(snapshot()))  # through JSON, so tuples and lists compare alike
+    if args.record:
+        tmp = SNAPSHOT.with_suffix(".tmp")
+        tmp.write_text(_json(data))
+        os.replace(tmp, SNAPSHOT)
+        print(f"wrote {SNAPSHOT} ({len(data['benchmark'])} episodes)")
+        return 0
+    diffs = differences(load(), data)
+    print("\n".join(diffs[:50]) or "identical", f"\n{len(diffs)} differences")
+    return 1 if diffs else 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    sys.exit(main())
