@@ -1,23 +1,32 @@
 """uav-threat-bench: which avoidance policy is better, and by how much, on frozen seed suites.
 
     uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip] [--suites static,dynamic,...]
-                     [--episodes N] [--workers K] [--out DIR] [--seed-offset S]
+                     [--episodes N] [--workers K] [--torch-threads T] [--out DIR] [--seed-offset S]
+
+An SB3 model is ``sb3:PATH.zip[:ALGO][:STATS.pkl]``: a zip from ``python -m train`` needs nothing more; a
+zip from plain SB3 or rl-zoo3 needs ``:ALGO`` when its policy class is shared (ppo, a2c, trpo) and
+``:STATS.pkl`` for VecNormalize statistics (rl-zoo3's ``DIR/UAVSuddenThreat-v0/vecnormalize.pkl`` next
+to ``DIR/MODEL.zip`` is used without it, as rl-zoo3's ``enjoy`` does). Models are loaded and checked
+against every suite's env before any episode.
 
 Writes ``DIR/results.csv`` (one row per policy × suite), ``DIR/episodes.csv`` (one row per episode, so
-anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, and prints a Markdown table. Episodes
-are seeded and aggregated in a fixed order, so any ``--workers`` gives the same results. Every policy
-reads only the env's public surface (``planner_view()``, observations).
+anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, each atomically, and prints a Markdown
+table and each policy's speed. Episodes are seeded and aggregated in a fixed order, so any ``--workers``
+gives the same results. Every policy reads only the env's public surface (``planner_view()``,
+observations). Bad input exits with status 2 before any work; Ctrl-C writes the episodes finished so far
+(``complete`` is False in results.csv for every policy × suite short of ``--episodes``) and exits with 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import csv
 import math
 import os
+import signal
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,18 +35,23 @@ import numpy as np
 
 import uav_threat_env  # noqa: F401
 from baselines.policies import POLICIES, make_policy
+from baselines.sb3_policy import PREFIX as SB3_PREFIX
+from baselines.sb3_policy import SPEC_SYNTAX
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
 
 EPISODE_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
-                   "route_deviation", "rms_jerk", "decision_ms_p50", "decision_ms_p99", "decision_ms_max")
-RESULT_COLUMNS = ("policy", "suite", "episodes", "success_rate", "success_ci_low", "success_ci_high",
-                  "collision_rate", "threat_collision_rate", "timeout_rate", "mean_min_clearance",
-                  "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq", "mean_max_curvature",
-                  "mean_route_deviation", "mean_rms_jerk", "mean_episode_cost", "decision_ms_p50",
-                  "decision_ms_p99")
-SB3_PREFIX = "sb3:"
+                   "route_deviation", "rms_jerk", "decision_ms_p50", "decision_ms_p99", "decision_ms_max",
+                   "decision_ms_mean", "episode_s")
+#: Columns that measure time: they vary between runs, everything else is fixed by the seeds.
+TIMING_COLUMNS = ("decision_ms_p50", "decision_ms_p99", "decision_ms_max", "decision_ms_mean", "episode_s")
+RESULT_COLUMNS = ("policy", "suite", "episodes", "complete", "success_rate", "success_ci_low", "success_ci_high",
+                  "collision_rate", "threat_collision_rate", "obstacle_boundary_collision_rate", "timeout_rate",
+                  "mean_min_clearance", "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq",
+                  "mean_max_curvature", "mean_route_deviation", "mean_rms_jerk", "mean_episode_cost",
+                  "decision_ms_p50", "decision_ms_p99")
+OUTPUTS = ("episodes.csv", "results.csv", "summary.png", "latency.png")
 
 
 class BenchmarkError(ValueError):
@@ -58,23 +72,22 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
 
 # --- policies ----------------------------------------------------------------------------------------
 def policy_names() -> list[str]:
-    """Valid policy names: the built-ins and ``sb3:PATH.zip``."""
-    return [*POLICIES, "sb3:PATH.zip"]
+    """Valid policy names: the built-ins and the SB3 model spec."""
+    return [*POLICIES, SPEC_SYNTAX]
 
 
 def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
-    """Raise BenchmarkError unless ``spec`` names a built-in policy or a loadable SB3 model that fits the
-    env of every suite in ``suites``."""
+    """Raise BenchmarkError unless ``spec`` names a built-in policy or an SB3 model that loads in full and
+    fits the env of every suite in ``suites`` (with no suites: whose spec and zip are well-formed)."""
     if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy, check_model
+        from baselines.sb3_policy import SB3Policy, describe_model
 
-        path = spec[len(SB3_PREFIX):]
         try:
-            check_model(path)
+            describe_model(spec)
             for name in suites:
                 env = gym.make(ENV_ID, **get_suite(name).env_kwargs(0))
                 try:
-                    SB3Policy(path, env)  # observation shape, action type: fails here, not in a worker
+                    SB3Policy(spec, env)  # weights, spaces, statistics: fails here, not in a worker
                 finally:
                     env.close()
         except (FileNotFoundError, ValueError) as error:
@@ -83,11 +96,12 @@ def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
         raise BenchmarkError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
 
 
-def build_policy(spec: str, env: gym.Env, seed: int):
+def build_policy(spec: str, env: gym.Env, seed: int, torch_threads: int | None = 1):
+    """The policy ``spec`` for ``env``; an SB3 model sets this process's torch threads (None: leaves them)."""
     if spec.startswith(SB3_PREFIX):
         from baselines.sb3_policy import SB3Policy
 
-        return SB3Policy(spec[len(SB3_PREFIX):], env)
+        return SB3Policy(spec, env, torch_threads=torch_threads)
     return make_policy(spec, env, seed=seed)
 
 
@@ -98,6 +112,7 @@ class Task:
     suite: str
     episodes: tuple[int, ...]
     seeds: tuple[int, ...]
+    torch_threads: int | None = 1
 
 
 def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.ndarray, dt: float,
@@ -121,16 +136,19 @@ def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.nd
     }
 
 
-def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, policy=None, env=None) -> dict:
-    """One seeded episode of a policy on a suite; returns its ``EPISODE_COLUMNS`` row."""
+def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, policy=None, env=None,
+                torch_threads: int | None = 1) -> dict:
+    """One seeded episode of a policy on a suite (the env and policy built here unless given); returns its
+    ``EPISODE_COLUMNS`` row."""
     suite = get_suite(suite_name)
     own_env = env is None
     if own_env:
         env = gym.make(ENV_ID, **suite.env_kwargs(episode))
     if policy is None:
-        policy = build_policy(policy_spec, env, seed)
+        policy = build_policy(policy_spec, env, seed, torch_threads)
     if hasattr(policy, "reset"):
         policy.reset(seed)  # an episode's result must not depend on the episodes run before it
+    start = time.perf_counter()
     obs, info = env.reset(seed=seed)
     unwrapped = env.unwrapped
     view = unwrapped.planner_view()
@@ -155,6 +173,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
         steps += 1
         if terminated or truncated:
             break
+    episode_s = time.perf_counter() - start
     if own_env:
         env.close()
     outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
@@ -163,59 +182,117 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
            "outcome": outcome, "collision": info["collision"] or "", "steps": steps, "return": total,
            "min_clearance": clearance, "episode_cost": cost,
            "decision_ms_p50": float(np.percentile(decisions_ms, 50)),
-           "decision_ms_p99": float(np.percentile(decisions_ms, 99)), "decision_ms_max": float(decisions_ms.max())}
+           "decision_ms_p99": float(np.percentile(decisions_ms, 99)), "decision_ms_max": float(decisions_ms.max()),
+           "decision_ms_mean": float(decisions_ms.mean()), "episode_s": episode_s}
     row.update(_path_metrics(np.array(positions), np.array(headings), np.array(velocities), view.dt, route))
     return row
 
 
-def run_task(task: Task) -> list[dict]:
+def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
     """Episodes of one policy on one suite, in one process (one env and policy reused when the suite's
-    config is the same for every episode)."""
+    config is the same for every episode), appended to ``rows`` as each finishes."""
     suite = get_suite(task.suite)
-    rows = []
+    rows = [] if rows is None else rows
     env = policy = None
     if not suite.scenarios:
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
-        policy = build_policy(task.policy, env, task.seeds[0])
+        policy = build_policy(task.policy, env, task.seeds[0], task.torch_threads)
     for episode, seed in zip(task.episodes, task.seeds):
-        rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env))
+        rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env,
+                                torch_threads=task.torch_threads))
     if env is not None:
         env.close()
     return rows
 
 
-def make_tasks(policies: list[str], suites: list[str], episodes: int, seed_offset: int, chunk: int) -> list[Task]:
+def make_tasks(policies: list[str], suites: list[str], episodes: int, seed_offset: int, chunk: int,
+               torch_threads: int | None = 1) -> list[Task]:
     tasks = []
     for policy in policies:
         for name in suites:
             seeds = get_suite(name).seeds(episodes, seed_offset)
             for lo in range(0, episodes, chunk):
                 ids = tuple(range(lo, min(lo + chunk, episodes)))
-                tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids)))
+                tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids), torch_threads))
     return tasks
 
 
-def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
-                  seed_offset: int = 0, progress: bool = True) -> list[dict]:
-    """All episodes, sorted by (policy order, suite order, episode): independent of ``workers``."""
-    chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * workers))))
-    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk)
-    bar = _progress(len(policies) * len(suites) * episodes, progress)
-    rows = []
-    if workers == 1:
-        for task in tasks:
-            rows.extend(run_task(task))
-            bar(len(task.episodes))
-    else:
-        import multiprocessing
+def available_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
 
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            for task, result in zip(tasks, pool.map(run_task, tasks)):
-                rows.extend(result)
-                bar(len(task.episodes))
-    bar(None)
+
+def sort_rows(rows: list[dict], policies: list[str], suites: list[str]) -> None:
+    """Sort episode rows in place by (policy order, suite order, episode)."""
     order = {(p, get_suite(s).versioned_name): (i, j) for i, p in enumerate(policies) for j, s in enumerate(suites)}
-    return sorted(rows, key=lambda r: (*order[(r["policy"], r["suite"])], r["episode"]))
+    rows.sort(key=lambda r: (*order[(r["policy"], r["suite"])], r["episode"]))
+
+
+def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
+                  seed_offset: int = 0, progress: bool = True, torch_threads: int | None = 1,
+                  rows: list[dict] | None = None) -> list[dict]:
+    """All episodes, sorted by (policy order, suite order, episode): independent of ``workers`` (at most
+    one process per task is started). On an exception or Ctrl-C the episodes finished so far are in
+    ``rows`` (when given), sorted, before it propagates."""
+    rows = [] if rows is None else rows
+    chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * workers))))
+    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads)
+    bar = _progress(len(policies) * len(suites) * episodes, progress)
+    try:
+        if workers == 1 or len(tasks) == 1:
+            for task in tasks:
+                run_task(task, rows)
+                bar(len(task.episodes))
+        else:
+            _run_pool(tasks, min(workers, len(tasks)), rows, bar)
+    finally:
+        bar(None)
+        sort_rows(rows, policies, suites)
+    return rows
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C reaches the whole process group; only the parent handles it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_pool(tasks: list[Task], processes: int, rows: list[dict], bar) -> None:
+    """``tasks`` in spawned worker processes; on an exception or Ctrl-C, the tasks already finished are
+    added to ``rows``, the queued ones cancelled and the workers stopped."""
+    import multiprocessing
+
+    pool = concurrent.futures.ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
+                                                  initializer=_ignore_sigint)
+    futures = [pool.submit(run_task, task) for task in tasks]
+    collected = set()
+    try:
+        for i, future in enumerate(futures):
+            rows.extend(future.result())
+            collected.add(i)
+            bar(len(tasks[i].episodes))
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        for i, future in enumerate(futures):
+            if i not in collected and future.done() and not future.cancelled() and future.exception() is None:
+                rows.extend(future.result())
+        _stop_workers(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes (their running tasks are abandoned)."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
 
 
 def _progress(total: int, enabled: bool):
@@ -232,8 +309,9 @@ def _progress(total: int, enabled: bool):
 
 
 # --- aggregation and output --------------------------------------------------------------------------
-def aggregate(rows: list[dict]) -> list[dict]:
-    """One ``RESULT_COLUMNS`` row per (policy, suite), in first-appearance order."""
+def aggregate(rows: list[dict], requested: int | None = None) -> list[dict]:
+    """One ``RESULT_COLUMNS`` row per (policy, suite), in first-appearance order; ``complete`` says whether
+    it has ``requested`` episodes (None: always True)."""
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault((row["policy"], row["suite"]), []).append(row)
@@ -250,9 +328,11 @@ def aggregate(rows: list[dict]) -> list[dict]:
 
         decisions = np.array([r["decision_ms_p50"] for r in group])
         results.append({
-            "policy": policy, "suite": suite, "episodes": n, "success_rate": successes / n,
-            "success_ci_low": lo, "success_ci_high": hi, "collision_rate": outcomes.count("collision") / n,
+            "policy": policy, "suite": suite, "episodes": n, "complete": requested is None or n == requested,
+            "success_rate": successes / n, "success_ci_low": lo, "success_ci_high": hi,
+            "collision_rate": outcomes.count("collision") / n,
             "threat_collision_rate": sum(r["collision"] == "threat" for r in group) / n,
+            "obstacle_boundary_collision_rate": sum(r["collision"] in ("obstacle", "boundary") for r in group) / n,
             "timeout_rate": outcomes.count("timeout") / n,
             "mean_min_clearance": float(np.mean(clearance)), "p5_min_clearance": float(np.percentile(clearance, 5)),
             "mean_path_length_ratio": mean("path_length_ratio"), "mean_curvature_sq": mean("curvature_sq"),
@@ -264,26 +344,99 @@ def aggregate(rows: list[dict]) -> list[dict]:
     return results
 
 
+def _temporary(path: Path) -> Path:
+    """A file name next to ``path`` for writing it before an atomic ``os.replace``."""
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+def _replace_atomically(path: Path, write) -> None:
+    """``write(tmp)`` to a temporary file next to ``path``, then rename it onto ``path``."""
+    tmp = _temporary(path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def write_csv(path: Path, rows: list[dict], columns: tuple[str, ...]) -> None:
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items() if k in columns})
+    """``rows`` as CSV with ``columns`` (floats to 6 significant digits), written atomically."""
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=columns)
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()
+                                 if k in columns})
+
+    _replace_atomically(Path(path), write)
+
+
+def write_outputs(out: Path, rows: list[dict], results: list[dict]) -> None:
+    """All of ``OUTPUTS`` into ``out``, each atomically. Without rows the plots of an earlier run are
+    removed, so that nothing in ``out`` looks like this run's but is not."""
+    write_csv(out / "episodes.csv", rows, EPISODE_COLUMNS)
+    write_csv(out / "results.csv", results, RESULT_COLUMNS)
+    if rows:
+        _replace_atomically(out / "summary.png", lambda tmp: plot_summary(results, tmp))
+        _replace_atomically(out / "latency.png", lambda tmp: plot_latency(rows, tmp))
+    else:
+        for name in ("summary.png", "latency.png"):
+            (out / name).unlink(missing_ok=True)
+
+
+#: The headline columns of ``markdown_table``.
+TABLE_COLUMNS = ("policy", "suite", "n", "success [95% CI]", "threat hit", "obstacle/edge hit", "timeout",
+                 "min clearance m (p5)", "path length ratio", "∫κ² ds", "decision ms p50 / p99")
 
 
 def markdown_table(results: list[dict]) -> str:
-    """The headline columns as a Markdown table."""
-    head = ("policy", "suite", "n", "success [95% CI]", "collision", "threat hit", "timeout", "min clear m (p5)",
-            "length ratio", "∫κ²", "decision ms p50/p99")
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    """The headline columns as a Markdown table (``n`` says "(partial)" for an incomplete row)."""
+    lines = ["| " + " | ".join(TABLE_COLUMNS) + " |", "|" + "---|" * len(TABLE_COLUMNS)]
     for r in results:
         lines.append("| " + " | ".join([
-            r["policy"], r["suite"], str(r["episodes"]),
+            r["policy"], r["suite"], str(r["episodes"]) + ("" if r.get("complete", True) else " (partial)"),
             f"{r['success_rate']:.2f} [{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]",
-            f"{r['collision_rate']:.2f}", f"{r['threat_collision_rate']:.2f}", f"{r['timeout_rate']:.2f}",
-            f"{r['mean_min_clearance']:.2f} ({r['p5_min_clearance']:.2f})", f"{r['mean_path_length_ratio']:.3f}",
-            f"{r['mean_curvature_sq']:.3f}", f"{r['decision_ms_p50']:.3f} / {r['decision_ms_p99']:.3f}"]) + " |")
+            f"{r['threat_collision_rate']:.2f}", f"{r['obstacle_boundary_collision_rate']:.2f}",
+            f"{r['timeout_rate']:.2f}", f"{r['mean_min_clearance']:.2f} ({r['p5_min_clearance']:.2f})",
+            f"{r['mean_path_length_ratio']:.3f}", f"{r['mean_curvature_sq']:.3f}",
+            f"{r['decision_ms_p50']:.3f} / {r['decision_ms_p99']:.2f}"]) + " |")
+    return "\n".join(lines)
+
+
+#: The columns of ``speed_table``.
+SPEED_COLUMNS = ("policy", "episodes", "steps", "s per episode", "episodes/s", "decision ms mean",
+                 "decision ms p50 / p99", "policy share of episode time")
+
+
+def speed(rows: list[dict]) -> list[dict]:
+    """Per policy (first-appearance order), over all its episodes: wall time per episode (env steps and
+    decisions, in its worker process), the mean decision time, the median of the per-episode p50 and
+    the 99th percentile of the per-episode p99 decision times (as in results.csv), and the share of the
+    episode time spent in ``predict``."""
+    out = []
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        group = [r for r in rows if r["policy"] == policy]
+        steps = sum(r["steps"] for r in group)
+        seconds = sum(r["episode_s"] for r in group)
+        deciding = sum(r["decision_ms_mean"] * r["steps"] for r in group) / 1e3
+        out.append({"policy": policy, "episodes": len(group), "steps": steps, "episode_s": seconds / len(group),
+                    "episodes_per_s": len(group) / seconds if seconds > 0 else math.inf,
+                    "decision_ms_mean": 1e3 * deciding / steps,
+                    "decision_ms_p50": float(np.median([r["decision_ms_p50"] for r in group])),
+                    "decision_ms_p99": float(np.percentile([r["decision_ms_p99"] for r in group], 99)),
+                    "policy_share": deciding / seconds if seconds > 0 else math.nan})
+    return out
+
+
+def speed_table(rows: list[dict]) -> str:
+    """``speed(rows)`` as a Markdown table."""
+    lines = ["| " + " | ".join(SPEED_COLUMNS) + " |", "|" + "---|" * len(SPEED_COLUMNS)]
+    for r in speed(rows):
+        lines.append("| " + " | ".join([
+            r["policy"], str(r["episodes"]), str(r["steps"]), f"{r['episode_s']:.3f}", f"{r['episodes_per_s']:.1f}",
+            f"{r['decision_ms_mean']:.3f}", f"{r['decision_ms_p50']:.3f} / {r['decision_ms_p99']:.2f}",
+            f"{100 * r['policy_share']:.0f} %"]) + " |")
     return "\n".join(lines)
 
 
@@ -316,7 +469,7 @@ def plot_summary(results: list[dict], path: Path) -> None:
     handles, labels = axes[0].get_legend_handles_labels()  # below both panels, clear of the bars
     fig.legend(handles, labels, loc="lower center", ncol=min(len(policies), 3), fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.05 + 0.045 * math.ceil(len(policies) / 3), 1, 1))
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
 
 
@@ -340,18 +493,38 @@ def plot_latency(rows: list[dict], path: Path) -> None:
     ax.set_title("per-episode p50 (left) and p99 (right) decision time")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
 
 
 # --- command line ------------------------------------------------------------------------------------
+def check_out(out: Path) -> None:
+    """Create the output folder and prove a file can be written in it; BenchmarkError otherwise."""
+    if out.exists() and not out.is_dir():
+        raise BenchmarkError(f"--out {str(out)!r} exists and is not a folder")
+    probe = _temporary(out / "write-test")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe.write_bytes(b"")
+    except OSError as error:
+        raise BenchmarkError(f"--out {str(out)!r} cannot be written: {error.strerror or error}") from error
+    finally:
+        try:
+            probe.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="uav-threat-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated: " + ", ".join(policy_names()))
     parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
     parser.add_argument("--episodes", type=int, default=100, help="episodes per policy × suite (>= 1)")
-    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (>= 1)")
+    parser.add_argument("--workers", type=int, default=min(2, available_cpus()),
+                        help="processes (>= 1; more than the CPUs available are capped, with a warning)")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="torch threads per process running an SB3 model (>= 1, default 1)")
     parser.add_argument("--out", type=Path, default=Path("bench/out/benchmark"), help="output folder")
     parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -361,6 +534,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             raise BenchmarkError(f"--episodes must be >= 1, got {args.episodes}")
         if args.workers < 1:
             raise BenchmarkError(f"--workers must be >= 1, got {args.workers}")
+        if args.torch_threads < 1:
+            raise BenchmarkError(f"--torch-threads must be >= 1, got {args.torch_threads}")
         args.policies = [p for p in args.policies.split(",") if p]
         args.suites = [s for s in args.suites.split(",") if s]
         if not args.policies:
@@ -374,26 +549,45 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 raise BenchmarkError(str(error)) from error
         for policy in args.policies:
             check_policy(policy, tuple(args.suites))
+        check_out(args.out)
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
+    cpus = available_cpus()
+    if args.workers > cpus:
+        print(f"uav-threat-bench: warning: --workers {args.workers} is more than the {cpus} CPUs available; "
+              f"using {cpus}", file=sys.stderr)
+        args.workers = cpus
     return args
 
 
 def run(argv: list[str] | None = None) -> list[dict]:
-    """Parse, run, write the outputs, print the table; returns the aggregated rows."""
+    """Parse, run, write the outputs, print the tables; returns the aggregated rows. An interrupted or
+    failed run writes the episodes finished so far, then exits with 130 (Ctrl-C) or re-raises."""
     args = parse_args(argv)
     start = time.perf_counter()
-    rows = run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
-                         progress=not args.no_progress)
-    results = aggregate(rows)
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_csv(args.out / "episodes.csv", rows, EPISODE_COLUMNS)
-    write_csv(args.out / "results.csv", results, RESULT_COLUMNS)
-    plot_summary(results, args.out / "summary.png")
-    plot_latency(rows, args.out / "latency.png")
+    rows: list[dict] = []
+    stopped: BaseException | None = None
+    try:
+        run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
+                      progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows)
+    except (KeyboardInterrupt, Exception) as error:
+        stopped = error
+    results = aggregate(rows, requested=args.episodes)
+    write_outputs(args.out, rows, results)
     print(markdown_table(results))
-    print(f"\n{len(rows)} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/results.csv, "
-          f"episodes.csv, summary.png, latency.png")
+    if rows:
+        print(f"\nSpeed per worker process ({args.workers} worker(s) on {available_cpus()} CPUs, "
+              f"torch threads {args.torch_threads}):\n")
+        print(speed_table(rows))
+    total = len(args.policies) * len(args.suites) * args.episodes
+    print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/"
+          + ", ".join(OUTPUTS))
+    if isinstance(stopped, KeyboardInterrupt):
+        print(f"uav-threat-bench: interrupted; {args.out}/results.csv has the {len(rows)} episodes finished "
+              "(complete=False where short)", file=sys.stderr)
+        raise SystemExit(130)
+    if stopped is not None:
+        raise stopped
     return results
 
 

@@ -12,7 +12,7 @@ from baselines.suites import SUITES, get_suite
 
 
 def _strip_timing(rows):
-    return [{k: v for k, v in r.items() if not k.startswith("decision_ms")} for r in rows]
+    return [{k: v for k, v in r.items() if k not in benchmark.TIMING_COLUMNS} for r in rows]
 
 
 def test_every_policy_on_every_suite_writes_outputs(tmp_path):
