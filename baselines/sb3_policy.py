@@ -212,9 +212,13 @@ def describe_model(spec: str | ModelSpec) -> ModelInfo:
 
 def load_vecnormalize(path: str | Path):
     """Observation statistics saved by ``VecNormalize.save``, detached from any env, frozen, with no reward
-    normalisation (as at inference)."""
+    normalisation (as at inference). ValueError if the file holds something else."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
     with open(path, "rb") as f:
         stats = pickle.load(f)
+    if not isinstance(stats, VecNormalize):
+        raise ValueError(f"{str(path)!r} holds a {type(stats).__name__}, not a VecNormalize")
     stats.training = False
     stats.norm_reward = False
     return stats
@@ -303,15 +307,11 @@ class SB3Policy:
         self.model.predict(np.zeros(model_shape, dtype=np.float32), deterministic=True)
 
     def _load_stats(self, path: Path, model_shape: tuple[int, ...]):
-        from stable_baselines3.common.vec_env import VecNormalize
-
         where = f"SB3 model {str(self.path)!r}: VecNormalize statistics {str(path)!r}"
         try:
             stats = load_vecnormalize(path)
         except Exception as error:  # a damaged or foreign pickle
             raise ValueError(f"{where} cannot be loaded: {type(error).__name__}: {error}") from error
-        if not isinstance(stats, VecNormalize):
-            raise ValueError(f"{where} hold a {type(stats).__name__}, not a VecNormalize")
         shape = tuple(np.shape(getattr(stats.obs_rms, "mean", None)))
         if stats.norm_obs and shape != model_shape:
             raise ValueError(f"{where} are for observations of shape {shape}, the model takes {model_shape}")

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -104,12 +105,58 @@ def test_cli_rejects_an_unknown_policy_with_exit_2_listing_the_choices(capsys, t
     (["--size", "10"], "width=10 is out of range"),
     (["--out", "x.png"], "must end in .gif"),
     (["--policy", "no_such_module_xyz:P"], "cannot be imported"),
+    (["--seed", "-1"], "--seed -1 must be >= 0"),
+    (["--policy", "os:path"], "policy 'os:path': os.path is a module, not a class or function"),
+    (["--policy", "os:getcwd"], "policy 'os:getcwd': os.getcwd(env) failed"),
+    (["--policy", "sb3:models/ppo_continuous.zip:sac"], "trained with 'ppo' (its metadata says so), not 'sac'"),
+    (["--policy", "sb3:models/ppo_continuous.zip:bogus"], "'bogus' is neither an algorithm"),
+    (["--out", "/proc/no_such_dir/e.gif"], "'/proc/no_such_dir/e.gif' cannot be written"),
+    (["--out", "{tmp}/file.txt/e.gif"], "file.txt/e.gif' cannot be written"),
+    (["--out", "{tmp}/folder.gif"], "folder.gif' is a folder"),
 ])
-def test_cli_reports_bad_arguments_with_exit_2(argv, message, capsys):
+def test_cli_reports_bad_arguments_with_exit_2(argv, message, capsys, tmp_path, monkeypatch):
+    (tmp_path / "file.txt").write_text("")
+    (tmp_path / "folder.gif").mkdir()
+    monkeypatch.chdir(Path(__file__).resolve().parent.parent)  # for models/
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "x.gif")]
+
+    def no_episode(*args, **kwargs):
+        raise AssertionError("the episode ran")
+
+    monkeypatch.setattr("uav_threat_env.record.record_episode", no_episode)
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_gif_is_written_atomically(tmp_path, monkeypatch):
+    path = tmp_path / "ep.gif"
+    path.write_bytes(b"the previous recording")
+
+    def interrupted_save(self, fp, *args, **kwargs):
+        Path(fp).write_bytes(b"GIF89a half")
+        raise OSError("disk full")
+
+    env = gym.make(ENV_ID)
+    monkeypatch.setattr(Image.Image, "save", interrupted_save)
+    with pytest.raises(OSError, match="disk full"):
+        record_episode(env, RandomPolicy(env, 0), path, seed=0, max_steps=2, progress=False)
+    assert path.read_bytes() == b"the previous recording"
+    assert [p.name for p in tmp_path.iterdir()] == ["ep.gif"]
+    env.close()
+
+
+def test_cli_records_an_sb3_model_named_with_the_benchmark_spec(tmp_path, monkeypatch):
+    monkeypatch.chdir(Path(__file__).resolve().parent.parent)
+    out = tmp_path / "sb3.gif"
+    assert main(["--policy", "sb3:models/ppo_continuous.zip:ppo", "--threats", "mixed", "--steps", "3",
+                 "--size", "80", "--no-progress", "--out", str(out)]) == 0
+    frames, _ = _gif_frames(out)
+    assert len(frames) == 4
 
 
 def test_cli_writes_a_gif_with_threat_preset_and_overrides(tmp_path):

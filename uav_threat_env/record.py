@@ -9,16 +9,20 @@ One frame is captured after reset and one after every env step, drawn by this mo
 step, ``1000 / render_fps`` ms each, looping forever. A policy is anything with Stable-Baselines3's
 ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``.
 
-Policies on the command line (``--policy``): ``random`` (built in, seeded by ``--seed``), ``route-follow``
-(``baselines.policies:RouteFollowPolicy``), ``paper`` (``baselines.paper_policy:PaperSplinePolicy``), or any
-``module:Class`` import path; named classes are imported lazily (this package never imports ``baselines``)
-and constructed with the env. Loading SB3 models (``sb3:PATH.zip``) is left to the training issue.
+Policies on the command line (``--policy``): the benchmark's names, resolved by ``baselines.benchmark``
+(imported lazily, only for these names): ``random`` (seeded by ``--seed``), ``route-follow``, ``paper``,
+``paper-literal`` and trained models ``sb3:PATH.zip[:ALGO][:STATS.pkl]`` (see ``baselines.sb3_policy``;
+torch is set to one thread); or any ``module:Class`` import path, constructed with the env. Importing this
+module imports nothing from ``baselines``. The GIF is written atomically (a temporary file renamed onto
+``--out``). Bad arguments (a negative seed, an unwritable ``--out``, a policy that does not load) exit with
+status 2 before the episode runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import errno
 import importlib
 import os
 import sys
@@ -77,6 +81,7 @@ def record_episode(env: gym.Env, policy: Any, path: str | os.PathLike, *, seed: 
     path = os.fspath(path)
     if not path.lower().endswith(".gif"):
         raise ValueError(f"path={path!r} must end in .gif (for MP4 use gymnasium's RecordVideo wrapper)")
+    check_writable(path)  # before the episode, not after it
     base = env.unwrapped
     width, height = (None, None) if size is None else size
     renderer = Renderer(base.config, "rgb_array", width, height)
@@ -106,17 +111,45 @@ def record_episode(env: gym.Env, policy: Any, path: str | os.PathLike, *, seed: 
     finally:
         if bar is not None:
             bar.close()
-    directory = os.path.dirname(path)
-    if directory:
-        os.makedirs(directory, exist_ok=True)
     duration_ms = 1000.0 / (base.metadata.get("render_fps") or 1.0 / base.config.dt)
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=duration_ms, loop=0)
+    tmp = _temporary(path)
+    try:
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:], duration=duration_ms, loop=0)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     return EpisodeSummary(path=path, seed=seed, steps=steps, frames=len(frames),
                           episode_return=episode_return, terminated=bool(terminated),
                           truncated=bool(truncated),
                           is_success=bool(info.get("is_success", False)), collision=info.get("collision"),
                           sim_time=float(base.time), size=(renderer.width, renderer.height),
                           bytes=os.path.getsize(path))
+
+
+def _temporary(path: str) -> str:
+    """A file name next to ``path`` for writing it before an atomic ``os.replace``."""
+    directory, name = os.path.split(path)
+    return os.path.join(directory, f".{name}.{os.getpid()}.tmp")
+
+
+def check_writable(path: str | os.PathLike) -> None:
+    """Create the folder of ``path`` and prove a file can be written there; OSError naming ``path`` if not."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise IsADirectoryError(errno.EISDIR, f"{path!r} is a folder, not a file name")
+    probe = _temporary(os.path.join(os.path.dirname(path), "write-test"))
+    try:
+        os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+        with open(probe, "wb"):
+            pass
+    except OSError as e:
+        raise OSError(e.errno, f"{path!r} cannot be written: {e.strerror or e}") from e
+    finally:
+        try:
+            os.remove(probe)
+        except OSError:
+            pass
 
 
 def _progress_bar(total: int, path: str):
@@ -130,8 +163,9 @@ def _progress_bar(total: int, path: str):
 def load_policy(name: str, env: gym.Env, seed: int | None = None) -> Any:
     """A policy for ``env``: a name of the benchmark (``baselines.policies.POLICIES`` or ``sb3:PATH.zip``,
     resolved by ``baselines.benchmark``, imported lazily) or an import path ``module:Class`` constructed with
-    the env. Raises ``ValueError`` for an unknown name (listing the valid ones) and ``ImportError`` when a
-    module or class cannot be imported."""
+    the env. Raises ``ValueError`` for an unknown name (listing the valid ones) or a model that does not
+    load or fit ``env``, ``ImportError`` when a module or class cannot be imported, and ``TypeError`` when
+    the import path names something that does not build a policy from the env."""
     if ":" in name and not name.startswith("sb3:"):
         module_name, _, attr = name.partition(":")
         if not module_name or not attr:
@@ -145,13 +179,22 @@ def load_policy(name: str, env: gym.Env, seed: int | None = None) -> Any:
             factory = getattr(module, attr)
         except AttributeError:
             raise ImportError(f"policy {name!r}: module {module_name!r} has no attribute {attr!r}") from None
-        policy = factory(env)
+        if not callable(factory):
+            raise TypeError(f"policy {name!r}: {module_name}.{attr} is a {type(factory).__name__}, not a class "
+                            "or function that builds a policy from the env")
+        try:
+            policy = factory(env)
+        except TypeError as e:
+            raise TypeError(f"policy {name!r}: {module_name}.{attr}(env) failed: {e}") from e
         if not hasattr(policy, "predict"):
             raise TypeError(f"policy {name!r} built an object without predict(): {type(policy).__name__}")
         return policy
     benchmark = importlib.import_module("baselines.benchmark")
     benchmark.check_policy(name)
-    return benchmark.build_policy(name, env, seed)
+    try:
+        return benchmark.build_policy(name, env, seed)
+    except FileNotFoundError as e:
+        raise ValueError(str(e)) from e
 
 
 def _parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
@@ -183,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--policy", default="random",
                         help="random, route-follow, paper, paper-literal, sb3:PATH.zip, or module:Class "
                              "(default: random)")
-    parser.add_argument("--seed", type=int, default=0, help="reset seed (default: 0)")
+    parser.add_argument("--seed", type=int, default=0, help="reset seed, >= 0 (default: 0)")
     parser.add_argument("--out", default="episode.gif", help="GIF to write (default: episode.gif)")
     parser.add_argument("--steps", type=int, default=None, help="stop after N steps (default: episode end)")
     parser.add_argument("--threats", choices=sorted(THREAT_PRESETS),
@@ -195,10 +238,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
 
+    if args.seed < 0:
+        parser.error(f"--seed {args.seed} must be >= 0")
     if args.steps is not None and args.steps < 0:
         parser.error(f"--steps {args.steps} must be >= 0")
     if not args.out.lower().endswith(".gif"):
         parser.error(f"--out {args.out!r} must end in .gif")
+    try:
+        check_writable(args.out)
+    except OSError as e:
+        parser.error(f"--out {e.strerror}")
     if args.size is not None:
         try:
             _frame_size(None, *args.size)
@@ -215,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         try:
             policy = load_policy(args.policy, env, args.seed)
-        except (ValueError, ImportError) as e:
+        except (ValueError, ImportError, TypeError) as e:
             parser.error(str(e))
         summary = record_episode(env, policy, args.out, seed=args.seed, max_steps=args.steps, size=args.size,
                                  progress=not args.no_progress)
