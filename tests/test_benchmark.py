@@ -183,18 +183,19 @@ def _metrics(positions, route, dt=0.1):
 
 def test_path_metrics_of_a_straight_line():
     positions = np.stack([np.linspace(0, 10, 21), np.zeros(21)], axis=1)  # 10 m at constant speed
-    # 20 m, 1 m to the side; every other vertex (the ones the deviation uses) beside a flown point
-    route = np.stack([np.linspace(0, 20, 81), np.full(81, 1.0)], axis=1)
+    # 20 m, 2 m to the side; every other vertex (the ones the deviation uses) beside a flown point
+    route = np.stack([np.linspace(0, 20, 81), np.full(81, 2.0)], axis=1)
     m = _metrics(positions, route)
     assert m["path_length_ratio"] == pytest.approx(0.5)
     assert m["curvature_sq"] == 0.0 and m["max_curvature"] == 0.0
-    assert m["route_deviation"] == pytest.approx(1.0)
+    assert m["route_deviation"] == pytest.approx(2.0)
     assert m["rms_jerk"] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_path_metrics_of_a_circle_arc():
+@pytest.mark.parametrize("start", [0.0, np.pi / 2], ids=["heading-0-to-pi/2", "heading-crosses-pi"])
+def test_path_metrics_of_a_circle_arc(start):
     radius, n = 5.0, 200
-    theta = np.linspace(0, np.pi / 2, n + 1)  # a quarter circle, flown with the heading along its chords
+    theta = start + np.linspace(0, np.pi / 2, n + 1)  # a quarter circle, flown with the heading along its chords
     positions = radius * np.stack([np.cos(theta), np.sin(theta)], axis=1)
     route = np.stack([np.linspace(0, 2 * np.pi * radius, 101), np.zeros(101)], axis=1)
     m = _metrics(positions, route)

@@ -46,6 +46,8 @@ def plain(tmp_path_factory):
     env = gym.make(ENV_ID)
     PPO("MlpPolicy", env, n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "ppo")
     SAC("MlpPolicy", env, buffer_size=10, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "sac")
+    wide = gym.wrappers.RescaleAction(gym.make(ENV_ID), np.full(2, -2.0, np.float32), np.full(2, 2.0, np.float32))
+    PPO("MlpPolicy", wide, n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "wide")
     zoo = root / "logs" / "ppo" / "UAVSuddenThreat-v0_1"
     zoo.mkdir(parents=True)
     shutil.copy(root / "ppo.zip", zoo / "UAVSuddenThreat-v0.zip")
@@ -114,6 +116,12 @@ def test_plain_sac_is_recognised_from_its_policy(plain):
     assert describe_model(f"sb3:{plain / 'sac.zip'}").algo == "sac"
     row = benchmark.run_episode(f"sb3:{plain / 'sac.zip'}", "static", 0, SUITES["static"].seeds(1)[0])
     assert row["steps"] > 0
+
+
+def test_a_model_for_other_action_bounds_is_refused(plain, tmp_path, monkeypatch, capsys):
+    err = _refused(f"sb3:{plain / 'wide.zip'}:ppo", tmp_path, monkeypatch, capsys)
+    assert "outputs actions in Box(-2.0, 2.0, (2,), float32), the env takes Box(-1.0, 1.0, (2,), float32)" in err
+    assert "must be a continuous one" in err
 
 
 def test_named_statistics_normalise_the_observations(plain):
