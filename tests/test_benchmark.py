@@ -119,10 +119,10 @@ def _wilson_by_roots(successes, n, z=1.959963984540054):
     return tuple(sorted(np.roots([a, b, c]).real))
 
 
-HAND = [  # policy A on suite s: 4 successes, a threat, an obstacle and a boundary hit, a timeout
-    ("A", "s", "success", "", 3.0), ("A", "s", "collision", "threat", -0.4), ("A", "s", "success", "", 2.0),
+HAND = [  # policy A on suite s: 2 successes, 3 threat hits, an obstacle and a boundary hit, a timeout
+    ("A", "s", "success", "", 3.0), ("A", "s", "collision", "threat", -0.4), ("A", "s", "collision", "threat", 2.0),
     ("A", "s", "timeout", "", 1.5), ("A", "s", "collision", "obstacle", 0.0), ("A", "s", "success", "", 4.0),
-    ("A", "s", "collision", "boundary", 0.2), ("A", "s", "success", "", 2.5),
+    ("A", "s", "collision", "boundary", 0.2), ("A", "s", "collision", "threat", 2.5),
     ("B", "s", "timeout", "", 1.0), ("B", "s", "timeout", "", 0.0), ("B", "s", "success", "", 5.0),
 ]
 
@@ -157,7 +157,7 @@ def test_aggregate_gives_exact_rates_interval_and_percentiles():
             else:
                 assert result[key] == value, key
     a, b = results
-    assert (a["success_rate"], a["collision_rate"], a["threat_collision_rate"]) == (0.5, 0.375, 0.125)
+    assert (a["success_rate"], a["collision_rate"], a["threat_collision_rate"]) == (0.25, 0.625, 0.375)
     assert (a["obstacle_boundary_collision_rate"], a["timeout_rate"]) == (0.25, 0.125)
     assert a["p5_min_clearance"] < a["mean_min_clearance"]
     assert b["success_rate"] == pytest.approx(1 / 3) and b["complete"] is False
@@ -213,7 +213,7 @@ def test_markdown_table_prints_the_readme_columns():
                         "min clearance m (p5) | path length ratio | ∫κ² ds | decision ms p50 / p99 |")
     assert table[1] == "|" + "---|" * 11
     cells = [c.strip() for c in table[2].strip("|").split("|")]
-    assert cells[:7] == ["A", "s", "8", "0.50 [0.22, 0.78]", "0.12", "0.25", "0.12"]
+    assert cells[:7] == ["A", "s", "8", "0.25 [0.07, 0.59]", "0.38", "0.25", "0.12"]
     assert cells[7] == "1.60 (-0.26)"  # mean 12.8 / 8; p5 at rank 0.35 between -0.4 and 0.0
     assert [c.strip() for c in table[3].strip("|").split("|")][2] == "3 (partial)"
 

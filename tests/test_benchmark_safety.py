@@ -158,7 +158,9 @@ def test_sigint_to_a_parallel_run_keeps_finished_episodes(tmp_path):
     process = subprocess.Popen([sys.executable, "-m", "baselines.benchmark", "--policies", "random", "--suites",
                                 "static", "--episodes", str(episodes), "--workers", "2", "--out", str(out)],
                                cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env={**os.environ, "PYTHONPATH": str(ROOT)})
+                               env={**os.environ, "PYTHONPATH": str(ROOT)},
+                               # a shell starts background jobs with SIGINT ignored, and the child would inherit it
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     progress, seen = threading.Event(), []
 
     def watch():
