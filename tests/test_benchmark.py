@@ -192,7 +192,7 @@ def test_path_metrics_of_a_straight_line():
     assert m["rms_jerk"] == pytest.approx(0.0, abs=1e-9)
 
 
-@pytest.mark.parametrize("start", [0.0, np.pi / 2], ids=["heading-0-to-pi/2", "heading-crosses-pi"])
+@pytest.mark.parametrize("start", [0.0, np.pi / 4], ids=["heading-pi/2-to-pi", "heading-crosses-pi"])
 def test_path_metrics_of_a_circle_arc(start):
     radius, n = 5.0, 200
     theta = start + np.linspace(0, np.pi / 2, n + 1)  # a quarter circle, flown with the heading along its chords

@@ -31,6 +31,7 @@ def _no_episode(*args, **kwargs):
     (lambda tmp: tmp / "file.txt", "exists and is not a folder"),
     (lambda tmp: tmp / "file.txt" / "bench", "cannot be written"),
     (lambda tmp: Path("/proc/x/bench"), "cannot be written"),
+    (lambda tmp: Path("/proc"), "cannot be written"),  # a folder that exists, where no file can be created
 ])
 def test_unwritable_out_exits_2_before_any_episode(make_out, fragment, tmp_path, monkeypatch, capsys):
     (tmp_path / "file.txt").write_text("keep me")

@@ -46,6 +46,10 @@ def plain(tmp_path_factory):
     env = gym.make(ENV_ID)
     PPO("MlpPolicy", env, n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "ppo")
     SAC("MlpPolicy", env, buffer_size=10, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "sac")
+    from baselines.wrappers import CandidateActionWrapper
+
+    PPO("MlpPolicy", CandidateActionWrapper(gym.make(ENV_ID), n_candidates=17), n_steps=16, batch_size=16,
+        policy_kwargs={"net_arch": [8]}, seed=0).save(root / "candidate17")
     wide = gym.wrappers.RescaleAction(gym.make(ENV_ID), np.full(2, -2.0, np.float32), np.full(2, 2.0, np.float32))
     PPO("MlpPolicy", wide, n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "wide")
     zoo = root / "logs" / "ppo" / "UAVSuddenThreat-v0_1"
@@ -122,6 +126,23 @@ def test_a_model_for_other_action_bounds_is_refused(plain, tmp_path, monkeypatch
     err = _refused(f"sb3:{plain / 'wide.zip'}:ppo", tmp_path, monkeypatch, capsys)
     assert "outputs actions in Box(-2.0, 2.0, (2,), float32), the env takes Box(-1.0, 1.0, (2,), float32)" in err
     assert "must be a continuous one" in err
+
+
+def test_a_candidate_model_labelled_with_another_candidate_count_is_refused(plain, tmp_path, monkeypatch, capsys):
+    source, target = plain / "candidate17.zip", tmp_path / "candidate9.zip"
+    wrapper = {"n_candidates": 9, "margin": 0.5, "observe_costs": False,
+               "cost_options": {"moving_threats": "predicted"}}
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
+        for item in zin.infolist():
+            payload = zin.read(item.filename)
+            if item.filename == "data":
+                data = json.loads(payload)
+                data[METADATA_KEY] = {"format": 1, "algo": "ppo", "action": "candidate", "wrapper": wrapper,
+                                      "env": {}, "vecnormalize": None}
+                payload = json.dumps(data).encode()
+            zout.writestr(item, payload)
+    err = _refused(f"sb3:{target}", tmp_path, monkeypatch, capsys)
+    assert "labelled a candidate-action model with 9 candidates, but its action space is Discrete(17)" in err
 
 
 def test_named_statistics_normalise_the_observations(plain):
