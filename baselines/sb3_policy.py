@@ -234,6 +234,19 @@ def set_torch_threads(n: int) -> None:
     torch.set_num_threads(n)
 
 
+_LOADED: dict[tuple, object] = {}
+
+
+def _load_model(algo: str, path: Path):
+    """``ALGO.load(path)`` on the CPU, once per process for a zip unchanged since (a suite with per-episode
+    env configs builds a policy per episode; inference does not change the model)."""
+    stat = path.stat()
+    key = (algo, str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    if key not in _LOADED:
+        _LOADED[key] = algo_class(algo).load(path, device="cpu")
+    return _LOADED[key]
+
+
 def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...]) -> tuple[int, ...]:
     """The observation shape the model sees for an env observation of ``env_shape``."""
     wrapper = metadata.get("wrapper") if metadata else None
@@ -267,7 +280,7 @@ class SB3Policy:
         if torch_threads is not None:
             set_torch_threads(torch_threads)
         try:
-            self.model = algo_class(self.algo).load(self.path, device="cpu")
+            self.model = _load_model(self.algo, self.path)
         except Exception as error:  # any failure of a doctored or foreign zip, reported before any episode
             raise ValueError(f"{where} cannot be loaded as {LOADABLE[self.algo][1]}: {type(error).__name__}: "
                              f"{error}") from error

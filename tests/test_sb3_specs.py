@@ -264,3 +264,16 @@ def test_loading_a_model_sets_one_torch_thread_in_the_worker_code():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["1", "2", "1"]
+
+
+def test_a_model_is_loaded_once_per_process_until_its_zip_changes(plain, tmp_path):
+    import os
+
+    copy = tmp_path / "m.zip"
+    shutil.copy(plain / "ppo.zip", copy)
+    env = gym.make(ENV_ID)
+    first, second = SB3Policy(f"sb3:{copy}:ppo", env), SB3Policy(f"sb3:{copy}:ppo", env)
+    assert first.model is second.model
+    stat = copy.stat()
+    os.utime(copy, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000_000))
+    assert SB3Policy(f"sb3:{copy}:ppo", env).model is not first.model
