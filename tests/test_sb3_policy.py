@@ -170,13 +170,15 @@ def test_check_model_errors(tmp_path, continuous_model):
         check_model(copy)
 
 
-def test_plain_sb3_zip_without_metadata_is_rejected(tmp_path):
+def test_check_model_wants_the_metadata_of_python_m_train(tmp_path):
+    """check_model (train.export's check) needs the metadata; SB3Policy takes the zip with its algorithm."""
     from stable_baselines3 import PPO
 
     model = PPO("MlpPolicy", gym.make(ENV_ID), n_steps=8, batch_size=8, policy_kwargs={"net_arch": [8]})
     model.save(tmp_path / "plain")
     with pytest.raises(ValueError, match="has no 'uav_threat_env' metadata"):
         check_model(tmp_path / "plain.zip")
+    assert SB3Policy(f"sb3:{tmp_path / 'plain.zip'}:ppo", gym.make(ENV_ID)).metadata is None
 
 
 # --- shipped models ----------------------------------------------------------------------------------

@@ -46,6 +46,9 @@ def plain(tmp_path_factory):
     env = gym.make(ENV_ID)
     PPO("MlpPolicy", env, n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "ppo")
     SAC("MlpPolicy", env, buffer_size=10, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "sac")
+    from sb3_contrib import TQC
+
+    TQC("MlpPolicy", env, buffer_size=10, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "tqc")
     from baselines.wrappers import CandidateActionWrapper
 
     PPO("MlpPolicy", CandidateActionWrapper(gym.make(ENV_ID), n_candidates=17), n_steps=16, batch_size=16,
@@ -118,6 +121,8 @@ def test_plain_ppo_with_its_algorithm_flies_as_saved(plain):
 
 def test_plain_sac_is_recognised_from_its_policy(plain):
     assert describe_model(f"sb3:{plain / 'sac.zip'}").algo == "sac"
+    assert describe_model(f"sb3:{plain / 'tqc.zip'}").algo == "tqc"  # sb3-contrib
+    assert SB3Policy(f"sb3:{plain / 'tqc.zip'}", gym.make(ENV_ID)).model.__class__.__name__ == "TQC"
     row = benchmark.run_episode(f"sb3:{plain / 'sac.zip'}", "static", 0, SUITES["static"].seeds(1)[0])
     assert row["steps"] > 0
 
