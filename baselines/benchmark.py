@@ -13,8 +13,9 @@ Writes ``DIR/results.csv`` (one row per policy × suite), ``DIR/episodes.csv`` (
 anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, each atomically, and prints a Markdown
 table and each policy's speed. Episodes are seeded and aggregated in a fixed order, so any ``--workers``
 gives the same results. Every policy reads only the env's public surface (``planner_view()``,
-observations). Bad input exits with status 2 before any work; Ctrl-C writes the episodes finished so far
-(``complete`` is False in results.csv for every policy × suite short of ``--episodes``) and exits with 130.
+observations). Bad input exits with status 2 before any work. Ctrl-C writes the episodes finished so far
+(``complete`` is False in results.csv for every policy × suite short of ``--episodes``; the batches still
+running in worker processes, up to 10 episodes each, are dropped) and exits with status 130.
 """
 
 from __future__ import annotations
@@ -35,8 +36,8 @@ import numpy as np
 
 import uav_threat_env  # noqa: F401
 from baselines.policies import POLICIES, make_policy
+from baselines.sb3_policy import LOADABLE, SPEC_SYNTAX
 from baselines.sb3_policy import PREFIX as SB3_PREFIX
-from baselines.sb3_policy import SPEC_SYNTAX
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
 
@@ -518,7 +519,8 @@ def check_out(out: Path) -> None:
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="uav-threat-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated: " + ", ".join(policy_names()))
+    parser.add_argument("--policies", default=",".join(POLICIES),
+                        help=f"comma-separated: {', '.join(policy_names())} (ALGO: {', '.join(LOADABLE)})")
     parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
     parser.add_argument("--episodes", type=int, default=100, help="episodes per policy × suite (>= 1)")
     parser.add_argument("--workers", type=int, default=min(2, available_cpus()),

@@ -224,8 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m uav_threat_env.record", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="random",
-                        help="random, route-follow, paper, paper-literal, sb3:PATH.zip, or module:Class "
-                             "(default: random)")
+                        help="random, route-follow, paper, paper-literal, sb3:PATH.zip[:ALGO][:STATS.pkl] (as "
+                             "in uav-threat-bench), or module:Class (default: random)")
     parser.add_argument("--seed", type=int, default=0, help="reset seed, >= 0 (default: 0)")
     parser.add_argument("--out", default="episode.gif", help="GIF to write (default: episode.gif)")
     parser.add_argument("--steps", type=int, default=None, help="stop after N steps (default: episode end)")
