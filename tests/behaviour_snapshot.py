@@ -2,7 +2,7 @@
 nothing. ``python tests/behaviour_snapshot.py --record`` writes ``tests/data/behaviour_snapshot.json``;
 ``--check`` reruns it in full and lists every difference; the test suite checks a prefix of it.
 
-Benchmark rows keep every column but the timing ones (``decision_ms_*``); floats are compared exactly.
+Benchmark rows keep every column but the timing ones (``benchmark.TIMING_COLUMNS``); floats are compared exactly.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def _suites() -> list[str]:
 
 def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2) -> list[dict]:
     """Every non-timing column of ``run_benchmark`` for ``policies`` × every suite."""
-    from baselines.benchmark import run_benchmark
+    from baselines.benchmark import TIMING_COLUMNS, run_benchmark
 
     cwd = os.getcwd()
     os.chdir(ROOT)  # the model paths are relative to the repository
@@ -38,7 +38,7 @@ def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2
         rows = run_benchmark(list(policies), _suites(), episodes, workers=workers, progress=False)
     finally:
         os.chdir(cwd)
-    return [{k: v for k, v in row.items() if not k.startswith("decision_ms")} for row in rows]
+    return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
 
 
 def _floats(values) -> list[float]:
