@@ -54,7 +54,7 @@ def _evaluation(ev) -> dict:
 
 def paper_numbers() -> dict:
     """Per case of ``baselines.paper_figures``: the evaluations, the f_dynamic-free choices, the flights."""
-    from baselines import paper_figures
+    from baselines.paper_figures import cases as paper_figures
 
     results = paper_figures.compute_results()
     cases = {}
