@@ -5,7 +5,7 @@ Owns every computed value; nothing here draws or writes prose (``plots`` draws, 
 What is computed, and how
 -------------------------
 * Cluster plots (Figs. 1-6) come straight from ``baselines.paper`` (eqs. (1), (2), (7)) in the paper's
-  10 × 10 units, threat radius 1, ω ∈ [-2, 2] / [-4, 4] step 0.5.
+  10 × 10 units, threat radius ``CLUSTER_RADIUS``, ω ∈ [-2, 2] / [-4, 4] step 0.5.
 * The cost charts (Figs. 9-11, 14, 15, 19, 24), the rendered paths (Figs. 23, 25) and Table 1 use the
   env's paper presets: ``gym.make("UAVSuddenThreat-v0", scenario=...)``, ``reset(seed=0)``, fly
   ``RouteFollowPolicy`` until every threat has appeared (``appear_time``), then call what the policy
@@ -267,7 +267,7 @@ ROTATED_ALPHA = math.atan(2.0 / 3.0)
 
 
 def cluster_plot_data(n: int, alpha: float, rotated: bool, closed: bool) -> ClusterPlot:
-    """One panel of Figs. 1-6: the 9- or 17-candidate cluster (ω ∈ [-2, 2] / [-4, 4] step 0.5, radius-1 threat).
+    """One panel of Figs. 1-6: 9 or 17 candidates (ω ∈ [-2, 2] / [-4, 4] step 0.5), threat radius ``CLUSTER_RADIUS``.
 
     ``alpha`` is the angle of the O -> threat line. ``rotated``: the cluster is built on that line
     (``paper.candidate_paths``, eq. (7) with Δx = |O -> threat|); otherwise it is built as eq. (1) alone,
