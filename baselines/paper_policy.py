@@ -1,196 +1,16 @@
-"""The paper's planner as a policy: fly the route; when a sudden threat appears, build the spline cluster
-around it, score it with the four costs (``baselines.paper``), fly the cheapest candidate to its end point A
-and rejoin the route.
-
-``ClusterPilot`` holds the mechanics shared by ``PaperSplinePolicy`` (the cost selector chooses) and
-``baselines.wrappers.CandidateActionWrapper`` (an agent chooses): decision points, the cluster, flying a
-chosen candidate. Our extensions beyond the paper, which handles one threat at a time: every visible threat
-enters the costs (R and the dynamic cost); the cluster surrounds the most urgent threatening one — a static
-threat's centre, or for a moving threat the point where it would meet the UAV flying straight on at its
-speed; each newly visible threat is a new decision point, and so is a moving threat whose velocity changes.
-The map edge counts as an obstacle in R. When every candidate of the cluster collides, longer clusters
-(``LONGER_CLUSTERS``) are tried before the least bad candidate is flown; while it is flown the pilot looks
-again at every step and re-plans whenever the plan still conflicts with a visible threat, since the threats
-move and a safe candidate may appear. (A fallback forced by known obstacles or the map edge alone is not
-re-planned: the plan is only checked against threats.)
+"""``PaperSplinePolicy``: the paper's planner with SB3's ``predict`` signature - fly the route; when a sudden
+threat appears, build the spline cluster around it, score it with the four costs (``baselines.paper``), fly
+the cheapest candidate to its end point A and rejoin the route (``baselines.paper.pilot.ClusterPilot``).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-
 import gymnasium as gym
-import numpy as np
 
-from baselines import paper
-from baselines.control import PurePursuit
+from baselines.paper.parameters import CostParameters
+from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, Decision, candidate_labels
 
-#: Velocity change of a moving threat (m/s) that makes its prediction stale and triggers a re-plan.
-REPLAN_VELOCITY_CHANGE = 0.1
-#: Distance past the route point nearest to A at which the flown path rejoins the route (m).
-REJOIN_DISTANCE = 4.0
-#: Length of the current plan checked against visible threats at a decision point (m).
-PLAN_HORIZON = 60.0
-#: Target speed, as a fraction of cruise, when no candidate is feasible.
-FALLBACK_SPEED_FRACTION = 0.5
-#: Planning steps of one cluster whose accelerations the dynamic cost's Gaussian filter averages.
-ACCELERATION_WINDOW = 5
-#: Stretch factors tried, in order, when every candidate of a cluster collides: the cluster's threat point
-#: moved away from the UAV by this factor, so the common end point A lies beyond what blocks it (on
-#: ``multi``, success 0.67 -> 0.75 with the fallback re-planning; no other suite lost an episode).
-LONGER_CLUSTERS = (1.4, 1.8)
-
-
-def candidate_labels(n: int) -> list[str]:
-    """The paper's names r1 … rN for candidates in ascending ω: r1 is the leftmost (largest ω), as the
-    paper numbers its clusters from top to bottom."""
-    return [f"r{n - k}" for k in range(n)]
-
-
-@dataclass
-class Decision:
-    """A pending or committed choice: the evaluated cluster and the threat it surrounds."""
-
-    evaluation: paper.ClusterEvaluation
-    threat_id: int
-    stretch: float = 1.0
-    """The cluster's threat point moved from the UAV by this factor (1: the paper's cluster)."""
-    index: int | None = None
-
-
-@dataclass
-class ClusterPilot:
-    """Decision points, clusters and path following for one env. Reads only ``planner_view()``."""
-
-    n_candidates: int = 17
-    """9 or 17: the paper's two clusters (ω in [-2, 2] or [-4, 4], step 0.5, times radius sum)."""
-    margin: float = 0.5
-    """Planner's clearance buffer (m): added to threat + UAV radius in the cluster's ω unit, and to the UAV
-    radius in the collision tests of the costs (dropped for a cluster where no candidate clears it)."""
-    cost_options: dict = field(default_factory=dict)
-    """Keyword arguments of ``paper.evaluate_cluster`` (weights, sigma, theta_max, lambdas, ...)."""
-    controller: PurePursuit = field(default_factory=PurePursuit)
-
-    def __post_init__(self) -> None:
-        paper.paper_omegas(self.n_candidates, 1.0)  # validates the count
-        if not (math.isfinite(self.margin) and self.margin >= 0):
-            raise ValueError(f"margin must be a finite number >= 0 m, got {self.margin!r}")
-        self._route = None
-
-    # --- per episode -------------------------------------------------------------------------------
-    def sync(self, view) -> None:
-        """Start over on a new episode (a new route object)."""
-        if view.route is self._route:
-            return
-        self._route = view.route
-        self.controller.set_path(view.route)
-        self._route_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(view.route, axis=0), axis=1))])
-        self._seen: dict[int, np.ndarray] = {}
-        self._accelerations = paper.GaussianAccelerationFilter(window=ACCELERATION_WINDOW)
-        self.decision: Decision | None = None
-        self.fallback = False
-        self.decisions = 0
-
-    # --- decisions ---------------------------------------------------------------------------------
-    def pending(self, view) -> Decision | None:
-        """A new decision when a threat appeared (or a moving threat changed velocity, or the pilot is flying
-        a fallback) and the current plan conflicts with some visible threat; None otherwise."""
-        self.sync(view)
-        new = self.fallback  # flying the least bad candidate: look again every step
-        for threat_id, row in zip(view.threat_ids.tolist(), view.threats):
-            old = self._seen.get(threat_id)
-            if old is None or np.hypot(*(row[2:4] - old)) > REPLAN_VELOCITY_CHANGE:
-                new = True
-            self._seen[threat_id] = row[2:4].copy()
-        if not new:
-            return None
-        target = self._most_urgent(view)
-        if target is None:
-            return None
-        threat_id, centre, radius = target
-        origin = np.asarray(view.uav_position)
-        first = None
-        for stretch in (1.0, *LONGER_CLUSTERS):
-            decision = Decision(self._evaluate(view, origin + stretch * (centre - origin), radius, threat_id,
-                                               stretch), threat_id, stretch)
-            if not decision.evaluation.collision.all():
-                return decision
-            if first is None:
-                first = decision
-        return first  # nothing clears: the paper's own cluster, least cost
-
-    def _evaluate(self, view, centre: np.ndarray, radius: float, threat_id: int,
-                  stretch: float) -> paper.ClusterEvaluation:
-        """The cluster around ``centre`` scored with the planner's buffer, or with bare contact (as the paper
-        tests) when no candidate clears the buffer. The acceleration filter smooths re-plans of one cluster
-        (same threat, same stretch), not across clusters."""
-        omegas = paper.paper_omegas(self.n_candidates, radius + view.uav_radius + self.margin)
-        history = self._accelerations.history if self._continues(threat_id, stretch) else None
-        for pad in (self.margin, 0.0):
-            evaluation = paper.evaluate_cluster(
-                view.uav_position, centre, omegas, view.route, view.obstacles, view.threats,
-                uav_radius=view.uav_radius + pad, uav_heading=view.uav_heading, v0=view.cruise_speed,
-                acceleration_history=history, map_size=view.world_size, **self.cost_options)
-            if not evaluation.collision.all():
-                break
-        return evaluation
-
-    def _continues(self, threat_id: int, stretch: float) -> bool:
-        """Whether a cluster around ``threat_id`` at ``stretch`` re-plans the committed one (its accelerations
-        share the filter)."""
-        last = self.decision
-        return last is not None and (last.threat_id, last.stretch) == (threat_id, stretch)
-
-    def _most_urgent(self, view):
-        """(id, cluster centre, radius) of the visible threat that the current plan, flown at cruise speed,
-        would meet first closer than its radius plus the UAV's (and ``margin``); None if the plan is clear.
-        The centre is where that threat is at the moment of the conflict (a static threat's own centre)."""
-        controller = self.controller
-        s_here = controller.project(view.uav_position)
-        ahead = (controller.s >= s_here) & (controller.s <= s_here + PLAN_HORIZON)
-        points = controller.points[ahead]
-        times = (controller.s[ahead] - s_here) / view.cruise_speed
-        threats = view.threats
-        if not len(points) or not len(threats):
-            return None
-        future = threats[:, None, :2] + threats[:, None, 2:4] * times[None, :, None]  # (T, K, 2)
-        gap = np.linalg.norm(future - points[None], axis=2) - threats[:, None, 4]
-        conflict = gap < view.uav_radius + self.margin
-        if not conflict.any():
-            return None
-        first = np.where(conflict.any(axis=1), conflict.argmax(axis=1), len(times))
-        row = int(np.argmin(first))
-        centre = future[row, first[row]]
-        if np.hypot(*(centre - view.uav_position)) <= threats[row, 4] + view.uav_radius:
-            return None  # already on top of it: no cluster can start here
-        return int(view.threat_ids[row]), centre, float(threats[row, 4])
-
-    def commit(self, view, decision: Decision, index: int) -> None:
-        """Fly candidate ``index`` of ``decision`` to A, then rejoin the route."""
-        n = len(decision.evaluation.candidates)
-        if not (isinstance(index, (int, np.integer)) and 0 <= index < n):
-            raise ValueError(f"candidate index must be an integer in [0, {n - 1}], got {index!r}")
-        decision.index = int(index)
-        if not self._continues(decision.threat_id, decision.stretch):
-            self._accelerations.reset()
-        self.decision = decision
-        self.decisions += 1
-        # Infeasible (eq. (11)) or colliding (R = 1): the least bad choice, flown slowly.
-        self.fallback = bool(not decision.evaluation.feasible[index] or decision.evaluation.collision[index])
-        self._accelerations.push(decision.evaluation.dynamic.acceleration)
-        chosen = decision.evaluation.candidates[index]
-        end = chosen[-1]
-        nearest = int(np.argmin(np.sum((self._route - end) ** 2, axis=1)))
-        rejoin = int(np.searchsorted(self._route_s, self._route_s[nearest] + REJOIN_DISTANCE))
-        self.controller.set_path(np.vstack([chosen, self._route[min(rejoin, len(self._route) - 1):]]))
-
-    # --- control -----------------------------------------------------------------------------------
-    def action(self, view) -> np.ndarray:
-        """Path-following command toward the current path (route or candidate + route)."""
-        speed = view.cruise_speed * (FALLBACK_SPEED_FRACTION if self.fallback else 1.0)
-        return self.controller.action(view.uav_position, view.uav_heading, view.uav_speed, speed,
-                                      view.max_acceleration, view.max_yaw_rate)
+__all__ = ["LONGER_CLUSTERS", "ClusterPilot", "Decision", "PaperSplinePolicy", "candidate_labels"]
 
 
 class PaperSplinePolicy:
@@ -200,7 +20,7 @@ class PaperSplinePolicy:
                  moving_threats: str = "predicted", **cost_options) -> None:
         self.env = env
         self.pilot = ClusterPilot(n_candidates=n_candidates,
-                                  cost_options={"moving_threats": moving_threats, **cost_options})
+                                  parameters=CostParameters(moving_threats=moving_threats, **cost_options))
         self.overlay = overlay
         self.diagnostics: list[dict] = []
 

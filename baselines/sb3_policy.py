@@ -15,7 +15,11 @@ zip's ``data`` and restores on load::
      "wrapper": CandidateActionWrapper.settings or None, "env": {gym.make overrides used in training},
      "vecnormalize": "model.vecnormalize.pkl" (a file next to the zip) or None, "versions": {...}}
 
-so ``sb3:PATH.zip`` needs nothing else. A zip saved by plain SB3 or rl-zoo3 has no such metadata: its
+so ``sb3:PATH.zip`` needs nothing else. The wrapper settings hold the cost selector's constants as
+``"parameters"`` (``CostParameters.to_dict()``); zips recorded before that hold a ``"cost_options"`` subset of
+the same fields instead, and load the same way (``baselines.wrappers.settings_parameters``).
+
+A zip saved by plain SB3 or rl-zoo3 has no such metadata: its
 algorithm is read from the module of its stored policy class (PPO, A2C and TRPO share one, so those need
 ``:ALGO``), its action type must be ``continuous`` (an action space equal to the env's), and its
 statistics are the named ``.pkl`` or, in rl-zoo3's layout, ``DIR/UAVSuddenThreat-v0/vecnormalize.pkl``
@@ -299,7 +303,8 @@ class SB3Policy:
         self.decisions: list[dict] = []
         space = self.model.action_space
         if self.action_type == "candidate":
-            from baselines.paper_policy import ClusterPilot
+            from baselines.paper.pilot import ClusterPilot
+            from baselines.wrappers import settings_parameters
 
             wrapper = self.metadata["wrapper"]
             self.n_candidates = int(wrapper["n_candidates"])
@@ -308,7 +313,7 @@ class SB3Policy:
                 raise ValueError(f"{where} is labelled a candidate-action model with {self.n_candidates} "
                                  f"candidates, but its action space is {space}")
             self.pilot = ClusterPilot(n_candidates=self.n_candidates, margin=float(wrapper["margin"]),
-                                      cost_options=dict(wrapper["cost_options"]))
+                                      parameters=settings_parameters(wrapper))
         elif not (isinstance(space, gym.spaces.Box) and space.shape == env.action_space.shape
                   and np.array_equal(space.low, env.action_space.low)
                   and np.array_equal(space.high, env.action_space.high)):

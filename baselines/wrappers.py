@@ -15,7 +15,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from baselines.paper_policy import ClusterPilot, Decision, candidate_labels
+from baselines.paper.parameters import CostParameters
+from baselines.paper.pilot import ClusterPilot, Decision, candidate_labels
 
 COST_FEATURES = ("f_safe", "f_smooth", "f_coherence", "f_dynamic")
 
@@ -31,10 +32,10 @@ class CandidateActionWrapper(gym.Wrapper):
     def __init__(self, env: gym.Env, n_candidates: int = 17, margin: float = 0.5, observe_costs: bool = False,
                  moving_threats: str = "predicted", **cost_options) -> None:
         super().__init__(env)
+        parameters = CostParameters(moving_threats=moving_threats, **cost_options)
+        self.pilot = ClusterPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
         self.settings = {"n_candidates": n_candidates, "margin": margin, "observe_costs": bool(observe_costs),
-                         "cost_options": {"moving_threats": moving_threats, **cost_options}}
-        self.pilot = ClusterPilot(n_candidates=n_candidates, margin=margin,
-                                  cost_options=self.settings["cost_options"])
+                         "parameters": parameters.to_dict()}
         self.action_space = spaces.Discrete(n_candidates)
         self.observe_costs = bool(observe_costs)
         if self.observe_costs:
@@ -96,6 +97,14 @@ class CandidateActionWrapper(gym.Wrapper):
         evaluation = decision.evaluation
         self.env.unwrapped.set_overlay(paths=evaluation.candidates, chosen=decision.index,
                                        labels=candidate_labels(len(evaluation.candidates)))
+
+
+def settings_parameters(settings: dict) -> CostParameters:
+    """The ``CostParameters`` of recorded wrapper ``settings``: their ``"parameters"``
+    (``CostParameters.to_dict()``), or, in settings recorded before it existed, their ``"cost_options"``."""
+    if "parameters" in settings:
+        return CostParameters.from_dict(settings["parameters"])
+    return CostParameters.from_dict(settings.get("cost_options", {}))
 
 
 def cost_features(decision: Decision | None, n_candidates: int) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Tests of baselines/paper.py against the statements of the paper (sections 2 and 3, eqs. (1)-(21))."""
+"""Tests of the baselines/paper package against the statements of the paper (sections 2 and 3, eqs. (1)-(21))."""
 
 from __future__ import annotations
 
@@ -672,7 +672,8 @@ class TestPipeline:
         for seed in RNG_SEEDS:
             start, tc, r, route, obs, thr = _scene(seed)
             w = P.paper_omegas(n, r + uav)
-            res = P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=uav, theta_max=None)
+            res = P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=uav,
+                                     params=P.CostParameters(theta_max=None))
             if (res.collision == 0).any():
                 assert res.collision[res.index] == 0, seed
             else:
@@ -722,7 +723,8 @@ class TestPipeline:
         start, tc, _r, route, obs, thr = _scene(11)
         w = P.paper_omegas(17, 1.0)
         coarse = P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3).f_coherence
-        fine = P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3, coherence_points=401).f_coherence
+        fine = P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3,
+                                  params=P.CostParameters(coherence_points=401)).f_coherence
         np.testing.assert_allclose(coarse, fine, rtol=5e-3, atol=1e-3)
 
     def test_map_edge_collides_only_when_given(self):
@@ -745,11 +747,13 @@ class TestPipeline:
         start, tc, _r, route, obs, thr = _scene(1)
         w = P.paper_omegas(9, 1.0)
         with pytest.raises(ValueError, match="weights"):
-            P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3, weights=(0.7, 0.15, 0.1, 0.1))
+            P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3,
+                               params=P.CostParameters(weights=(0.7, 0.15, 0.1, 0.1)))
         with pytest.raises(ValueError, match="coincides"):
             P.evaluate_cluster(start, start, w, route, obs, thr, uav_radius=0.3)
         with pytest.raises(ValueError, match="coherence_span"):
-            P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3, coherence_span="all")
+            P.evaluate_cluster(start, tc, w, route, obs, thr, uav_radius=0.3,
+                               params=P.CostParameters(coherence_span="all"))
         with pytest.raises(ValueError, match="threats"):
             P.evaluate_cluster(start, tc, w, route, obs, thr[:, :4], uav_radius=0.3)
 
@@ -784,7 +788,7 @@ def test_random_inputs_give_finite_costs(start, angle, dist, omegas, route, obst
     w = np.array(omegas)
     hist = np.linspace(-100, 100, 2 * w.size).reshape(2, w.size) if history else None
     res = P.evaluate_cluster(o, tc, w, route, np.array(obstacles).reshape(-1, 3), thr, uav_radius=uav,
-                             acceleration_history=hist, coherence_span=span)
+                             acceleration_history=hist, params=P.CostParameters(coherence_span=span))
     for arr in (res.f_safe, res.f_smooth, res.f_coherence, res.f_dynamic, res.total, res.max_curvature,
                 res.max_deflection, res.dynamic.acceleration, res.dynamic.acceleration_filtered, res.dynamic.v_lim):
         assert np.all(np.isfinite(arr)), arr

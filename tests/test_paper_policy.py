@@ -6,7 +6,8 @@ import pytest
 from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
-from baselines.paper_policy import LONGER_CLUSTERS, ClusterPilot, PaperSplinePolicy
+from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot
+from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import RouteFollowPolicy
 from baselines.wrappers import CandidateActionWrapper
 from uav_threat_env import ENV_ID

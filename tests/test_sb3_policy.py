@@ -12,7 +12,7 @@ import uav_threat_env  # noqa: F401
 from baselines import benchmark
 from baselines.sb3_policy import METADATA_KEY, SB3Policy, check_model, load_vecnormalize
 from baselines.suites import SUITES
-from baselines.wrappers import CandidateActionWrapper
+from baselines.wrappers import CandidateActionWrapper, settings_parameters
 from train.config import resolve
 from train.trainer import train
 from uav_threat_env import ENV_ID
@@ -44,7 +44,7 @@ def _wrapper_episode(path: Path, seed: int):
     settings = metadata["wrapper"]
     env = CandidateActionWrapper(gym.make(ENV_ID, **metadata["env"]), n_candidates=settings["n_candidates"],
                                  margin=settings["margin"], observe_costs=settings["observe_costs"],
-                                 **settings["cost_options"])
+                                 **settings_parameters(settings).to_dict())
     obs, info = env.reset(seed=seed)
     chosen = []
     while True:

@@ -10,6 +10,7 @@ import pytest
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
+from baselines.paper import CostParameters
 from baselines.sb3_policy import check_model
 from train import __main__ as cli
 from train.config import SUPPORTED, ConfigError, check_combination, resolve
@@ -54,6 +55,8 @@ def test_smoke_training(algo, action, tmp_path):
     assert (metadata["wrapper"] is None) == (action == "continuous")
     if action == "candidate":
         assert metadata["wrapper"]["observe_costs"] is True and metadata["wrapper"]["n_candidates"] == 17
+        # the cost parameters are recorded as CostParameters.to_dict() and load back into it
+        assert CostParameters.from_dict(metadata["wrapper"]["parameters"]) == CostParameters(moving_threats="predicted")
     config = yaml.safe_load((tmp_path / "config.yaml").read_text())
     assert config["algo"] == algo and config["n_timesteps"] == timesteps
     assert {"python", "stable_baselines3", "torch", "gymnasium", "numpy", "uav_threat_env"} <= set(config["versions"])
