@@ -8,7 +8,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 from baselines.paper.parameters import CostParameters
-from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, Decision, candidate_labels
+from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, Decision, candidate_labels, cost_selector
 
 __all__ = ["LONGER_CLUSTERS", "ClusterPilot", "Decision", "PaperSplinePolicy", "candidate_labels"]
 
@@ -23,18 +23,12 @@ class PaperSplinePolicy:
                                   parameters=CostParameters(moving_threats=moving_threats, **cost_options))
         self.overlay = overlay
         self.diagnostics: list[dict] = []
+        """One record per decision (``ClusterPilot.decide``), over every episode flown."""
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         env = self.env.unwrapped
-        view = env.planner_view()
-        decision = self.pilot.pending(view)
-        if decision is not None:
-            evaluation = decision.evaluation
-            self.pilot.commit(view, decision, evaluation.index)
-            self.diagnostics.append({"time": view.time, "threat_id": decision.threat_id, "chosen": evaluation.index,
-                                     "fallback": self.pilot.fallback, "total": evaluation.total.copy()})
-            if self.overlay:
-                note = "no safe feasible candidate: least cost, slowing down" if self.pilot.fallback else None
-                env.set_overlay(paths=evaluation.candidates, chosen=evaluation.index,
-                                labels=candidate_labels(len(evaluation.candidates)), note=note)
-        return self.pilot.action(view), state
+        show = env.set_overlay if self.overlay else None
+        action, record = self.pilot.step(env.planner_view(), cost_selector, show)
+        if record is not None:
+            self.diagnostics.append(record)
+        return action, state

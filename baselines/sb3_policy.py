@@ -255,7 +255,9 @@ def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...]) -
     """The observation shape the model sees for an env observation of ``env_shape``."""
     wrapper = metadata.get("wrapper") if metadata else None
     if metadata and metadata["action"] == "candidate" and wrapper.get("observe_costs"):
-        return (env_shape[0] + 4 * int(wrapper["n_candidates"]),)
+        from baselines.wrappers import cost_feature_size
+
+        return (env_shape[0] + cost_feature_size(int(wrapper["n_candidates"])),)
     return tuple(env_shape)
 
 
@@ -345,20 +347,17 @@ class SB3Policy:
         observation = np.asarray(observation, dtype=np.float32)
         if self.pilot is None:
             return self._model_action(observation, deterministic), state
-        view = self.env.unwrapped.planner_view()
-        decision = self.pilot.pending(view)
-        if decision is not None:
+        env = self.env.unwrapped
+
+        def choose(decision) -> int:
+            seen = observation
             if self.observe_costs:
                 from baselines.wrappers import cost_features
 
-                observation = np.concatenate([observation, cost_features(decision, self.n_candidates)])
-            index = int(self._model_action(observation, deterministic))
-            self.pilot.commit(view, decision, index)
-            self.decisions.append({"time": view.time, "threat_id": decision.threat_id, "chosen": index,
-                                   "selector": decision.evaluation.index})
-            if self.overlay:
-                from baselines.paper_policy import candidate_labels
+                seen = np.concatenate([observation, cost_features(decision, self.n_candidates)])
+            return int(self._model_action(seen, deterministic))
 
-                self.env.unwrapped.set_overlay(paths=decision.evaluation.candidates, chosen=index,
-                                               labels=candidate_labels(self.n_candidates))
-        return self.pilot.action(view), state
+        action, record = self.pilot.step(env.planner_view(), choose, env.set_overlay if self.overlay else None)
+        if record is not None:
+            self.decisions.append(record)
+        return action, state

@@ -6,7 +6,8 @@ stepping the wrapped env — along the candidate, then the route — until the n
 of the episode, returning the summed reward (a semi-MDP: one agent step per decision). ``reset()`` flies the
 route up to the first decision point. If an episode ends before any decision (nothing ever threatens the
 route), ``reset()`` returns its last observation and the next ``step()`` reports the end with zero reward
-and ``info["no_decision"] = True``.
+and ``info["no_decision"] = True``. An agent that always picks ``cost_selector(wrapper.decision)`` flies
+``PaperSplinePolicy``'s episode: both run ``ClusterPilot``'s one decision loop.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ import numpy as np
 from gymnasium import spaces
 
 from baselines.paper.parameters import CostParameters
-from baselines.paper.pilot import ClusterPilot, Decision, candidate_labels
+from baselines.paper.pilot import ClusterPilot, Decision
+from baselines.paper.total import normalise_cost
 
 COST_FEATURES = ("f_safe", "f_smooth", "f_coherence", "f_dynamic")
 
@@ -40,8 +42,9 @@ class CandidateActionWrapper(gym.Wrapper):
         self.observe_costs = bool(observe_costs)
         if self.observe_costs:
             inner = env.observation_space
-            low = np.concatenate([inner.low, np.zeros(4 * n_candidates, dtype=np.float32)])
-            high = np.concatenate([inner.high, np.ones(4 * n_candidates, dtype=np.float32)])
+            size = cost_feature_size(n_candidates)
+            low = np.concatenate([inner.low, np.zeros(size, dtype=np.float32)])
+            high = np.concatenate([inner.high, np.ones(size, dtype=np.float32)])
             self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.decision: Decision | None = None
         self._ended: tuple | None = None
@@ -68,9 +71,8 @@ class CandidateActionWrapper(gym.Wrapper):
             raise gym.error.ResetNeeded("call reset() before step()")
         if not self.action_space.contains(np.int64(action) if np.ndim(action) == 0 else action):
             raise ValueError(f"action must be a candidate index in [0, {self.action_space.n - 1}], got {action!r}")
-        view = self.env.unwrapped.planner_view()
-        self.pilot.commit(view, self.decision, int(action))
-        self._show(self.decision)
+        unwrapped = self.env.unwrapped
+        self.pilot.decide(unwrapped.planner_view(), self.decision, int(action), unwrapped.set_overlay)
         self.decision = None
         obs, reward, terminated, truncated, info = self._fly(None, None)
         return self.observe(obs, self.decision), reward, terminated, truncated, info
@@ -93,11 +95,6 @@ class CandidateActionWrapper(gym.Wrapper):
                 break
         return obs, total, terminated, truncated, {**info, "env_steps": steps}
 
-    def _show(self, decision: Decision) -> None:
-        evaluation = decision.evaluation
-        self.env.unwrapped.set_overlay(paths=evaluation.candidates, chosen=decision.index,
-                                       labels=candidate_labels(len(evaluation.candidates)))
-
 
 def settings_parameters(settings: dict) -> CostParameters:
     """The ``CostParameters`` of recorded wrapper ``settings``: their ``"parameters"``
@@ -107,14 +104,16 @@ def settings_parameters(settings: dict) -> CostParameters:
     return CostParameters.from_dict(settings.get("cost_options", {}))
 
 
+def cost_feature_size(n_candidates: int) -> int:
+    """Length of ``cost_features`` for a cluster of ``n_candidates``."""
+    return len(COST_FEATURES) * n_candidates
+
+
 def cost_features(decision: Decision | None, n_candidates: int) -> np.ndarray:
-    """(4 × n) float32: each sub-cost of the pending cluster divided by its maximum (zeros without one)."""
+    """(4 × n) float32, candidate-major: each sub-cost of the pending cluster divided by its maximum over the
+    candidates (``normalise_cost``, as eq. (20) does); zeros without a decision."""
     if decision is None:
-        return np.zeros(4 * n_candidates, dtype=np.float32)
+        return np.zeros(cost_feature_size(n_candidates), dtype=np.float32)
     evaluation = decision.evaluation
-    rows = []
-    for name in COST_FEATURES:
-        values = np.asarray(getattr(evaluation, name), dtype=np.float64)
-        top = values.max()
-        rows.append(values / top if top > 0 else np.zeros_like(values))
+    rows = [normalise_cost(getattr(evaluation, name)) for name in COST_FEATURES]
     return np.stack(rows, axis=1).ravel().astype(np.float32)

@@ -6,7 +6,7 @@ import pytest
 from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
-from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot
+from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, cost_selector
 from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import RouteFollowPolicy
 from baselines.wrappers import CandidateActionWrapper
@@ -82,7 +82,7 @@ def test_wrapper_with_the_cost_selector_makes_the_policys_choices():
         env_b.reset(seed=seed)
         choices, terminated, truncated = [], False, False
         while not (terminated or truncated):
-            choice = env_b.decision.evaluation.index if env_b.decision else 0
+            choice = cost_selector(env_b.decision) if env_b.decision else 0
             choices.append(choice)
             _, _, terminated, truncated, info_b = env_b.step(choice)
         assert choices[: len(policy.diagnostics)] == [d["chosen"] for d in policy.diagnostics]
@@ -145,9 +145,33 @@ def test_fallback_is_replanned_every_step():
     assert decision.evaluation.collision.all()  # nothing clears, however long the cluster
     assert decision.evaluation.dx == pytest.approx(18.0)  # so the paper's own cluster is flown
     pilot.commit(view, decision, decision.evaluation.index)
-    assert pilot.fallback and pilot.pending(view) is not None  # same threats, yet a new look
+    assert pilot.episode.fallback and pilot.pending(view) is not None  # same threats, yet a new look
     clear_view = _view([[40.0, 80.0, 3.0]])
     pilot = ClusterPilot()
     decision = pilot.pending(clear_view)
     pilot.commit(clear_view, decision, decision.evaluation.index)
-    assert not pilot.fallback and pilot.pending(clear_view) is None
+    assert not pilot.episode.fallback and pilot.pending(clear_view) is None
+
+
+def test_one_decision_loop_takes_any_chooser():
+    view = _view([[40.0, 80.0, 3.0]])
+    pilot, asked, shown = ClusterPilot(), [], []
+    action, record = pilot.step(view, lambda decision: asked.append(decision) or 2,
+                                lambda **overlay: shown.append(overlay))
+    assert len(asked) == 1 and record["chosen"] == 2 == asked[0].index == shown[0]["chosen"]
+    assert record["selector"] == cost_selector(asked[0]) and record["threat_id"] == 0 and not record["fallback"]
+    assert record["total"].shape == (17,) and shown[0]["labels"][0] == "r17" and shown[0]["note"] is None
+    assert action.shape == (2,) and pilot.episode.decisions == 1 and pilot.episode.decision is asked[0]
+    assert pilot.step(view, lambda decision: 0 / 0)[1] is None  # nothing new: the chooser is not asked
+    with pytest.raises(ValueError, match=r"candidate index must be an integer in \[0, 16\]"):
+        ClusterPilot().step(view, lambda decision: 17)
+
+
+def test_a_new_route_starts_a_new_episode():
+    view = _view([[40.0, 80.0, 3.0]])
+    pilot = ClusterPilot()
+    pilot.step(view, cost_selector)
+    first = pilot.episode
+    assert pilot.sync(view) is first
+    fresh = _view([[40.0, 80.0, 3.0]])  # an equal route, but a new object: a new episode
+    assert pilot.sync(fresh) is not first and pilot.episode.decisions == 0 and pilot.episode.decision is None

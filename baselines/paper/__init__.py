@@ -139,7 +139,7 @@ from baselines.paper.parameters import (
     V_K,
     CostParameters,
 )
-from baselines.paper.pilot import ClusterPilot, Decision
+from baselines.paper.pilot import ClusterPilot, Decision, Episode, cost_selector
 from baselines.paper.safety import (
     collision_indicator,
     gaussian_kernel,
@@ -168,6 +168,7 @@ __all__ = [
     "CostParameters",
     "Decision",
     "DynamicSafety",
+    "Episode",
     "GaussianAccelerationFilter",
     "NearEdges",
     "Selection",
@@ -177,6 +178,7 @@ __all__ = [
     "collision_indicator",
     "collision_points",
     "consistency_cost",
+    "cost_selector",
     "cubic_coefficients",
     "cubic_local",
     "curvature",

@@ -1,8 +1,13 @@
 """The paper's planner on the env: ``ClusterPilot``, the decision loop shared by every policy that flies clusters.
 
-Decision points, the cluster, flying a chosen candidate; it reads only ``planner_view()``. Used by
-``PaperSplinePolicy`` (the cost selector chooses), ``CandidateActionWrapper`` (an agent chooses) and
-``SB3Policy`` (a trained model chooses). Our extensions beyond the paper, which handles one threat at a
+Decision points, the cluster, flying a chosen candidate; it reads only ``planner_view()``. One loop,
+``ClusterPilot.step(view, choose)``: pending cluster -> ``choose(decision)`` -> commit -> overlay -> record.
+``PaperSplinePolicy`` passes ``cost_selector`` (eq. (20)), ``SB3Policy`` a trained model;
+``CandidateActionWrapper`` splits the loop at the choice (``pending``, then ``decide`` with the agent's
+action), so an agent that picks ``cost_selector(decision)`` flies the policy's episode. Per-episode state
+lives in ``ClusterPilot.episode`` (an ``Episode``), replaced when the env's route changes.
+
+Our extensions beyond the paper, which handles one threat at a
 time: every visible threat enters the costs (R and the dynamic cost); the cluster surrounds the most urgent
 threatening one - a static threat's centre, or for a moving threat the point where it would meet the UAV
 flying straight on at its speed; each newly visible threat is a new decision point, and so is a moving
@@ -16,6 +21,7 @@ map edge alone is not re-planned: the plan is only checked against threats.)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import InitVar, dataclass, field
 
 import numpy as np
@@ -59,6 +65,39 @@ class Decision:
 
 
 @dataclass
+class Episode:
+    """A pilot's state over one episode (one route)."""
+
+    route: np.ndarray
+    """The env's route ``(M, 2)``, metres; a new route object is a new episode."""
+    route_s: np.ndarray = field(init=False)
+    """Arc length of each route point, metres."""
+    seen: dict[int, np.ndarray] = field(default_factory=dict)
+    """Last seen velocity ``(2,)`` m/s of each visible threat, by id."""
+    accelerations: GaussianAccelerationFilter = field(
+        default_factory=lambda: GaussianAccelerationFilter(window=ACCELERATION_WINDOW))
+    """Raw accelerations of the committed cluster's planning steps (the dynamic cost's filter)."""
+    decision: Decision | None = None
+    """The committed decision being flown."""
+    fallback: bool = False
+    """The committed candidate is infeasible or collides: flown slowly, re-planned every step."""
+    decisions: int = 0
+    """Decisions committed so far."""
+
+    def __post_init__(self) -> None:
+        self.route_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.route, axis=0), axis=1))])
+
+
+#: Picks a candidate index of a pending decision: ``cost_selector``, an agent, a trained model.
+Chooser = Callable[[Decision], int]
+
+
+def cost_selector(decision: Decision) -> int:
+    """The paper's choice: the least total cost (eq. (20)) among the feasible candidates."""
+    return decision.evaluation.index
+
+
+@dataclass
 class ClusterPilot:
     """Decision points, clusters and path following for one env. Reads only ``planner_view()``."""
 
@@ -83,33 +122,27 @@ class ClusterPilot:
         paper_omegas(self.n_candidates, 1.0)  # validates the count
         if not (math.isfinite(self.margin) and self.margin >= 0):
             raise ValueError(f"margin must be a finite number >= 0 m, got {self.margin!r}")
-        self._route = None
+        self.episode: Episode | None = None
 
     # --- per episode -------------------------------------------------------------------------------
-    def sync(self, view) -> None:
-        """Start over on a new episode (a new route object)."""
-        if view.route is self._route:
-            return
-        self._route = view.route
-        self.controller.set_path(view.route)
-        self._route_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(view.route, axis=0), axis=1))])
-        self._seen: dict[int, np.ndarray] = {}
-        self._accelerations = GaussianAccelerationFilter(window=ACCELERATION_WINDOW)
-        self.decision: Decision | None = None
-        self.fallback = False
-        self.decisions = 0
+    def sync(self, view) -> Episode:
+        """The current episode's state; a new one (and the route as the path) when ``view.route`` is new."""
+        if self.episode is None or view.route is not self.episode.route:
+            self.controller.set_path(view.route)
+            self.episode = Episode(view.route)
+        return self.episode
 
     # --- decisions ---------------------------------------------------------------------------------
     def pending(self, view) -> Decision | None:
         """A new decision when a threat appeared (or a moving threat changed velocity, or the pilot is flying
         a fallback) and the current plan conflicts with some visible threat; None otherwise."""
-        self.sync(view)
-        new = self.fallback  # flying the least bad candidate: look again every step
+        episode = self.sync(view)
+        new = episode.fallback  # flying the least bad candidate: look again every step
         for threat_id, row in zip(view.threat_ids.tolist(), view.threats):
-            old = self._seen.get(threat_id)
+            old = episode.seen.get(threat_id)
             if old is None or np.hypot(*(row[2:4] - old)) > REPLAN_VELOCITY_CHANGE:
                 new = True
-            self._seen[threat_id] = row[2:4].copy()
+            episode.seen[threat_id] = row[2:4].copy()
         if not new:
             return None
         target = self._most_urgent(view)
@@ -133,7 +166,7 @@ class ClusterPilot:
         tests) when no candidate clears the buffer. The acceleration filter smooths re-plans of one cluster
         (same threat, same stretch), not across clusters."""
         omegas = paper_omegas(self.n_candidates, radius + view.uav_radius + self.margin)
-        history = self._accelerations.history if self._continues(threat_id, stretch) else None
+        history = self.episode.accelerations.history if self._continues(threat_id, stretch) else None
         for pad in (self.margin, 0.0):
             evaluation = evaluate_cluster(
                 view.uav_position, centre, omegas, view.route, view.obstacles, view.threats,
@@ -146,7 +179,7 @@ class ClusterPilot:
     def _continues(self, threat_id: int, stretch: float) -> bool:
         """Whether a cluster around ``threat_id`` at ``stretch`` re-plans the committed one (its accelerations
         share the filter)."""
-        last = self.decision
+        last = self.episode.decision
         return last is not None and (last.threat_id, last.stretch) == (threat_id, stretch)
 
     def _most_urgent(self, view):
@@ -178,23 +211,45 @@ class ClusterPilot:
         n = len(decision.evaluation.candidates)
         if not (isinstance(index, (int, np.integer)) and 0 <= index < n):
             raise ValueError(f"candidate index must be an integer in [0, {n - 1}], got {index!r}")
+        episode = self.sync(view)
         decision.index = int(index)
         if not self._continues(decision.threat_id, decision.stretch):
-            self._accelerations.reset()
-        self.decision = decision
-        self.decisions += 1
+            episode.accelerations.reset()
+        episode.decision = decision
+        episode.decisions += 1
         # Infeasible (eq. (11)) or colliding (R = 1): the least bad choice, flown slowly.
-        self.fallback = bool(not decision.evaluation.feasible[index] or decision.evaluation.collision[index])
-        self._accelerations.push(decision.evaluation.dynamic.acceleration)
+        episode.fallback = bool(not decision.evaluation.feasible[index] or decision.evaluation.collision[index])
+        episode.accelerations.push(decision.evaluation.dynamic.acceleration)
         chosen = decision.evaluation.candidates[index]
         end = chosen[-1]
-        nearest = int(np.argmin(np.sum((self._route - end) ** 2, axis=1)))
-        rejoin = int(np.searchsorted(self._route_s, self._route_s[nearest] + REJOIN_DISTANCE))
-        self.controller.set_path(np.vstack([chosen, self._route[min(rejoin, len(self._route) - 1):]]))
+        nearest = int(np.argmin(np.sum((episode.route - end) ** 2, axis=1)))
+        rejoin = int(np.searchsorted(episode.route_s, episode.route_s[nearest] + REJOIN_DISTANCE))
+        self.controller.set_path(np.vstack([chosen, episode.route[min(rejoin, len(episode.route) - 1):]]))
+
+    def decide(self, view, decision: Decision, index: int, show: Callable[..., None] | None = None) -> dict:
+        """Commit candidate ``index`` of ``decision``, draw the cluster with ``show`` (the env's
+        ``set_overlay``; None: no drawing) and return the record: time, threat id, the chosen index, the
+        cost selector's, whether it is a fallback, and the total costs."""
+        self.commit(view, decision, index)
+        evaluation = decision.evaluation
+        fallback = self.episode.fallback
+        if show is not None:
+            show(paths=evaluation.candidates, chosen=decision.index,
+                 labels=candidate_labels(len(evaluation.candidates)),
+                 note="no safe feasible candidate: least cost, slowing down" if fallback else None)
+        return {"time": view.time, "threat_id": decision.threat_id, "chosen": decision.index,
+                "selector": evaluation.index, "fallback": fallback, "total": evaluation.total.copy()}
+
+    def step(self, view, choose: Chooser, show: Callable[..., None] | None = None) -> tuple[np.ndarray, dict | None]:
+        """One env step of the decision loop: at a decision point ``choose`` picks the candidate, which is
+        committed (``decide``); returns the path-following command and the decision's record (None if none)."""
+        decision = self.pending(view)
+        record = None if decision is None else self.decide(view, decision, choose(decision), show)
+        return self.action(view), record
 
     # --- control -----------------------------------------------------------------------------------
     def action(self, view) -> np.ndarray:
         """Path-following command toward the current path (route or candidate + route)."""
-        speed = view.cruise_speed * (FALLBACK_SPEED_FRACTION if self.fallback else 1.0)
+        speed = view.cruise_speed * (FALLBACK_SPEED_FRACTION if self.sync(view).fallback else 1.0)
         return self.controller.action(view.uav_position, view.uav_heading, view.uav_speed, speed,
                                       view.max_acceleration, view.max_yaw_rate)
