@@ -78,6 +78,23 @@ def _readonly(*arrays: NDArray) -> None:
     for a in arrays:
         a.flags.writeable = False
 
+def _lambdas(lambda1: float, lambda2: float) -> tuple[float, float]:
+    """λ1, λ2 of eq. (12): each >= 0, summing to 1."""
+    l1 = _scalar(lambda1, "lambda1", low=0.0)
+    l2 = _scalar(lambda2, "lambda2", low=0.0)
+    if abs(l1 + l2 - 1.0) > 1e-9:
+        raise ValueError(f"lambda1 + lambda2 must equal 1 (eq. (12)), got {l1} + {l2} = {l1 + l2}")
+    return l1, l2
+
+
+def _theta_max(value: float) -> float:
+    """θ_max of eq. (11), radians in [0, π]."""
+    t = _scalar(value, "theta_max", low=0.0)
+    if t > math.pi:
+        raise ValueError(f"theta_max must be in [0, pi] radians, got {t}")
+    return t
+
+
 def _integer(value: int, name: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")

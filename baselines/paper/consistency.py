@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _candidates, _route, _scalar
+from baselines.paper._checks import _candidates, _lambdas, _route
 from baselines.paper._geometry import _BLOCK_PAIRS, _nearest_segment, _seg_terms, _segment_sq_dist
 
 
@@ -31,10 +31,7 @@ def consistency_cost(
     """
     pts = _candidates(candidates)
     rt = _route(route)
-    l1 = _scalar(lambda1, "lambda1", low=0.0)
-    l2 = _scalar(lambda2, "lambda2", low=0.0)
-    if abs(l1 + l2 - 1.0) > 1e-9:
-        raise ValueError(f"lambda1 + lambda2 must equal 1 (eq. (12)), got {l1} + {l2} = {l1 + l2}")
+    l1, l2 = _lambdas(lambda1, lambda2)
     if candidate_headings is None:
         g = np.gradient(pts, axis=1)
         heads = np.arctan2(g[..., 1], g[..., 0])

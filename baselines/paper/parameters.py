@@ -15,7 +15,7 @@ from typing import Literal
 
 import numpy as np
 
-from baselines.paper._checks import _integer, _scalar
+from baselines.paper._checks import _integer, _lambdas, _scalar, _theta_max
 
 V0 = 8.0
 """UAV speed of the paper, m/s (eq. (13))."""
@@ -98,17 +98,15 @@ class CostParameters:
 
         put("num_points", _integer(self.num_points, "num_points", 2))
         put("coherence_points", _integer(self.coherence_points, "coherence_points", 2))
-        for name in ("lambda1", "lambda2", "v_sign", "k_safe", "v_k"):
+        lambda1, lambda2 = _lambdas(self.lambda1, self.lambda2)
+        put("lambda1", lambda1)
+        put("lambda2", lambda2)
+        for name in ("v_sign", "k_safe", "v_k"):
             put(name, _scalar(getattr(self, name), name, low=0.0))
         for name in ("sigma", "a_lat_max", "a_max", "filter_sigma"):
             put(name, _scalar(getattr(self, name), name, low=0.0, strict=True))
-        if abs(self.lambda1 + self.lambda2 - 1.0) > 1e-9:
-            raise ValueError(f"lambda1 + lambda2 must equal 1 (eq. (12)), got {self.lambda1} + {self.lambda2} = "
-                             f"{self.lambda1 + self.lambda2}")
         if self.theta_max is not None:
-            put("theta_max", _scalar(self.theta_max, "theta_max", low=0.0))
-            if self.theta_max > math.pi:
-                raise ValueError(f"theta_max must be in [0, pi] radians, got {self.theta_max}")
+            put("theta_max", _theta_max(self.theta_max))
         put("weights", check_weights(self.weights))
         for name, valid in _CHOICES.items():
             if getattr(self, name) not in valid:

@@ -3,12 +3,10 @@ constraint (readings 5-6 of the package docstring)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _candidates, _scalar
+from baselines.paper._checks import _candidates, _theta_max
 from baselines.paper._geometry import _Segs, _segs
 from baselines.paper.cluster import _cubic_eval, _curvature_sq, cubic_coefficients
 
@@ -80,8 +78,6 @@ def _max_deflection(pts: NDArray, segs: _Segs | None = None) -> NDArray:
 
 def deflection_feasible(candidates: ArrayLike, theta_max: float) -> NDArray[np.bool_]:
     """The constraint under eq. (11): ``(N,)`` True where every ``θ_i ≤ θ_max`` (radians, in [0, π])."""
-    t = _scalar(theta_max, "theta_max", low=0.0)
-    if t > math.pi:
-        raise ValueError(f"theta_max must be in [0, pi] radians, got {t}")
+    t = _theta_max(theta_max)
     th = deflection_angles(candidates)
     return (th <= t).all(axis=1)
