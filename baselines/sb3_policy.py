@@ -15,7 +15,11 @@ zip's ``data`` and restores on load::
      "wrapper": CandidateActionWrapper.settings or None, "env": {gym.make overrides used in training},
      "vecnormalize": "model.vecnormalize.pkl" (a file next to the zip) or None, "versions": {...}}
 
-so ``sb3:PATH.zip`` needs nothing else. A zip saved by plain SB3 or rl-zoo3 has no such metadata: its
+so ``sb3:PATH.zip`` needs nothing else. The wrapper settings hold the cost selector's constants as
+``"parameters"`` (``CostParameters.to_dict()``); zips recorded before that hold a ``"cost_options"`` subset of
+the same fields instead, and load the same way (``baselines.wrappers.settings_parameters``).
+
+A zip saved by plain SB3 or rl-zoo3 has no such metadata: its
 algorithm is read from the module of its stored policy class (PPO, A2C and TRPO share one, so those need
 ``:ALGO``), its action type must be ``continuous`` (an action space equal to the env's), and its
 statistics are the named ``.pkl`` or, in rl-zoo3's layout, ``DIR/UAVSuddenThreat-v0/vecnormalize.pkl``
@@ -251,7 +255,9 @@ def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...]) -
     """The observation shape the model sees for an env observation of ``env_shape``."""
     wrapper = metadata.get("wrapper") if metadata else None
     if metadata and metadata["action"] == "candidate" and wrapper.get("observe_costs"):
-        return (env_shape[0] + 4 * int(wrapper["n_candidates"]),)
+        from baselines.wrappers import cost_feature_size
+
+        return (env_shape[0] + cost_feature_size(int(wrapper["n_candidates"])),)
     return tuple(env_shape)
 
 
@@ -299,7 +305,8 @@ class SB3Policy:
         self.decisions: list[dict] = []
         space = self.model.action_space
         if self.action_type == "candidate":
-            from baselines.paper_policy import ClusterPilot
+            from baselines.paper.pilot import ClusterPilot
+            from baselines.wrappers import settings_parameters
 
             wrapper = self.metadata["wrapper"]
             self.n_candidates = int(wrapper["n_candidates"])
@@ -308,7 +315,7 @@ class SB3Policy:
                 raise ValueError(f"{where} is labelled a candidate-action model with {self.n_candidates} "
                                  f"candidates, but its action space is {space}")
             self.pilot = ClusterPilot(n_candidates=self.n_candidates, margin=float(wrapper["margin"]),
-                                      cost_options=dict(wrapper["cost_options"]))
+                                      parameters=settings_parameters(wrapper))
         elif not (isinstance(space, gym.spaces.Box) and space.shape == env.action_space.shape
                   and np.array_equal(space.low, env.action_space.low)
                   and np.array_equal(space.high, env.action_space.high)):
@@ -340,20 +347,17 @@ class SB3Policy:
         observation = np.asarray(observation, dtype=np.float32)
         if self.pilot is None:
             return self._model_action(observation, deterministic), state
-        view = self.env.unwrapped.planner_view()
-        decision = self.pilot.pending(view)
-        if decision is not None:
+        env = self.env.unwrapped
+
+        def choose(decision) -> int:
+            seen = observation
             if self.observe_costs:
                 from baselines.wrappers import cost_features
 
-                observation = np.concatenate([observation, cost_features(decision, self.n_candidates)])
-            index = int(self._model_action(observation, deterministic))
-            self.pilot.commit(view, decision, index)
-            self.decisions.append({"time": view.time, "threat_id": decision.threat_id, "chosen": index,
-                                   "selector": decision.evaluation.index})
-            if self.overlay:
-                from baselines.paper_policy import candidate_labels
+                seen = np.concatenate([observation, cost_features(decision, self.n_candidates)])
+            return int(self._model_action(seen, deterministic))
 
-                self.env.unwrapped.set_overlay(paths=decision.evaluation.candidates, chosen=index,
-                                               labels=candidate_labels(self.n_candidates))
-        return self.pilot.action(view), state
+        action, record = self.pilot.step(env.planner_view(), choose, env.set_overlay if self.overlay else None)
+        if record is not None:
+            self.decisions.append(record)
+        return action, state
