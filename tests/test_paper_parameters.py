@@ -66,9 +66,10 @@ def test_wrapper_settings_old_and_new():
     assert settings_parameters(old) == settings_parameters(new) == P.CostParameters(moving_threats="predicted")
 
 
-def test_pilot_takes_parameters_or_the_deprecated_cost_options():
-    assert ClusterPilot(cost_options={"moving_threats": "predicted"}).parameters.moving_threats == "predicted"
-    with pytest.raises(ValueError, match="not both"):
-        ClusterPilot(parameters=P.CostParameters(sigma=1.0), cost_options={"sigma": 1.0})
+def test_pilot_takes_only_parameters():
+    parameters = P.CostParameters(moving_threats="predicted")
+    assert ClusterPilot(parameters=parameters).parameters is parameters
+    with pytest.raises(TypeError, match="cost_options"):
+        ClusterPilot(cost_options={"sigma": 1.0})  # the untyped dict is gone; old zips convert via settings
     with pytest.raises(TypeError, match="must be a CostParameters"):
         ClusterPilot(parameters={"sigma": 1.0})

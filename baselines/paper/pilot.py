@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import InitVar, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -109,14 +109,8 @@ class ClusterPilot:
     parameters: CostParameters = PAPER_PARAMETERS
     """The constants of ``evaluate_cluster`` (weights, sigma, theta_max, lambdas, moving_threats, ...)."""
     controller: PurePursuit = field(default_factory=PurePursuit)
-    cost_options: InitVar[dict | None] = None
-    """Deprecated: the same as ``parameters=CostParameters.from_dict(cost_options)``."""
 
-    def __post_init__(self, cost_options: dict | None) -> None:
-        if cost_options is not None:
-            if self.parameters is not PAPER_PARAMETERS:
-                raise ValueError("give parameters or cost_options, not both")
-            self.parameters = CostParameters.from_dict(cost_options)
+    def __post_init__(self) -> None:
         if not isinstance(self.parameters, CostParameters):
             raise TypeError(f"parameters must be a CostParameters, got {type(self.parameters).__name__}")
         paper_omegas(self.n_candidates, 1.0)  # validates the count

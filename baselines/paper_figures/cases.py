@@ -9,7 +9,7 @@ What is computed, and how
 * The cost charts (Figs. 9-11, 14, 15, 19, 24), the rendered paths (Figs. 23, 25) and Table 1 use the
   env's paper presets: ``gym.make("UAVSuddenThreat-v0", scenario=...)``, ``reset(seed=0)``, fly
   ``RouteFollowPolicy`` until every threat has appeared (``appear_time``), then call what the policy
-  calls: ``ClusterPilot(n_candidates, cost_options={"moving_threats": ...}).pending(view)``.
+  calls: ``ClusterPilot(n_candidates, parameters=CostParameters(moving_threats=...)).pending(view)``.
   ``PaperSplinePolicy`` is then flown through the whole episode to check that it makes the same choice
   and to measure how close it really passes the moving threat.
 * Candidate order: the paper numbers candidates "from top to bottom" with the UAV flying left to right,
@@ -32,13 +32,14 @@ import numpy as np
 
 import uav_threat_env  # noqa: F401  (registers UAVSuddenThreat-v0)
 from baselines import paper
-from baselines.paper_policy import ClusterPilot, PaperSplinePolicy
+from baselines.paper import ClusterPilot
+from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import RouteFollowPolicy
 
 ENV_ID = "UAVSuddenThreat-v0"
 SEED = 0
 VARIANTS = ("current", "predicted")
-"""``moving_threats`` of ``paper.evaluate_cluster``: the paper's literal R (moving threats at their current
+"""``moving_threats`` of ``paper.CostParameters``: the paper's literal R (moving threats at their current
 position) and our extension (tested in space-time), which the ``paper`` policy uses."""
 VARIANT_LABEL = {"current": "paper R (current)", "predicted": "ours (predicted)"}
 MAX_STEPS = 400
@@ -148,7 +149,8 @@ def without_moving(view):
 
 def evaluate(view, n: int, moving_threats: str, kinds) -> paper.ClusterEvaluation:
     """The policy's evaluation at ``view``: ``ClusterPilot.pending``; it must surround the static threat."""
-    decision = ClusterPilot(n_candidates=n, cost_options={"moving_threats": moving_threats}).pending(view)
+    parameters = paper.CostParameters(moving_threats=moving_threats)
+    decision = ClusterPilot(n_candidates=n, parameters=parameters).pending(view)
     if decision is None:
         raise RuntimeError("the pilot saw no conflict at the moment the threats appeared")
     if kinds[decision.threat_id] != "static":
