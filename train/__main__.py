@@ -43,6 +43,9 @@ def parse_args(argv: list[str] | None = None):
     args = parser.parse_args(argv)
     try:
         args.config_dict = _config(args)
+        from train.model import check_buildable
+
+        check_buildable(args.config_dict)
     except ConfigError as error:
         parser.error(str(error))  # usage and message on stderr, exit status 2
     return args

@@ -222,7 +222,6 @@ def validate(config: dict) -> None:
     if activation is not None and activation not in ACTIVATIONS:
         raise ConfigError(f"policy_kwargs.activation_fn must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     _check_hyperparams(config)
-    _check_env_and_model(config)
 
 
 #: Range rules of the hyperparameters, by name (the same meaning in every algorithm that takes it).
@@ -336,31 +335,3 @@ def env_kwargs(config: dict) -> dict:
     if suite is not None and suite not in SUITES:
         raise ConfigError(f"env_suite must be null or one of {', '.join(SUITES)}, got {suite!r}")
     return {**(SUITES[suite].overrides if suite else {}), **config["env"]}
-
-
-def _check_env_and_model(config: dict) -> None:
-    """Build the envs and the model once as the trainer would (a dry run: replay buffer of 1, no files)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-    from baselines.sb3_policy import algo_class
-    from train.envs import build_env
-    from train.trainer import build_model
-
-    kwargs = env_kwargs(config)
-    try:
-        envs = [build_env(config["action"], kwargs, config["wrapper"]) for _ in range(min(config["n_envs"], 2))]
-    except (TypeError, ValueError) as error:
-        raise ConfigError(f"bad env or wrapper settings: {error}") from error
-    venv = DummyVecEnv([lambda env=env: env for env in envs])
-    try:
-        if config["normalize"] is not False:
-            venv = VecNormalize(venv, gamma=config["hyperparams"].get("gamma", 0.99), **config["normalize"])
-        dry = {**config, "hyperparams": {**config["hyperparams"], "buffer_size": 1}}
-        if "buffer_size" not in inspect.signature(algo_class(config["algo"]).__init__).parameters:
-            dry["hyperparams"].pop("buffer_size")
-        build_model(dry, venv, verbose=0)
-    except (TypeError, ValueError, AssertionError, KeyError) as error:
-        raise ConfigError(f"{ALGOS[config['algo']]} cannot be built with these policy, policy_kwargs and "
-                          f"hyperparams settings: {type(error).__name__}: {error}") from error
-    finally:
-        venv.close()

@@ -27,6 +27,7 @@ from baselines.sb3_policy import FORMAT, METADATA_KEY, algo_class
 from train.callbacks import RolloutCheckpointCallback, SuiteEvalCallback, checkpoint_stem, checkpoints
 from train.config import ConfigError, env_kwargs
 from train.envs import eval_seeds, make_venv
+from train.model import build_model, set_torch_threads
 
 MODEL = "model.zip"
 VECNORMALIZE_SUFFIX = ".vecnormalize.pkl"
@@ -96,54 +97,6 @@ def save_model(model, stem: Path, replay_buffer: bool = False) -> Path:
         _atomic(str(stem) + REPLAY_BUFFER_SUFFIX, model.save_replay_buffer)
     setattr(model, METADATA_KEY, metadata)
     return _atomic(str(stem) + ".zip", model.save)
-
-
-def _schedule(value):
-    """``lin_X`` → linear schedule from X to 0; anything else as is."""
-    from stable_baselines3.common.utils import LinearSchedule
-
-    if isinstance(value, str) and value.startswith("lin_"):
-        return LinearSchedule(float(value[4:]), 0.0, 1.0)
-    return value
-
-
-def _hyperparams(config: dict, action_shape: tuple[int, ...]) -> dict:
-    hyper = {}
-    for key, value in config["hyperparams"].items():
-        if isinstance(value, str) and value.startswith("normal_"):
-            from stable_baselines3.common.noise import NormalActionNoise
-
-            sigma = float(value[len("normal_"):])
-            value = NormalActionNoise(np.zeros(action_shape), sigma * np.ones(action_shape))
-        elif key == "train_freq" and isinstance(value, list):
-            value = tuple(value)
-        hyper[key] = _schedule(value)
-    return hyper
-
-
-def _policy_kwargs(config: dict) -> dict:
-    import torch.nn as nn
-
-    kwargs = dict(config["policy_kwargs"])
-    if "activation_fn" in kwargs:
-        kwargs["activation_fn"] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU,
-                                   "gelu": nn.GELU, "silu": nn.SiLU}[kwargs["activation_fn"]]
-    return kwargs
-
-
-def set_torch_threads(config: dict) -> None:
-    """The process's torch CPU threads per ``config["torch_threads"]``; called before any model is built or
-    loaded (evaluation runs in the same process; SubprocVecEnv workers run no torch)."""
-    import torch
-
-    torch.set_num_threads(config["torch_threads"])
-
-
-def build_model(config: dict, venv, **kwargs):
-    """A new model of ``config`` on ``venv``; ``kwargs`` (seed, tensorboard_log, verbose) to the constructor."""
-    set_torch_threads(config)
-    return algo_class(config["algo"])(config["policy"], venv, device="cpu", policy_kwargs=_policy_kwargs(config),
-                                      **kwargs, **_hyperparams(config, venv.action_space.shape))
 
 
 def stream_seed(seed: int, start_timesteps: int) -> int:
