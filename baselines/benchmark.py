@@ -40,6 +40,7 @@ from baselines.sb3_policy import LOADABLE, SPEC_SYNTAX
 from baselines.sb3_policy import PREFIX as SB3_PREFIX
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
+from uav_threat_env.progress import progress_bar
 
 EPISODE_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
@@ -59,15 +60,21 @@ class BenchmarkError(ValueError):
     """Bad benchmark input, reported before any work with exit status 2."""
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion."""
+def wilson_interval(successes, n: int, z: float = 1.959963984540054):
+    """95 % Wilson score interval of a binomial proportion: ``successes`` of ``n`` trials, a count (a pair of
+    floats back) or an array of counts (a pair of arrays back). The bounds are exactly 0 at no successes and
+    1 at all."""
+    counts = np.asarray(successes, dtype=np.float64)
     if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact bounds at the ends, no rounding noise
-    high = 1.0 if successes == n else min(1.0, centre + half)
+        low, high = np.zeros_like(counts), np.ones_like(counts)
+    else:
+        p = counts / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+        low = np.where(counts == 0, 0.0, np.maximum(0.0, centre - half))
+        high = np.where(counts == n, 1.0, np.minimum(1.0, centre + half))
+    if counts.ndim == 0:
+        return float(low), float(high)
     return low, high
 
 
@@ -297,14 +304,12 @@ def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:
 
 
 def _progress(total: int, enabled: bool):
-    """A callable advancing a tqdm bar (None closes it); a no-op when disabled or tqdm is absent."""
+    """A callable advancing a progress bar (None closes it); a no-op when disabled or tqdm is absent."""
     if enabled:
-        try:
-            from tqdm import tqdm
-        except ImportError:
+        bar = progress_bar(total, unit="ep", file=sys.stderr)
+        if bar is None:
             print("(install tqdm for a progress bar)", file=sys.stderr)
         else:
-            bar = tqdm(total=total, unit="ep", file=sys.stderr)
             return lambda n: bar.close() if n is None else bar.update(n)
     return lambda n: None
 

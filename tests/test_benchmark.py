@@ -233,3 +233,10 @@ def test_speed_report_per_policy():
     assert b["episodes"] == 3
     table = benchmark.speed_table(rows).splitlines()
     assert table[0] == "| " + " | ".join(benchmark.SPEED_COLUMNS) + " |" and len(table) == 4
+
+
+def test_wilson_interval_of_an_array_of_counts_matches_the_scalar_one():
+    counts = np.arange(21)
+    low, high = benchmark.wilson_interval(counts, 20)
+    assert [(float(lo), float(hi)) for lo, hi in zip(low, high)] == [benchmark.wilson_interval(int(k), 20)
+                                                                     for k in counts]

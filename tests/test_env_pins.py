@@ -272,3 +272,7 @@ def test_clearance_and_cost_count_only_visible_threats():
             costly += info["cost"] == 1.0
         gone += not terminated and not visible
     assert gone >= 2 and costly >= 1  # the hidden case and the costly one were exercised
+
+
+def test_reward_terms_are_the_config_weights():
+    assert uav_threat_env.env.REWARD_TERMS == ("progress", "goal", "collision", "control", "deviation")

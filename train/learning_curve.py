@@ -16,12 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def wilson(successes: np.ndarray, n: int, z: float = 1.959963984540054) -> tuple[np.ndarray, np.ndarray]:
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+from baselines.benchmark import wilson_interval
 
 
 def load(path: str | Path) -> dict:
@@ -32,7 +27,7 @@ def load(path: str | Path) -> dict:
                              "python -m train?")
         successes = np.asarray(data["successes"], dtype=float)
         n = successes.shape[1]
-        low, high = wilson(successes.sum(axis=1), n)
+        low, high = wilson_interval(successes.sum(axis=1), n)
         return {"timesteps": np.asarray(data["timesteps"]), "success": successes.mean(axis=1), "low": low,
                 "high": high, "episodes": n, "reward": np.asarray(data["results"]).mean(axis=1)}
 

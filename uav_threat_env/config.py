@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+#: The id this env is registered under with Gymnasium.
+ENV_ID = "UAVSuddenThreat-v0"
 TRIGGER_MODES = ("progress", "time")
 DYNAMIC_MODES = ("along", "crossing", "mixed")
 #: Distance of start and goal from the map edge (m); ``world.draw_endpoints`` draws them this far inside.

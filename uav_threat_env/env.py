@@ -21,7 +21,9 @@ from uav_threat_env.world import ScenarioError, World, draw_world, scenario_worl
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
 MAX_EPISODE_STEPS = 400
-REWARD_TERMS = ("progress", "goal", "collision", "control", "deviation")
+#: Names of the reward terms in ``info["rewards"]``: those of the config's ``reward_*`` weights, in order.
+REWARD_TERMS = tuple(f.name.removeprefix("reward_") for f in dataclasses.fields(EnvConfig)
+                     if f.name.startswith("reward_"))
 #: Why a map draw fails at reset: (what the ``ScenarioError`` message counts, the fields that help).
 MAP_FAILURES = {
     "endpoints": ("without start and goal start_goal_min_distance apart", ("start_goal_min_distance",)),
@@ -256,13 +258,7 @@ class UAVSuddenThreatEnv(gym.Env):
         goal = self.world.goal
         reached = math.hypot(position[0] - goal[0], position[1] - goal[1]) <= cfg.goal_radius
         success = reached and self.collision is None
-        rewards = {
-            "progress": cfg.reward_progress * (self.route_s - previous_s),
-            "goal": cfg.reward_goal if success else 0.0,
-            "collision": cfg.reward_collision if self.collision is not None else 0.0,
-            "control": cfg.reward_control * (accel * accel + yaw * yaw),
-            "deviation": cfg.reward_deviation * abs(self.cross_track),
-        }
+        rewards = self._rewards(self.route_s - previous_s, success, accel, yaw)
         reward = sum(rewards.values())
         self.cumulative_reward += reward
         self.event = ("collision: " + self.collision if self.collision else "goal reached" if success
@@ -271,6 +267,18 @@ class UAVSuddenThreatEnv(gym.Env):
         sensed = self._sense()
         info = self._info(sensed, threat_appeared, success, rewards)
         return self._observation(sensed), reward, terminated, False, info
+
+    def _rewards(self, progress: float, success: bool, accel: float, yaw: float) -> dict[str, float]:
+        """The weighted reward terms of a step (keys ``REWARD_TERMS``): ``progress`` metres of route gained,
+        ``accel`` and ``yaw`` the normalised action; collision and cross-track error from the env's state."""
+        cfg = self.config
+        return {
+            "progress": cfg.reward_progress * progress,
+            "goal": cfg.reward_goal if success else 0.0,
+            "collision": cfg.reward_collision if self.collision is not None else 0.0,
+            "control": cfg.reward_control * (accel * accel + yaw * yaw),
+            "deviation": cfg.reward_deviation * abs(self.cross_track),
+        }
 
     def _validate_action(self, action) -> tuple[float, float]:
         a = action if type(action) is np.ndarray else np.asarray(action)

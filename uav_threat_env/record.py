@@ -34,6 +34,7 @@ import numpy as np
 
 from uav_threat_env import ENV_ID
 from uav_threat_env.env import MAX_EPISODE_STEPS
+from uav_threat_env.progress import progress_bar
 from uav_threat_env.render import Renderer, _frame_size
 
 #: ``--threats`` presets: (num_static_threats, num_dynamic_threats).
@@ -91,7 +92,8 @@ def record_episode(env: gym.Env, policy: Any, path: str | os.PathLike, *, seed: 
         # Quantised at capture: one byte per pixel held in memory, as the GIF stores it.
         return Image.fromarray(renderer.draw(base)).convert("P", palette=Image.Palette.ADAPTIVE)
 
-    bar = _progress_bar(limit, path) if progress else None
+    bar = (progress_bar(limit, desc=f"recording {os.path.basename(path)}", unit="step", leave=False)
+           if progress else None)
     obs, info = env.reset(seed=seed)
     frames = [capture()]
     state, episode_start = None, np.ones((1,), dtype=bool)
@@ -150,14 +152,6 @@ def check_writable(path: str | os.PathLike) -> None:
             os.remove(probe)
         except OSError:
             pass
-
-
-def _progress_bar(total: int, path: str):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # the train extra is not installed: record without a bar
-        return None
-    return tqdm(total=total, desc=f"recording {os.path.basename(path)}", unit="step", leave=False)
 
 
 def load_policy(name: str, env: gym.Env, seed: int | None = None) -> Any:

@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from uav_threat_env.config import ENV_ID
+
 RGB = tuple[int, int, int]
 
 #: Colours of every drawn element (RGB, 0–255). The paper's Fig. 25: route green, cluster blue, chosen red.
@@ -498,7 +500,7 @@ class Renderer:
             dpi = 100
             fig = plt.figure(figsize=(self.width / dpi, self.height / dpi), dpi=dpi)
             if fig.canvas.manager is not None:
-                fig.canvas.manager.set_window_title("UAVSuddenThreat-v0")
+                fig.canvas.manager.set_window_title(ENV_ID)
             ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
             ax.set_axis_off()
             self._image_artist = ax.imshow(frame, interpolation="nearest")
@@ -545,7 +547,7 @@ def _load_font(image_font, size: int):
 
 class _GlyphText:
     """Text drawn from cached glyph masks: FreeType rasterises each character once, then a line costs one
-    bitmap paste per character (~0.1 ms a line instead of ~0.8 ms through ``ImageDraw.text``)."""
+    bitmap paste per character instead of a layout through ``ImageDraw.text``."""
 
     def __init__(self, font, image_module, draw_module) -> None:
         self.font = font
