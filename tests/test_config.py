@@ -172,10 +172,10 @@ def test_largest_start_goal_distance_is_drawn_at_every_reset():
         dataclasses.replace(cfg, start_goal_min_distance=largest * 1.001)
 
 
-def test_scenario_without_a_route_for_the_margin_is_refused_at_construction():
+def test_scenario_without_a_route_for_the_margin_is_refused_when_the_env_is_made():
     with pytest.raises(ValueError, match=r"EnvConfig\.route_margin=5\.0 .*scenario 'paper-2' has a route"):
-        EnvConfig(scenario="paper-2", route_margin=5.0)
-    EnvConfig(scenario="paper-2", route_margin=2.0)  # the preset has a route at this margin
+        gym.make(ENV_ID, scenario="paper-2", route_margin=5.0)
+    gym.make(ENV_ID, scenario="paper-2", route_margin=2.0).close()  # a route at this margin
 
 
 @pytest.mark.parametrize("overrides, fields", [

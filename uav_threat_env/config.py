@@ -11,7 +11,6 @@ field docstrings).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import numbers
 from dataclasses import dataclass, fields
@@ -112,7 +111,8 @@ class EnvConfig:
 
     scenario: str | None = None
     """A preset map and threats after the paper's figures (``uav_threat_env.scenarios.SCENARIOS``, e.g.
-    'paper-1-left'); None draws random maps. A scenario fixes the map and threat fields."""
+    'paper-1-left'); None draws random maps. A scenario fixes the map and threat fields; the name, those
+    fields and the preset's route are checked when the env is made (``uav_threat_env.world.scenario_for``)."""
 
     # --- observation ---------------------------------------------------------------------------------
     route_lookahead_points: int = 5
@@ -198,7 +198,8 @@ def _is_number(value: Any, kind: str) -> bool:
     return isinstance(value, numbers.Integral if kind == "int" else numbers.Real)
 
 
-def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
+def check_field(ok: bool, name: str, value: Any, allowed: str) -> None:
+    """ValueError naming ``EnvConfig.name``, its value and the allowed range unless ``ok``."""
     if not ok:
         raise ValueError(f"EnvConfig.{name}={value!r} is out of range; allowed: {allowed}")
 
@@ -211,7 +212,7 @@ def _check_range(cfg: EnvConfig, name: str, low: float, high: float, allowed: st
     value = getattr(cfg, name)
     ok = (isinstance(value, tuple) and len(value) == 2 and all(_finite(v) for v in value)
           and low <= value[0] <= value[1] <= high)
-    _check(ok, name, value, f"a pair (lo, hi) with {allowed}")
+    check_field(ok, name, value, f"a pair (lo, hi) with {allowed}")
 
 
 def _validate(cfg: EnvConfig) -> None:
@@ -221,76 +222,64 @@ def _validate(cfg: EnvConfig) -> None:
                 "route_lookahead_spacing": math.inf}
     for name, high in positive.items():
         value = getattr(cfg, name)
-        _check(_finite(value) and 0 < value <= high, name, value,
+        check_field(_finite(value) and 0 < value <= high, name, value,
                "a finite number > 0" + (f" and <= {high:g}" if high < math.inf else ""))
     counts = {"num_obstacles": (0, 500), "num_static_threats": (0, 100), "num_dynamic_threats": (0, 100),
               "max_map_attempts": (1, 100), "route_lookahead_points": (1, 100),
               "observed_obstacles": (1, 500), "observed_threats": (1, 200)}
     for name, (low, high) in counts.items():
         value = getattr(cfg, name)
-        _check(low <= value <= high, name, value, f"an integer in [{low}, {high}]")
+        check_field(low <= value <= high, name, value, f"an integer in [{low}, {high}]")
     for name in ("route_margin", "safety_margin", "start_goal_min_distance"):
         value = getattr(cfg, name)
-        _check(_finite(value) and value >= 0, name, value, "a finite number >= 0")
+        check_field(_finite(value) and value >= 0, name, value, "a finite number >= 0")
     for f in fields(cfg):
         if f.name.startswith("reward_"):
             value = getattr(cfg, f.name)
-            _check(_finite(value) and abs(value) <= MAX_REWARD_WEIGHT, f.name, value,
+            check_field(_finite(value) and abs(value) <= MAX_REWARD_WEIGHT, f.name, value,
                    f"a finite number in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}] (the reward stays finite)")
 
     w = cfg.world_size
     edge = ENDPOINT_EDGE_MARGIN
-    _check(w >= 4 * edge, "world_size", w, f">= {4 * edge} m (start and goal keep {edge} m from the edge)")
+    check_field(w >= 4 * edge, "world_size", w, f">= {4 * edge} m (start and goal keep {edge} m from the edge)")
     usable = START_GOAL_FRACTION * (w - 2 * edge) * math.sqrt(2)
-    _check(cfg.start_goal_min_distance <= usable, "start_goal_min_distance", cfg.start_goal_min_distance,
+    check_field(cfg.start_goal_min_distance <= usable, "start_goal_min_distance", cfg.start_goal_min_distance,
            f"<= {START_GOAL_FRACTION} × diagonal of the area start and goal are drawn in = {usable:.1f} m "
            "(world_size fixes that area)")
     cells = w / cfg.grid_resolution
-    _check(cells <= MAX_GRID_CELLS_PER_SIDE, "grid_resolution", cfg.grid_resolution,
+    check_field(cells <= MAX_GRID_CELLS_PER_SIDE, "grid_resolution", cfg.grid_resolution,
            f">= world_size / {MAX_GRID_CELLS_PER_SIDE} = {w / MAX_GRID_CELLS_PER_SIDE:g} m (at most "
            f"{MAX_GRID_CELLS_PER_SIDE} A* cells per side; world_size={w:g} m)")
-    _check(w / cfg.route_spacing <= MAX_ROUTE_SAMPLES_PER_SIDE, "route_spacing", cfg.route_spacing,
+    check_field(w / cfg.route_spacing <= MAX_ROUTE_SAMPLES_PER_SIDE, "route_spacing", cfg.route_spacing,
            f">= world_size / {MAX_ROUTE_SAMPLES_PER_SIDE} = {w / MAX_ROUTE_SAMPLES_PER_SIDE:g} m (it bounds the "
            f"route's samples; world_size={w:g} m)")
-    _check(cfg.goal_radius <= cfg.start_goal_min_distance / 4 or cfg.start_goal_min_distance == 0,
+    check_field(cfg.goal_radius <= cfg.start_goal_min_distance / 4 or cfg.start_goal_min_distance == 0,
            "goal_radius", cfg.goal_radius,
            f"<= start_goal_min_distance / 4 = {cfg.start_goal_min_distance / 4:.1f} m")
-    _check(cfg.uav_radius >= 0.05, "uav_radius", cfg.uav_radius, ">= 0.05 m (it bounds the physics sub-steps)")
-    _check(cfg.route_margin <= w / 10, "route_margin", cfg.route_margin, f"<= world_size/10 = {w / 10} m")
-    _check(cfg.route_spacing <= min(1.0, cfg.grid_resolution), "route_spacing", cfg.route_spacing,
+    check_field(cfg.uav_radius >= 0.05, "uav_radius", cfg.uav_radius, ">= 0.05 m (it bounds the physics sub-steps)")
+    check_field(cfg.route_margin <= w / 10, "route_margin", cfg.route_margin, f"<= world_size/10 = {w / 10} m")
+    check_field(cfg.route_spacing <= min(1.0, cfg.grid_resolution), "route_spacing", cfg.route_spacing,
            f"<= min(1 m, grid_resolution = {cfg.grid_resolution} m): clearance is verified at the samples")
-    _check(cfg.route_spacing <= cfg.route_lookahead_spacing <= w, "route_lookahead_spacing",
+    check_field(cfg.route_spacing <= cfg.route_lookahead_spacing <= w, "route_lookahead_spacing",
            cfg.route_lookahead_spacing, f">= route_spacing = {cfg.route_spacing} m (look-ahead points are "
            f"route samples) and <= world_size = {w:g} m")
     _check_range(cfg, "obstacle_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
     _check_range(cfg, "threat_radius_range", 1e-9, w / 4, f"0 < lo <= hi <= world_size/4 = {w / 4} m")
-    _check(cfg.uav_radius < w / 10, "uav_radius", cfg.uav_radius, f"< world_size/10 = {w / 10} m")
-    _check(cfg.grid_resolution <= w / 10, "grid_resolution", cfg.grid_resolution,
+    check_field(cfg.uav_radius < w / 10, "uav_radius", cfg.uav_radius, f"< world_size/10 = {w / 10} m")
+    check_field(cfg.grid_resolution <= w / 10, "grid_resolution", cfg.grid_resolution,
            f"<= world_size/10 = {w / 10} m")
-    _check(cfg.cruise_speed <= cfg.max_speed, "cruise_speed", cfg.cruise_speed,
+    check_field(cfg.cruise_speed <= cfg.max_speed, "cruise_speed", cfg.cruise_speed,
            f"<= max_speed = {cfg.max_speed} m/s")
-    _check(cfg.trigger_mode in TRIGGER_MODES, "trigger_mode", cfg.trigger_mode, f"one of {TRIGGER_MODES}")
-    _check(cfg.dynamic_mode in DYNAMIC_MODES, "dynamic_mode", cfg.dynamic_mode, f"one of {DYNAMIC_MODES}")
+    check_field(cfg.trigger_mode in TRIGGER_MODES, "trigger_mode", cfg.trigger_mode, f"one of {TRIGGER_MODES}")
+    check_field(cfg.dynamic_mode in DYNAMIC_MODES, "dynamic_mode", cfg.dynamic_mode, f"one of {DYNAMIC_MODES}")
     _check_range(cfg, "trigger_progress_range", 0.0, 0.9, "0 <= lo <= hi <= 0.9")
     _check_range(cfg, "dynamic_speed_range", 1e-9, 50.0, "0 < lo <= hi <= 50 m/s")
-    _check(0.0 <= cfg.static_lateral_fraction < 1.0, "static_lateral_fraction", cfg.static_lateral_fraction,
+    check_field(0.0 <= cfg.static_lateral_fraction < 1.0, "static_lateral_fraction", cfg.static_lateral_fraction,
            "0 <= value < 1 (the threat must cover the route)")
     size = cfg.render_size
-    _check(isinstance(size, tuple) and len(size) == 2
+    check_field(isinstance(size, tuple) and len(size) == 2
            and all(isinstance(v, int) and not isinstance(v, bool) and 32 <= v <= 8192 for v in size),
            "render_size", size, "a pair (width, height) of integers in [32, 8192] pixels")
-    if cfg.scenario is not None:
-        from uav_threat_env.scenarios import FIXED_FIELDS, SCENARIOS
-
-        _check(cfg.scenario in SCENARIOS, "scenario", cfg.scenario, f"None or one of {sorted(SCENARIOS)}")
-        changed = [f.name for f in fields(cfg) if f.name in FIXED_FIELDS and getattr(cfg, f.name) != f.default]
-        _check(not changed, "scenario", cfg.scenario,
-               f"a scenario fixes {', '.join(FIXED_FIELDS)}; do not also set {', '.join(changed)}")
-        _check(_scenario_has_route(cfg), "route_margin", cfg.route_margin,
-               f"a value for which scenario {cfg.scenario!r} has a route: its fixed map has none keeping "
-               f"uav_radius + route_margin = {cfg.route_clearance:g} m from the obstacles on a "
-               f"grid_resolution={cfg.grid_resolution:g} m grid (lower route_margin or uav_radius, or refine "
-               "grid_resolution)")
     # A triggered threat must be visible at once: it appears inside the sensor range.
     r_hi = cfg.threat_radius_range[1]
     _check_range(cfg, "static_ahead_range", cfg.uav_radius + r_hi, cfg.sensor_range,
@@ -303,17 +292,3 @@ def _validate(cfg: EnvConfig) -> None:
                      f"uav_radius + threat_radius_range[1] = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
                      f"(sensor_range - uav_radius) / (1 + dynamic_speed_range[1] / cruise_speed) = {lead_hi:.2f} m, "
                      "so a moving threat spawns inside the sensor range")
-
-
-@functools.lru_cache(maxsize=64)
-def _scenario_has_route(cfg: EnvConfig) -> bool:
-    """True when the preset's fixed map has a route for this config (planned once per config: it is
-    deterministic)."""
-    from uav_threat_env.scenarios import SCENARIOS
-    from uav_threat_env.world import ScenarioError, scenario_world
-
-    try:
-        scenario_world(cfg, SCENARIOS[cfg.scenario])
-    except ScenarioError:
-        return False
-    return True

@@ -15,9 +15,8 @@ from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, ObservationLayout, Sensed
 from uav_threat_env.physics import Physics, substeps_for
-from uav_threat_env.scenarios import SCENARIOS
-from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, schedule_from_specs
-from uav_threat_env.world import ScenarioError, World, draw_world, scenario_world
+from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, preset_specs, schedule_from_specs
+from uav_threat_env.world import ScenarioError, World, draw_world, scenario_for, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
 MAX_EPISODE_STEPS = 400
@@ -136,6 +135,7 @@ class UAVSuddenThreatEnv(gym.Env):
         if config is not None and not isinstance(config, EnvConfig):
             raise TypeError(f"config must be an EnvConfig or None, got {type(config).__name__}")
         self.config = EnvConfig.from_kwargs(config, **overrides)
+        self._scenario = scenario_for(self.config)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not supported; valid: None, "
                              f"{', '.join(map(repr, self.metadata['render_modes']))}")
@@ -159,10 +159,9 @@ class UAVSuddenThreatEnv(gym.Env):
         if options:
             raise ValueError(f"reset options {sorted(options)} are not supported; pass None or {{}}")
         cfg = self.config
-        if cfg.scenario is not None:
-            scenario = SCENARIOS[cfg.scenario]
-            world = scenario_world(cfg, scenario)
-            schedule = schedule_from_specs(cfg, world.route, scenario.threat_specs(world.route.length))
+        if self._scenario is not None:
+            world = scenario_world(cfg, self._scenario)
+            schedule = schedule_from_specs(cfg, world.route, preset_specs(self._scenario.threats, world.route.length))
         else:
             world, schedule = self._draw(cfg)
         self.world, self.schedule = world, schedule

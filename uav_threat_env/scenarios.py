@@ -7,6 +7,9 @@ corners, a handful of round obstacles the A* route bends around. The static thre
 route (the cluster is then symmetric about it, as in Figs. 5-6); the moving threat flies head-on along
 the route tangent (section 3.4), offset to one side so that it sweeps across the candidates of that
 side, and appears with the static threat. ``gym.make(..., scenario="paper-1-left")`` selects one.
+
+Plain data: this module imports nothing from the package. ``uav_threat_env.world.scenario_for`` checks a
+config's scenario, ``scenario_world`` builds its map and ``uav_threat_env.threats.preset_specs`` its threats.
 """
 
 from __future__ import annotations
@@ -14,8 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from uav_threat_env.threats import ThreatSpec
 
 #: Map fields a scenario fixes; setting them together with ``scenario`` is an error.
 FIXED_FIELDS = ("world_size", "num_obstacles", "obstacle_radius_range", "num_static_threats",
@@ -49,6 +50,19 @@ MOVING_LATERAL = 6.5
 
 
 @dataclass(frozen=True)
+class PresetThreat:
+    """One threat of a scenario, relative to its route: ``uav_threat_env.threats.ThreatSpec``'s fields, with
+    the trigger as a fraction of the route's length."""
+
+    kind: str
+    trigger_fraction: float
+    distance: float
+    radius: float
+    lateral: float = 0.0
+    speed: float = 0.0
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A fixed map and its threats. ``side`` None: the static threat alone; +1 / -1: a moving threat on
     the UAV's left / right as well."""
@@ -63,13 +77,14 @@ class Scenario:
     def obstacles(self) -> np.ndarray:
         return np.array(self.paper_map.obstacles, dtype=np.float64)
 
-    def threat_specs(self, route_length: float) -> list[ThreatSpec]:
-        s_trigger = TRIGGER_FRACTION * route_length
-        specs = [ThreatSpec("static", s_trigger, STATIC_AHEAD, STATIC_RADIUS)]
-        if self.side is not None:
-            specs.append(ThreatSpec("along", s_trigger, MOVING_LEAD, MOVING_RADIUS,
-                                    lateral=self.side * MOVING_LATERAL, speed=MOVING_SPEED))
-        return specs
+    @property
+    def threats(self) -> tuple[PresetThreat, ...]:
+        """The static threat, then the moving one when ``side`` is set."""
+        static = PresetThreat("static", TRIGGER_FRACTION, STATIC_AHEAD, STATIC_RADIUS)
+        if self.side is None:
+            return (static,)
+        return (static, PresetThreat("along", TRIGGER_FRACTION, MOVING_LEAD, MOVING_RADIUS,
+                                     lateral=self.side * MOVING_LATERAL, speed=MOVING_SPEED))
 
 
 SCENARIOS = {

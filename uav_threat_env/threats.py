@@ -173,6 +173,12 @@ def draw_schedule(cfg: EnvConfig, rng: np.random.Generator, route: Route, obstac
     return schedule_from_specs(cfg, route, specs)
 
 
+def preset_specs(threats, route_length: float) -> list[ThreatSpec]:
+    """The specs of a scenario's ``uav_threat_env.scenarios.PresetThreat``s on a route ``route_length`` m long."""
+    return [ThreatSpec(t.kind, t.trigger_fraction * route_length, t.distance, t.radius, lateral=t.lateral,
+                       speed=t.speed) for t in threats]
+
+
 def schedule_from_specs(cfg: EnvConfig, route: Route, specs: list[ThreatSpec]) -> ThreatSchedule:
     """The schedule of given threats, ordered by trigger."""
     specs = sorted(specs, key=lambda spec: spec.s_trigger)

@@ -1,14 +1,17 @@
-"""The seeded map: known circular obstacles, start and goal, and the global route through them."""
+"""The map: known circular obstacles, start and goal, and the global route through them; seeded draws, or a
+preset scenario's fixed map (checked against the config when the env is made)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from uav_threat_env.arrays import readonly
-from uav_threat_env.config import ENDPOINT_EDGE_MARGIN, EnvConfig
+from uav_threat_env.config import ENDPOINT_EDGE_MARGIN, EnvConfig, check_field
 from uav_threat_env.route import Route, plan_route
+from uav_threat_env.scenarios import FIXED_FIELDS, SCENARIOS, Scenario
 
 #: Distance kept free of obstacles around the start and the goal, beyond the route clearance (m).
 ENDPOINT_FREE_RADIUS = 4.0
@@ -94,8 +97,37 @@ def _world(cfg: EnvConfig, obstacles: np.ndarray, start: np.ndarray, goal: np.nd
     return World(obstacles=readonly(obstacles), start=readonly(start), goal=readonly(goal), route=route)
 
 
-def scenario_world(cfg: EnvConfig, scenario) -> World:
-    """The fixed map of a preset ``uav_threat_env.scenarios.Scenario`` with its route."""
+def scenario_for(cfg: EnvConfig) -> Scenario | None:
+    """The preset ``cfg.scenario`` names (None without one), checked against the config: ValueError naming
+    the field for an unknown name, a map field the scenario fixes, or a config for which its map has no
+    route."""
+    if cfg.scenario is None:
+        return None
+    check_field(cfg.scenario in SCENARIOS, "scenario", cfg.scenario, f"None or one of {sorted(SCENARIOS)}")
+    changed = [f.name for f in fields(cfg) if f.name in FIXED_FIELDS and getattr(cfg, f.name) != f.default]
+    check_field(not changed, "scenario", cfg.scenario,
+                f"a scenario fixes {', '.join(FIXED_FIELDS)}; do not also set {', '.join(changed)}")
+    check_field(_scenario_has_route(cfg), "route_margin", cfg.route_margin,
+                f"a value for which scenario {cfg.scenario!r} has a route: its fixed map has none keeping "
+                f"uav_radius + route_margin = {cfg.route_clearance:g} m from the obstacles on a "
+                f"grid_resolution={cfg.grid_resolution:g} m grid (lower route_margin or uav_radius, or refine "
+                "grid_resolution)")
+    return SCENARIOS[cfg.scenario]
+
+
+@functools.lru_cache(maxsize=64)
+def _scenario_has_route(cfg: EnvConfig) -> bool:
+    """True when the preset's fixed map has a route for this config (planned once per config: it is
+    deterministic)."""
+    try:
+        scenario_world(cfg, SCENARIOS[cfg.scenario])
+    except ScenarioError:
+        return False
+    return True
+
+
+def scenario_world(cfg: EnvConfig, scenario: Scenario) -> World:
+    """The fixed map of a preset scenario with its route; ``ScenarioError`` when it has none."""
     paper_map = scenario.paper_map
     world = _world(cfg, scenario.obstacles(), np.array(paper_map.start), np.array(paper_map.goal))
     if world is None:
