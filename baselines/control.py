@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from uav_threat_env.route import arc_lengths
+
 
 class PurePursuit:
     """Follows one polyline at a time; ``set_path`` switches paths, ``action`` gives the next command."""
@@ -27,13 +29,16 @@ class PurePursuit:
         self.window = window
         self.points: np.ndarray | None = None
 
-    def set_path(self, points: np.ndarray) -> None:
-        """Follow ``points`` (M, 2) m from its start; the projection restarts at the nearest point."""
+    def set_path(self, points: np.ndarray, arc: np.ndarray | None = None) -> None:
+        """Follow ``points`` (M, 2) m from its start; the projection restarts at the nearest point. ``arc`` (M,)
+        is the distance along the path to each point (m), e.g. ``PlannerView.route_arc``; None computes it."""
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
             raise ValueError(f"path must be an (M >= 2, 2) array, got shape {points.shape}")
+        if arc is not None and np.shape(arc) != (len(points),):
+            raise ValueError(f"arc must have shape ({len(points)},) like the path's points, got {np.shape(arc)}")
         self.points = points
-        self.s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+        self.s = arc_lengths(points) if arc is None else np.asarray(arc, dtype=np.float64)
         self.index = None
 
     @property

@@ -38,7 +38,7 @@ class RouteFollowPolicy:
         view = self.env.unwrapped.planner_view()
         if view.route is not self._route:
             self._route = view.route
-            self.controller.set_path(view.route)
+            self.controller.set_path(view.route, view.route_arc)
         action = self.controller.action(view.uav_position, view.uav_heading, view.uav_speed,
                                         view.cruise_speed, view.max_acceleration, view.max_yaw_rate)
         return action, state

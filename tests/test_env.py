@@ -1,6 +1,7 @@
 """The environment's Gymnasium contract: checkers, determinism, copying, vectorisation, bad actions."""
 
 import copy
+import dataclasses
 import pickle
 import warnings
 from decimal import Decimal
@@ -229,3 +230,27 @@ def test_observation_layout_matches_the_documented_table(k, m_o, m_t):
     env = gym.make(ENV_ID, route_lookahead_points=k, observed_obstacles=m_o, observed_threats=m_t).unwrapped
     assert env.observation_space.shape == (8 + 2 * k + 5 * m_o + 8 * m_t,)
     assert "62 slots" in OBSERVATION_TABLE and "{observation_table}" not in type(env).__doc__
+
+
+def test_planner_view_and_episode_log_are_read_only_snapshots_with_route_arc_and_threat_kinds():
+    from uav_threat_env.route import arc_lengths
+
+    env = gym.make(ENV_ID, num_static_threats=1, num_dynamic_threats=1, trigger_progress_range=(0.0, 0.0))
+    env.reset(seed=4)
+    u = env.unwrapped
+    for _ in range(5):
+        env.step(np.zeros(2, dtype=np.float32))
+    view, log = u.planner_view(), u.episode_log()
+    assert np.array_equal(view.route_arc, arc_lengths(view.route)) and view.route_arc is u.planner_view().route_arc
+    assert len(view.threat_kinds) == len(view.threats)
+    assert view.threat_kinds == tuple(u.schedule.kind[i] for i in view.threat_ids)
+    assert log.trail.shape == (6, 2) and log.steps == 5 and log.time == u.time
+    assert np.array_equal(log.trail[-1], view.uav_position) and np.array_equal(log.start, u.world.start)
+    assert log.episode_return == u.cumulative_reward and log.min_clearance == u.min_clearance()
+    assert len(log.appear_times) == len(log.threats) == len(log.threat_kinds) == 2
+    for array in (view.route_arc, log.trail, log.appear_times, log.threats, log.start, log.raw_route):
+        with pytest.raises(ValueError):
+            array[0] = 0.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        log.steps = 0
+    env.close()

@@ -2,6 +2,7 @@
 check, RecordVideo, human mode on a non-interactive backend, and zero cost without a render mode."""
 
 import copy
+import dataclasses
 import os
 import subprocess
 import sys
@@ -14,7 +15,8 @@ from gymnasium.utils.env_checker import check_env
 
 import uav_threat_env  # noqa: F401
 from baselines.policies import RouteFollowPolicy
-from uav_threat_env import ENV_ID
+from uav_threat_env import ENV_ID, EnvConfig, EpisodeLog, PlannerView
+from uav_threat_env.arrays import readonly
 from uav_threat_env.render import COLORS, Overlay, Renderer
 
 MIXED = dict(num_static_threats=1, num_dynamic_threats=1)
@@ -231,7 +233,7 @@ def test_static_layer_is_drawn_once_per_episode(monkeypatch):
     renderer = Renderer(env.unwrapped.config, "rgb_array")
     calls = []
     original = renderer._draw_static
-    monkeypatch.setattr(renderer, "_draw_static", lambda world: calls.append(world) or original(world))
+    monkeypatch.setattr(renderer, "_draw_static", lambda view, log: calls.append(view) or original(view, log))
     for _ in range(5):
         renderer.draw(env.unwrapped)
         env.step(np.zeros(2, dtype=np.float32))
@@ -337,3 +339,63 @@ def test_render_mode_none_returns_none_and_imports_no_pillow_or_pyplot():
     result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
                             timeout=60)
     assert result.returncode == 0, result.stderr
+
+
+def _made_up_view_and_log(threats, kinds):
+    """A PlannerView and EpisodeLog built by hand, no env: a 100 m map with one obstacle at (50, 50)."""
+    ro = lambda a: readonly(np.asarray(a, dtype=float))  # noqa: E731
+    route = ro(np.column_stack([np.linspace(10, 90, 81), np.full(81, 20.0)]))
+    view = PlannerView(
+        time=1.0, uav_position=ro((30.0, 20.0)), uav_velocity=ro((8.0, 0.0)), uav_heading=0.0, uav_speed=8.0,
+        uav_radius=0.5, route=route, route_arc=ro(np.linspace(0, 80, 81)), route_s=20.0,
+        obstacles=ro([[50.0, 50.0, 6.0]]), threats=ro(threats), threat_ids=np.arange(len(threats)),
+        threat_kinds=tuple(kinds), goal=ro((90.0, 20.0)), dt=0.1, cruise_speed=8.0, max_speed=12.0,
+        max_acceleration=4.0, max_yaw_rate=1.5, world_size=100.0, sensor_range=40.0)
+    log = EpisodeLog(start=ro((10.0, 20.0)), raw_route=route, trail=ro([[10.0, 20.0], [30.0, 20.0]]), steps=10,
+                     time=1.0, episode_return=3.5, event=None, collision=None, min_clearance=2.0,
+                     appear_times=ro([0.5] * len(threats)), threats=ro(threats), threat_kinds=tuple(kinds))
+    return view, log
+
+
+def _pixel(renderer, frame, xy):
+    col, row = renderer.world_to_pixel(xy)
+    return tuple(int(v) for v in frame[int(row), int(col)])
+
+
+def test_renderer_draws_a_made_up_view_and_log_without_an_env():
+    cfg = EnvConfig()
+    renderer = Renderer(cfg, "rgb_array")
+    view, log = _made_up_view_and_log(np.array([[60.0, 20.0, 0.0, 0.0, 3.0], [30.0, 45.0, -4.0, 0.0, 2.0]]),
+                                      ("static", "along"))
+    frame = renderer.frame(view, log)
+    assert frame.shape == (600, 600, 3) and frame.dtype == np.uint8
+    assert _pixel(renderer, frame, (50.0, 50.0)) == COLORS["obstacle"]
+    assert _pixel(renderer, frame, (60.0, 20.0)) == COLORS["static_threat"]  # kind from view.threat_kinds
+    assert _pixel(renderer, frame, (30.0, 45.0)) == COLORS["moving_threat"]
+    assert _pixel(renderer, frame, (30.0, 20.0)) == COLORS["uav"]
+    assert _pixel(renderer, frame, (75.0, 20.0)) == COLORS["route"]
+    assert _pixel(renderer, frame, (90.0, 20.0)) == COLORS["goal"]
+    assert _pixel(renderer, frame, (10.0, 20.9)) == COLORS["start"]  # beside the trail drawn over it
+    # the overlay's chosen path is drawn over the map, in red
+    path = np.column_stack([np.linspace(20, 80, 30), np.full(30, 80.0)])
+    with_overlay = renderer.frame(view, log, Overlay(paths=[path], chosen=0))
+    assert _pixel(renderer, with_overlay, (50.0, 80.0)) == COLORS["chosen"]
+    assert _pixel(renderer, frame, (50.0, 80.0)) == COLORS["background"]
+    # the log's collision rings the UAV; the status bar changes with the log's return
+    hit = renderer.frame(view, dataclasses.replace(log, collision="threat"))
+    ring = 0.5 * renderer.scale + 3.0 * renderer._lw + 0.5
+    assert _pixel(renderer, hit, (30.0 + ring / renderer.scale, 20.0)) == COLORS["collision"]
+    bar = slice(600 - renderer.hud_height, 600)
+    other = renderer.frame(view, dataclasses.replace(log, episode_return=-7.0))
+    assert not np.array_equal(other[bar], frame[bar]) and np.array_equal(other[:bar.start], frame[:bar.start])
+
+
+def test_env_frames_are_drawn_from_its_public_snapshots():
+    env = gym.make(ENV_ID, render_mode="rgb_array", num_dynamic_threats=1)
+    env.reset(seed=2)
+    u = env.unwrapped
+    for _ in range(60):
+        env.step(np.zeros(2, dtype=np.float32))
+    renderer = Renderer(u.config, "rgb_array")
+    assert np.array_equal(env.render(), renderer.frame(u.planner_view(), u.episode_log(), u.overlay))
+    env.close()

@@ -7,10 +7,12 @@ it again, or ``gym.make("uav_threat_env:UAVSuddenThreat-v0")``, work too).
 from gymnasium.envs.registration import register, registry
 
 from uav_threat_env.config import ENV_ID, EnvConfig
-from uav_threat_env.env import MAX_EPISODE_STEPS, PlannerView, UAVSuddenThreatEnv
+from uav_threat_env.env import MAX_EPISODE_STEPS, UAVSuddenThreatEnv
+from uav_threat_env.view import EpisodeLog, PlannerView
 from uav_threat_env.world import ScenarioError
 
 if ENV_ID not in registry:
     register(id=ENV_ID, entry_point="uav_threat_env.env:UAVSuddenThreatEnv", max_episode_steps=MAX_EPISODE_STEPS)
 
-__all__ = ["ENV_ID", "EnvConfig", "MAX_EPISODE_STEPS", "PlannerView", "ScenarioError", "UAVSuddenThreatEnv"]
+__all__ = ["ENV_ID", "EnvConfig", "EpisodeLog", "MAX_EPISODE_STEPS", "PlannerView", "ScenarioError",
+           "UAVSuddenThreatEnv"]

@@ -1,10 +1,10 @@
-"""UAVSuddenThreatEnv: reset, step, reward terms, info and the planner's view of the world."""
+"""UAVSuddenThreatEnv: reset, step, reward terms, info, and the public snapshots ``planner_view()`` and
+``episode_log()``."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -15,7 +15,9 @@ from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, ObservationLayout, Sensed
 from uav_threat_env.physics import Physics, substeps_for
+from uav_threat_env.route import arc_lengths
 from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, preset_specs, schedule_from_specs
+from uav_threat_env.view import EpisodeLog, PlannerView
 from uav_threat_env.world import ScenarioError, World, draw_world, scenario_for, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
@@ -34,36 +36,6 @@ MAP_FAILURES = {
                 ("num_static_threats", "num_dynamic_threats", "threat_radius_range", "trigger_progress_range",
                  "static_ahead_range", "dynamic_lead_range", "route_margin", "start_goal_min_distance")),
 }
-
-
-@dataclass(frozen=True)
-class PlannerView:
-    """What a classical planner may know at one instant. Arrays are read-only; lengths in m, angles in rad."""
-
-    time: float
-    uav_position: np.ndarray
-    uav_velocity: np.ndarray
-    uav_heading: float
-    uav_speed: float
-    uav_radius: float
-    route: np.ndarray
-    """(M, 2) the smoothed global route, uniformly spaced by arc length."""
-    route_s: float
-    """Arc length along ``route`` of the UAV's projection (m)."""
-    obstacles: np.ndarray
-    """(K, 3) known obstacles x, y, r."""
-    threats: np.ndarray
-    """(T, 5) visible threats x, y, vx, vy, r (m, m/s); appeared and within sensor range only."""
-    threat_ids: np.ndarray
-    """(T,) stable index of each visible threat in the episode's schedule."""
-    goal: np.ndarray
-    dt: float
-    cruise_speed: float
-    max_speed: float
-    max_acceleration: float
-    max_yaw_rate: float
-    world_size: float
-    sensor_range: float
 
 
 class UAVSuddenThreatEnv(gym.Env):
@@ -191,8 +163,9 @@ class UAVSuddenThreatEnv(gym.Env):
         cfg, world, schedule = self.config, self.world, self.schedule
         route = world.route
         # Views of the episode's fixed arrays for planner_view(): stable identity, and no way back to writing.
-        self._views = {"route": readonly(route.points, copy=False), "obstacles": readonly(world.obstacles, copy=False),
-                       "goal": readonly(world.goal, copy=False)}
+        self._views = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
+                       "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
+                       "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
         # Obstacle centres then appeared threats' centres (moved each step), with their radius + UAV radius.
         self._n_obstacles = len(world.obstacles)
         self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
@@ -418,10 +391,23 @@ class UAVSuddenThreatEnv(gym.Env):
             uav_position=readonly(physics.position),
             uav_velocity=readonly((physics.speed * c, physics.speed * s)),
             uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
-            route=self._views["route"], route_s=float(self.route_s), obstacles=self._views["obstacles"],
-            threats=readonly(self.threat_states()[ids]), threat_ids=ids, goal=self._views["goal"], dt=cfg.dt,
+            route=self._views["route"], route_arc=self._views["route_arc"], route_s=float(self.route_s),
+            obstacles=self._views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
+            threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=self._views["goal"], dt=cfg.dt,
             cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
             max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)
+
+
+    def episode_log(self) -> EpisodeLog:
+        """An immutable record of the episode so far, for rendering and analysis."""
+        self._require_reset()
+        n = self._next_threat
+        return EpisodeLog(
+            start=self._views["start"], raw_route=self._views["raw_route"], trail=readonly(self.trail),
+            steps=self.steps, time=self.time, episode_return=self.cumulative_reward, event=self.event,
+            collision=self.collision, min_clearance=self.min_clearance(),
+            appear_times=readonly(self.appear_time[:n]), threats=readonly(self.threat_states()),
+            threat_kinds=self.schedule.kind[:n])
 
 
 UAVSuddenThreatEnv.__doc__ = UAVSuddenThreatEnv.__doc__.replace(

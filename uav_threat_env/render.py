@@ -1,11 +1,12 @@
-"""Rendering: rgb_array frames rasterised with Pillow, the same frames in a matplotlib window for 'human', and
+"""Rendering: frames drawn from the env's public snapshots (``PlannerView``, ``EpisodeLog``) and a policy
+``Overlay``; rgb_array frames rasterised with Pillow, the same frames in a matplotlib window for 'human', and
 the policy overlay (`Overlay`) through which a planner shows what it considered and what it chose.
 
 This module owns the world→pixel transform (x right, y up in the world; image rows grow downward), the
 palette (`COLORS`), the per-episode static layer and the per-frame moving parts:
 
-* static layer, drawn once per episode (a new ``env.world`` object) at ``SUPERSAMPLE``× and reduced, so its
-  edges are anti-aliased: map area and boundary, known obstacles with their safety-margin rings, the raw A*
+* static layer, drawn once per episode (a new ``route`` array in the view) at ``SUPERSAMPLE``× and reduced,
+  so its edges are anti-aliased: map area and boundary, known obstacles with their safety-margin rings, the raw A*
   polyline (faint), the smoothed route (green), start (square) and goal (disc of ``goal_radius``);
 * per frame, on a copy of it: sensor range, the UAV's trail, the *visible* threats (``planner_view()``; a
   threat that has not appeared or is out of sensor range is not drawn) — static ones orange, moving ones
@@ -263,7 +264,7 @@ class Renderer:
         boxes = [(0, 0, self.width, top), (0, bottom, self.width, self.height), (0, top, left, bottom),
                  (right, top, self.width, bottom)]
         self._clip_boxes = [box for box in boxes if box[2] > box[0] and box[3] > box[1]]
-        self._world = None
+        self._route = self._obstacles = None
         self._static = None
         self._margins: list = []
         self._trail_px: list[float] = []
@@ -289,8 +290,8 @@ class Renderer:
 
     # --- frames --------------------------------------------------------------------------------------
     def render(self, env) -> np.ndarray | None:
-        """The current frame of ``env`` (an UAVSuddenThreatEnv after reset): (H, W, 3) uint8 for
-        'rgb_array'; for 'human' the frame is shown in a window and None is returned."""
+        """The current frame of ``env`` (see ``draw``): (H, W, 3) uint8 for 'rgb_array'; for 'human' the frame
+        is shown in a window and None is returned."""
         frame = self.draw(env)
         if self.render_mode == "human":
             self._show(frame, env.metadata.get("render_fps") or round(1.0 / self.config.dt))
@@ -298,32 +299,38 @@ class Renderer:
         return frame
 
     def draw(self, env) -> np.ndarray:
-        """The current frame of ``env`` as an (H, W, 3) uint8 array, whatever the render mode."""
-        if env.world is not self._world:
-            self._new_episode(env)
+        """The current frame of ``env`` (anything with ``planner_view()``, ``episode_log()`` and ``overlay``,
+        e.g. an UAVSuddenThreatEnv after reset), whatever the render mode."""
+        return self.frame(env.planner_view(), env.episode_log(), env.overlay)
+
+    def frame(self, view, log, overlay: Overlay | None = None) -> np.ndarray:
+        """The (H, W, 3) uint8 frame of a ``PlannerView``, an ``EpisodeLog`` and an optional ``Overlay``. The
+        map layer is redrawn when the view's ``route`` or ``obstacles`` array is a new object (a new
+        episode)."""
+        if view.route is not self._route or view.obstacles is not self._obstacles:
+            self._new_episode(view, log)
         image = self._static.copy()
         draw = self._ImageDraw.Draw(image)
-        view = env.planner_view()
         self._draw_sensor(draw, view)
-        self._draw_trail(draw, env.trail)
-        self._draw_threats(draw, view, env.schedule.kind)
-        if env.overlay is not None:
-            self._draw_overlay(draw, env.overlay)
-        self._draw_uav(draw, view, env.collision)
+        self._draw_trail(draw, log.trail)
+        self._draw_threats(draw, view)
+        if overlay is not None:
+            self._draw_overlay(draw, overlay)
+        self._draw_uav(draw, view, log.collision)
         for box, margin in self._margins:  # clip to the map: restore what lies outside it
             image.paste(margin, box)
         if self.hud:
-            self._draw_status(draw, env, view)
+            self._draw_status(draw, view, log, overlay)
         return np.array(image)
 
-    def _new_episode(self, env) -> None:
-        self._world = env.world
-        self._static = self._draw_static(env.world)
+    def _new_episode(self, view, log) -> None:
+        self._route, self._obstacles = view.route, view.obstacles
+        self._static = self._draw_static(view, log)
         self._margins = [(box, self._static.crop(box)) for box in self._clip_boxes]
         self._trail_px, self._trail_n = [], 0
         self._overlay, self._overlay_px, self._label_px = None, [], []
 
-    def _draw_static(self, world):
+    def _draw_static(self, view, log):
         """The map layer, drawn at SUPERSAMPLE× and box-reduced."""
         cfg = self.config
         k = SUPERSAMPLE
@@ -336,7 +343,7 @@ class Renderer:
 
         x0, y0, x1, y1 = (v * k for v in self._map_box)
         draw.rectangle((x0, y0, x1, y1), fill=COLORS["background"])
-        obstacles = world.obstacles
+        obstacles = view.obstacles
         if len(obstacles):
             centres = px(obstacles[:, :2])
             margins = (obstacles[:, 2] + cfg.safety_margin) * s
@@ -346,15 +353,15 @@ class Renderer:
             for (cx, cy), r in zip(centres.tolist(), radii.tolist()):
                 draw.ellipse((cx - r, cy - r, cx + r, cy + r), fill=COLORS["obstacle"],
                              outline=COLORS["obstacle_edge"], width=self._lw * k)
-        draw.line(px(world.route.raw).ravel().tolist(), fill=COLORS["raw_route"], width=self._lw * k,
+        draw.line(px(log.raw_route).ravel().tolist(), fill=COLORS["raw_route"], width=self._lw * k,
                   joint="curve")
-        draw.line(px(world.route.points).ravel().tolist(), fill=COLORS["route"], width=2 * self._lw * k,
+        draw.line(px(view.route).ravel().tolist(), fill=COLORS["route"], width=2 * self._lw * k,
                   joint="curve")
-        gx, gy = px(world.goal).tolist()
+        gx, gy = px(view.goal).tolist()
         g = max(cfg.goal_radius * s, 3 * k)
         draw.ellipse((gx - g, gy - g, gx + g, gy + g), fill=COLORS["goal"], outline=COLORS["goal_edge"],
                      width=self._lw * k)
-        sx, sy = px(world.start).tolist()
+        sx, sy = px(log.start).tolist()
         h = max(1.2 * s, 3 * k)
         draw.rectangle((sx - h, sy - h, sx + h, sy + h), fill=COLORS["start"])
         # Clip to the map: whatever crossed its edge is painted over, then the boundary drawn on top.
@@ -381,7 +388,7 @@ class Renderer:
         if n >= 2:
             draw.line(self._trail_px, fill=COLORS["trail"], width=self._lw)
 
-    def _draw_threats(self, draw, view, kinds) -> None:
+    def _draw_threats(self, draw, view) -> None:
         threats = view.threats
         if not len(threats):
             return
@@ -391,9 +398,9 @@ class Renderer:
         velocity = threats[:, 2:4] * np.array((s, -s))  # px/s, rows down
         radii = threats[:, 4] * s
         margins = (threats[:, 4] + self.config.safety_margin) * s
-        for (cx, cy), (vx, vy), r, m, i in zip(centres.tolist(), velocity.tolist(), radii.tolist(),
-                                               margins.tolist(), view.threat_ids.tolist()):
-            moving = kinds[i] != "static"
+        for (cx, cy), (vx, vy), r, m, kind in zip(centres.tolist(), velocity.tolist(), radii.tolist(),
+                                                  margins.tolist(), view.threat_kinds):
+            moving = kind != "static"
             name = "moving_threat" if moving else "static_threat"
             draw.ellipse((cx - m, cy - m, cx + m, cy + m), outline=COLORS[name + "_margin"], width=lw)
             speed = math.hypot(vx, vy)
@@ -459,24 +466,23 @@ class Renderer:
             draw.ellipse((cx - ring, cy - ring, cx + ring, cy + ring), outline=COLORS["collision"],
                          width=2 * self._lw)
 
-    def _draw_status(self, draw, env, view) -> None:
+    def _draw_status(self, draw, view, log, overlay) -> None:
         top = self.height - self.hud_height + max(2, self._font_px // 4)
         left = max(3, self._font_px // 2)
-        clearance = env.min_clearance()
+        clearance = log.min_clearance
         clearance_text = f"{clearance:.2f} m" if math.isfinite(clearance) else "none"
-        line = (f"t {env.time:.{self._time_decimals}f} s  v {view.uav_speed:.1f} m/s  clearance "
-                f"{clearance_text}  return {env.cumulative_reward:.1f}  threats {len(view.threats)}")
+        line = (f"t {log.time:.{self._time_decimals}f} s  v {view.uav_speed:.1f} m/s  clearance "
+                f"{clearance_text}  return {log.episode_return:.1f}  threats {len(view.threats)}")
         self._text.draw(draw, (left, top), line, COLORS["text"])
-        event = env.event
+        event = log.event
         if event is None or event == "threat appeared":
-            appeared = env.appear_time
-            recent = (env.time - appeared[np.isfinite(appeared)]) <= EVENT_HOLD + 1e-9
+            recent = (log.time - log.appear_times) <= EVENT_HOLD + 1e-9
             event = "threat appeared" if recent.any() else None
         x = left
         if event is not None:
             color = COLORS["success"] if event == "goal reached" else COLORS["event"]
             x = self._text.draw(draw, (x, top + self._line_px), event + "   ", color)
-        note = env.overlay.note if env.overlay is not None else None
+        note = overlay.note if overlay is not None else None
         if note:
             self._text.draw(draw, (x, top + self._line_px), note, COLORS["text"])
 

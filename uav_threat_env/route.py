@@ -408,6 +408,11 @@ def _drop_repeats(vertices: np.ndarray) -> np.ndarray:
     return vertices[np.concatenate(([True], np.any(np.diff(vertices, axis=0) != 0.0, axis=1)))]
 
 
+def arc_lengths(points) -> np.ndarray:
+    """(M,) distance along a (M, 2) polyline from its first point to each point (m)."""
+    return _cumulative(np.linalg.norm(np.diff(points, axis=0), axis=1))
+
+
 def _cumulative(lengths: np.ndarray) -> np.ndarray:
     """Running sum starting at 0: (N,) lengths -> (N + 1,)."""
     return np.concatenate(([0.0], np.cumsum(lengths)))
