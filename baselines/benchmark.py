@@ -1,6 +1,6 @@
 """uav-threat-bench: which avoidance policy is better, and by how much, on frozen seed suites.
 
-    uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip] [--suites static,dynamic,...]
+    uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip,module:Class] [--suites static,...]
                      [--episodes N] [--workers K] [--torch-threads T] [--out DIR] [--seed-offset S]
 
 An SB3 model is ``sb3:PATH.zip[:ALGO][:STATS.pkl]``: a zip from ``python -m train`` needs nothing more; a
@@ -35,9 +35,9 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import POLICIES, make_policy
-from baselines.sb3_policy import LOADABLE, SPEC_SYNTAX
-from baselines.sb3_policy import PREFIX as SB3_PREFIX
+from baselines import policies
+from baselines.policies import POLICIES, make_policy, policy_names
+from baselines.sb3_policy import LOADABLE
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.progress import progress_bar
@@ -79,38 +79,17 @@ def wilson_interval(successes, n: int, z: float = 1.959963984540054):
 
 
 # --- policies ----------------------------------------------------------------------------------------
-def policy_names() -> list[str]:
-    """Valid policy names: the built-ins and the SB3 model spec."""
-    return [*POLICIES, SPEC_SYNTAX]
-
-
 def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
-    """Raise BenchmarkError unless ``spec`` names a built-in policy or an SB3 model that loads in full and
-    fits the env of every suite in ``suites`` (with no suites: whose spec and zip are well-formed)."""
-    if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy, describe_model
-
-        try:
-            describe_model(spec)
-            for name in suites:
-                env = gym.make(ENV_ID, **get_suite(name).env_kwargs(0))
-                try:
-                    SB3Policy(spec, env)  # weights, spaces, statistics: fails here, not in a worker
-                finally:
-                    env.close()
-        except (FileNotFoundError, ValueError) as error:
-            raise BenchmarkError(str(error)) from error
-    elif spec not in POLICIES:
-        raise BenchmarkError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
+    """Raise BenchmarkError unless ``spec`` names a policy ``baselines.policies.make_policy`` builds (an SB3
+    model must load in full and fit the env of every suite in ``suites``)."""
+    try:
+        policies.check_policy(spec, [get_suite(name).env_kwargs(0) for name in suites])
+    except (ValueError, ImportError, TypeError) as error:
+        raise BenchmarkError(str(error)) from error
 
 
-def build_policy(spec: str, env: gym.Env, seed: int, torch_threads: int | None = 1):
-    """The policy ``spec`` for ``env``; an SB3 model sets this process's torch threads (None: leaves them)."""
-    if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy
-
-        return SB3Policy(spec, env, torch_threads=torch_threads)
-    return make_policy(spec, env, seed=seed)
+#: The resolver under the name bench/ scripts import.
+build_policy = make_policy
 
 
 # --- episodes ----------------------------------------------------------------------------------------
@@ -153,7 +132,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
     if own_env:
         env = gym.make(ENV_ID, **suite.env_kwargs(episode))
     if policy is None:
-        policy = build_policy(policy_spec, env, seed, torch_threads)
+        policy = make_policy(policy_spec, env, seed, torch_threads)
     if hasattr(policy, "reset"):
         policy.reset(seed)  # an episode's result must not depend on the episodes run before it
     start = time.perf_counter()
@@ -204,7 +183,7 @@ def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
     env = policy = None
     if not suite.scenarios:
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
-        policy = build_policy(task.policy, env, task.seeds[0], task.torch_threads)
+        policy = make_policy(task.policy, env, task.seeds[0], task.torch_threads)
     for episode, seed in zip(task.episodes, task.seeds):
         rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env,
                                 torch_threads=task.torch_threads))

@@ -14,10 +14,10 @@ import gymnasium as gym
 
 import uav_threat_env  # noqa: F401
 from baselines import benchmark
-from baselines.policies import POLICIES
+from baselines.policies import POLICIES, make_policy
 from baselines.suites import get_suite
 from uav_threat_env import ENV_ID
-from uav_threat_env.record import load_policy, record_episode
+from uav_threat_env.record import record_episode
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> None:
     for policy_name in policies:
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
         name = Path(policy_name.removeprefix("sb3:")).stem if policy_name.startswith("sb3:") else policy_name
-        summary = record_episode(env, load_policy(policy_name, env, seed), args.out / f"{name}.gif", seed=seed,
+        summary = record_episode(env, make_policy(policy_name, env, seed), args.out / f"{name}.gif", seed=seed,
                                  size=(360, 360), progress=False)
         env.close()
         outcome = "success" if summary.is_success else summary.collision or "timeout"

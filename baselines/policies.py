@@ -1,14 +1,23 @@
-"""Classical policies with Stable-Baselines3's ``predict`` signature, built per env.
+"""Classical policies with Stable-Baselines3's ``predict`` signature, built per env, and the one resolver of
+policy specs that the benchmark, the recorder and the demo share.
 
-Each reads only ``env.unwrapped.planner_view()`` (the env's public planner surface), never its internals,
-so the benchmark can treat them and SB3 models alike.
+A spec is a built-in name (``POLICIES``), a trained model ``sb3:PATH.zip[:ALGO][:STATS.pkl]`` (see
+``baselines.sb3_policy``) or an import path ``module:Class`` naming a class or function that builds a
+policy from the env. The classical policies read only ``env.unwrapped.planner_view()`` (the env's public
+planner surface), never its internals, so the benchmark can treat them and SB3 models alike.
 """
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Iterable, Mapping
+from typing import Any
+
 import gymnasium as gym
 
 from baselines.control import PurePursuit
+from baselines.sb3_policy import PREFIX as SB3_PREFIX
+from baselines.sb3_policy import SPEC_SYNTAX
 
 
 class RandomPolicy:
@@ -61,8 +70,87 @@ POLICIES = {
 }
 
 
-def make_policy(name: str, env: gym.Env, seed: int | None = None):
-    """A built-in policy by name; an unknown name raises ValueError listing the valid ones."""
-    if name not in POLICIES:
-        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}")
-    return POLICIES[name](env, seed=seed)
+#: How an import-path spec looks.
+IMPORT_SYNTAX = "module:Class"
+
+
+def policy_names() -> list[str]:
+    """Valid policy specs: the built-in names, the SB3 model spec and the import path."""
+    return [*POLICIES, SPEC_SYNTAX, IMPORT_SYNTAX]
+
+
+def _is_import_path(spec: str) -> bool:
+    return ":" in spec and not spec.startswith(SB3_PREFIX)
+
+
+def _factory(spec: str):
+    """The callable an import-path spec names; ValueError for a malformed spec, ImportError when the module
+    or attribute cannot be imported, TypeError when it is not callable."""
+    module_name, _, attr = spec.partition(":")
+    if not module_name or not attr:
+        raise ValueError(f"policy import path {spec!r} must look like {IMPORT_SYNTAX!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ImportError(f"policy {spec!r} needs module {module_name!r}, which cannot be imported: {e}") from e
+    try:
+        factory = getattr(module, attr)
+    except AttributeError:
+        raise ImportError(f"policy {spec!r}: module {module_name!r} has no attribute {attr!r}") from None
+    if not callable(factory):
+        raise TypeError(f"policy {spec!r}: {module_name}.{attr} is a {type(factory).__name__}, not a class "
+                        "or function that builds a policy from the env")
+    return factory
+
+
+def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = ()) -> None:
+    """Check ``spec`` without running it: a built-in name, an import path that imports, or an SB3 model that
+    loads in full and fits ``gym.make(ENV_ID, **kwargs)`` for every ``kwargs`` in ``env_kwargs`` (with none:
+    whose spec and zip are well-formed). Raises ``ValueError`` for an unknown name (listing the valid ones)
+    or a model that is missing, malformed or does not fit; ``ImportError`` / ``TypeError`` as ``make_policy``
+    for an import path."""
+    if spec.startswith(SB3_PREFIX):
+        from baselines.sb3_policy import SB3Policy, describe_model
+        from uav_threat_env import ENV_ID
+
+        try:
+            describe_model(spec)
+            for kwargs in env_kwargs:
+                env = gym.make(ENV_ID, **kwargs)
+                try:
+                    SB3Policy(spec, env)  # weights, spaces, statistics: fails here, not in a worker
+                finally:
+                    env.close()
+        except FileNotFoundError as error:
+            raise ValueError(str(error)) from error
+    elif _is_import_path(spec):
+        _factory(spec)
+    elif spec not in POLICIES:
+        raise ValueError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
+
+
+def make_policy(spec: str, env: gym.Env, seed: int | None = None, torch_threads: int | None = 1):
+    """The policy ``spec`` names, for ``env``: a built-in (``seed`` seeds the random one), an SB3 model (it
+    sets this process's torch threads; None leaves them) or ``module:Class`` called with the env. Raises
+    ``ValueError`` for an unknown name (listing the valid ones) or a model that is missing, malformed or
+    does not fit ``env``; ``ImportError`` when an import path's module or attribute cannot be imported;
+    ``TypeError`` when it names something that does not build a policy with ``predict`` from the env."""
+    if spec.startswith(SB3_PREFIX):
+        from baselines.sb3_policy import SB3Policy
+
+        try:
+            return SB3Policy(spec, env, torch_threads=torch_threads)
+        except FileNotFoundError as error:
+            raise ValueError(str(error)) from error
+    if _is_import_path(spec):
+        factory = _factory(spec)
+        try:
+            policy = factory(env)
+        except TypeError as e:
+            raise TypeError(f"policy {spec!r}: {spec.replace(':', '.', 1)}(env) failed: {e}") from e
+        if not hasattr(policy, "predict"):
+            raise TypeError(f"policy {spec!r} built an object without predict(): {type(policy).__name__}")
+        return policy
+    if spec not in POLICIES:
+        raise ValueError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
+    return POLICIES[spec](env, seed=seed)

@@ -1,4 +1,4 @@
-"""Episode rollouts to GIF: record_episode, policy resolution and the command line."""
+"""Episode rollouts to GIF: record_episode, policy resolution and the command line (baselines.record)."""
 
 import subprocess
 import sys
@@ -10,9 +10,10 @@ import pytest
 from PIL import Image, ImageSequence
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import POLICIES, RandomPolicy, RouteFollowPolicy
+from baselines.policies import POLICIES, RandomPolicy, RouteFollowPolicy, make_policy
+from baselines.record import main
 from uav_threat_env import ENV_ID
-from uav_threat_env.record import load_policy, main, record_episode
+from uav_threat_env.record import record_episode
 
 
 def _gif_frames(path):
@@ -73,19 +74,19 @@ def test_records_without_tqdm(tmp_path, monkeypatch):
     env.close()
 
 
-def test_load_policy_resolves_names_and_import_paths_lazily():
+def test_make_policy_resolves_names_and_import_paths_lazily():
     env = gym.make(ENV_ID)
-    assert isinstance(load_policy("route-follow", env), RouteFollowPolicy)
-    assert isinstance(load_policy("baselines.policies:RouteFollowPolicy", env), RouteFollowPolicy)
-    assert isinstance(load_policy("random", env, seed=0), RandomPolicy)
+    assert isinstance(make_policy("route-follow", env), RouteFollowPolicy)
+    assert isinstance(make_policy("baselines.policies:RouteFollowPolicy", env), RouteFollowPolicy)
+    assert isinstance(make_policy("random", env, seed=0), RandomPolicy)
     with pytest.raises(ValueError, match=r"unknown policy 'nope'.*random, route-follow, paper"):
-        load_policy("nope", env)
+        make_policy("nope", env)
     with pytest.raises(ImportError, match="no_such_module_xyz"):
-        load_policy("no_such_module_xyz:Policy", env)
+        make_policy("no_such_module_xyz:Policy", env)
     with pytest.raises(ImportError, match="has no attribute 'Nope'"):
-        load_policy("baselines.policies:Nope", env)
+        make_policy("baselines.policies:Nope", env)
     with pytest.raises(ValueError, match="missing_model.zip"):
-        load_policy("sb3:missing_model.zip", env)
+        make_policy("sb3:missing_model.zip", env)
     env.close()
 
 
@@ -125,7 +126,7 @@ def test_cli_reports_bad_arguments_with_exit_2(argv, message, capsys, tmp_path, 
     def no_episode(*args, **kwargs):
         raise AssertionError("the episode ran")
 
-    monkeypatch.setattr("uav_threat_env.record.record_episode", no_episode)
+    monkeypatch.setattr("baselines.record.record_episode", no_episode)
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2
@@ -161,7 +162,7 @@ def test_cli_records_an_sb3_model_named_with_the_benchmark_spec(tmp_path, monkey
 
 def test_cli_writes_a_gif_with_threat_preset_and_overrides(tmp_path):
     out = tmp_path / "cli.gif"
-    result = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--policy", "route-follow",
+    result = subprocess.run([sys.executable, "-m", "baselines.record", "--policy", "route-follow",
                              "--seed", "3", "--threats", "dynamic", "--set", "dynamic_mode='crossing'",
                              "--size", "160", "--steps", "8", "--no-progress", "--out", str(out)],
                             check=False, capture_output=True, text=True, timeout=120)

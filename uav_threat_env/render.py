@@ -204,7 +204,9 @@ class Overlay:
 
 
 # --- renderer ----------------------------------------------------------------------------------------
-def _frame_size(config: Any, width: int | None, height: int | None) -> tuple[int, int]:
+def frame_size(config: Any, width: int | None, height: int | None) -> tuple[int, int]:
+    """The frame (width, height) in pixels: ``width``/``height``, or ``config.render_size`` where None (600×600
+    without one); ValueError naming the value out of range."""
     default = getattr(config, "render_size", None) or DEFAULT_SIZE
     if isinstance(default, (str, bytes)) or not hasattr(default, "__len__") or len(default) != 2:
         raise ValueError(f"render_size={default!r} must be (width, height) in pixels")
@@ -235,7 +237,7 @@ class Renderer:
         self._Image, self._ImageDraw = Image, ImageDraw
         self.config = config
         self.render_mode = render_mode
-        self.width, self.height = _frame_size(config, width, height)
+        self.width, self.height = frame_size(config, width, height)
         self.hud = bool(hud)
         side = min(self.width, self.height)
         self._font_px = max(9, round(side / 42))

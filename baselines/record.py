@@ -1,0 +1,112 @@
+"""Record one episode of a policy to a GIF: the command line of ``uav_threat_env.record.record_episode``.
+
+    python -m baselines.record --policy random --seed 3 --out docs/episode.gif
+    python -m baselines.record --policy route-follow --seed 3 --threats dynamic --size 300 --out ep.gif
+    python -m baselines.record --policy mypkg.planners:MyPolicy --set num_obstacles=20 --out ep.gif
+
+``--policy`` takes any spec of ``baselines.policies.make_policy`` (the benchmark's): ``random`` (seeded by
+``--seed``), ``route-follow``, ``paper``, ``paper-literal``, trained models ``sb3:PATH.zip[:ALGO][:STATS.pkl]``
+(torch set to one thread), or ``module:Class`` constructed with the env. Bad arguments (a negative seed, an
+unwritable ``--out``, a policy that does not load) exit with status 2 before the episode runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+from typing import Any
+
+import gymnasium as gym
+
+from baselines.policies import make_policy, policy_names
+from uav_threat_env import ENV_ID
+from uav_threat_env.record import check_writable, record_episode
+from uav_threat_env.render import frame_size
+
+#: ``--threats`` presets: (num_static_threats, num_dynamic_threats).
+THREAT_PRESETS = {"static": (1, 0), "dynamic": (0, 1), "mixed": (1, 1)}
+
+
+def _parse_set(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
+    overrides = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            parser.error(f"--set {item!r} must look like key=value (an EnvConfig field name)")
+        try:
+            value = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            value = text  # a bare word, e.g. dynamic_mode=along
+        overrides[key.strip()] = value
+    return overrides
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    w, sep, h = text.lower().partition("x")
+    try:
+        return (int(w), int(h if sep else w))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size {text!r} must be N or WxH in pixels, e.g. 300 or "
+                                         "640x480") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m baselines.record", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", default="random",
+                        help=f"{', '.join(policy_names())}, as in uav-threat-bench (default: random)")
+    parser.add_argument("--seed", type=int, default=0, help="reset seed, >= 0 (default: 0)")
+    parser.add_argument("--out", default="episode.gif", help="GIF to write (default: episode.gif)")
+    parser.add_argument("--steps", type=int, default=None, help="stop after N steps (default: episode end)")
+    parser.add_argument("--threats", choices=sorted(THREAT_PRESETS),
+                        help="static: 1 static; dynamic: 1 moving; mixed: 1 of each (default: the env's)")
+    parser.add_argument("--size", type=_parse_size, default=None,
+                        help="frame size N or WxH in pixels (default: 600)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="EnvConfig override, repeatable, e.g. --set num_obstacles=20")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+
+    if args.seed < 0:
+        parser.error(f"--seed {args.seed} must be >= 0")
+    if args.steps is not None and args.steps < 0:
+        parser.error(f"--steps {args.steps} must be >= 0")
+    if not args.out.lower().endswith(".gif"):
+        parser.error(f"--out {args.out!r} must end in .gif")
+    try:
+        check_writable(args.out)
+    except OSError as e:
+        parser.error(f"--out {e.strerror}")
+    if args.size is not None:
+        try:
+            frame_size(None, *args.size)
+        except ValueError as e:
+            parser.error(str(e))
+    overrides = _parse_set(args.overrides, parser)
+    if args.threats is not None:
+        overrides.setdefault("num_static_threats", THREAT_PRESETS[args.threats][0])
+        overrides.setdefault("num_dynamic_threats", THREAT_PRESETS[args.threats][1])
+    try:
+        env = gym.make(ENV_ID, **overrides)
+    except (TypeError, ValueError) as e:
+        parser.error(str(e))
+    try:
+        try:
+            policy = make_policy(args.policy, env, args.seed)
+        except (ValueError, ImportError, TypeError) as e:
+            parser.error(str(e))
+        summary = record_episode(env, policy, args.out, seed=args.seed, max_steps=args.steps, size=args.size,
+                                 progress=not args.no_progress)
+    finally:
+        env.close()
+    end = ("success" if summary.is_success else f"collision: {summary.collision}" if summary.collision
+           else "truncated" if summary.truncated else "stopped")
+    print(f"wrote {summary.path}: {summary.frames} frames ({summary.steps} steps, {summary.sim_time:.1f} s), "
+          f"{summary.size[0]}x{summary.size[1]} px, {summary.bytes / 1e6:.2f} MB; return "
+          f"{summary.episode_return:.1f}, {end}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

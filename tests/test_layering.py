@@ -1,0 +1,126 @@
+"""Imports run one way: no cycles, the env package never imports baselines or train, baselines never imports
+train, and inside ``uav_threat_env`` each module imports only modules of lower layers. Every import is read
+with ``ast`` (inside functions too), without importing anything."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("uav_threat_env", "baselines", "train")
+#: The layers of ``uav_threat_env``, lowest first; a module may import only modules of lower layers.
+LAYERS = (
+    ("arrays", "progress"),
+    ("config",),
+    ("route", "scenarios"),  # geometry; scenarios are plain data
+    ("world", "threats"),
+    ("physics", "observation"),
+    ("view",),  # the public snapshots PlannerView and EpisodeLog
+    ("render",),  # draws (view, log, overlay)
+    ("env",),
+    ("record",),
+    ("__init__",),
+)
+#: Packages each package must never import.
+FORBIDDEN = {"uav_threat_env": ("baselines", "train"), "baselines": ("train",)}
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: Path, modules) -> set[str]:
+    """Every module ``path`` imports, at any depth (functions, ``if TYPE_CHECKING`` blocks included);
+    ``from pkg import name`` imports the module ``pkg.name`` when there is one (of ``modules``), else ``pkg``."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    package = _module_name(path) if path.name == "__init__.py" else _module_name(path).rpartition(".")[0]
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module
+            for alias in node.names:
+                found.add(f"{module}.{alias.name}" if f"{module}.{alias.name}" in modules else module)
+    return found
+
+
+def _graph() -> dict[str, set[str]]:
+    """Module -> the modules of our packages it imports."""
+    files = {_module_name(p): p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")}
+    graph = {}
+    for name, path in files.items():
+        graph[name] = {m for m in _imports(path, files) if m in files and m != name}
+    return graph
+
+
+GRAPH = _graph()
+
+
+def test_the_walk_sees_function_level_imports():
+    assert "uav_threat_env.render" in GRAPH["uav_threat_env.env"]
+    assert "baselines.sb3_policy" in GRAPH["baselines.policies"]
+
+
+def _cycle(package: str) -> list[str] | None:
+    """An import cycle among the modules of ``package``, or None."""
+    state: dict[str, int] = {}
+    nodes = sorted(m for m in GRAPH if m.split(".")[0] == package)
+
+    def visit(node, stack):
+        state[node] = 1
+        for nxt in sorted(GRAPH[node]):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt, stack + [nxt])
+                if found:
+                    return found
+        state[node] = 2
+        return None
+
+    for node in nodes:
+        if node not in state:
+            found = visit(node, [node])
+            if found:
+                return found
+    return None
+
+
+@pytest.mark.parametrize("package", [
+    "uav_threat_env", "baselines",
+    pytest.param("train", marks=pytest.mark.xfail(strict=True, reason="train.config._check_env_and_model imports "
+                                                  "train.trainer, which imports train.config")),
+])
+def test_no_import_cycles(package):
+    cycle = _cycle(package)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_the_cycle_check_finds_a_cycle(monkeypatch):
+    monkeypatch.setitem(GRAPH, "uav_threat_env.config", GRAPH["uav_threat_env.config"] | {"uav_threat_env.world"})
+    assert _cycle("uav_threat_env") == ["uav_threat_env.config", "uav_threat_env.world", "uav_threat_env.config"]
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_no_upward_imports_between_packages(package):
+    bad = [f"{module} imports {target}" for module, targets in sorted(GRAPH.items())
+           if module.split(".")[0] == package for target in sorted(targets)
+           if target.split(".")[0] in FORBIDDEN[package]]
+    assert not bad, bad
+
+
+def test_env_package_modules_import_only_lower_layers():
+    rank = {f"uav_threat_env.{m}" if m != "__init__" else "uav_threat_env": i
+            for i, layer in enumerate(LAYERS) for m in layer}
+    modules = {m for m in GRAPH if m.split(".")[0] == "uav_threat_env"}
+    assert modules == set(rank), f"put every module in a layer: {sorted(modules ^ set(rank))}"
+    bad = [f"{module} (layer {rank[module]}) imports {target} (layer {rank[target]})"
+           for module in sorted(modules) for target in sorted(GRAPH[module]) if rank[target] >= rank[module]]
+    assert not bad, bad
