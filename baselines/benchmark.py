@@ -41,6 +41,7 @@ from baselines.sb3_policy import LOADABLE
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.progress import progress_bar
+from uav_threat_env.route import distance_to_polyline
 
 EPISODE_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
@@ -104,21 +105,21 @@ class Task:
 
 def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.ndarray, dt: float,
                   route: np.ndarray) -> dict:
-    """Length ratio to the route, ∫κ² ds and max κ of the flown path, mean deviation, RMS jerk."""
+    """Length ratio to the route, ∫κ² ds and max κ of the flown path, mean distance to the route polyline,
+    RMS jerk."""
     steps = np.diff(positions, axis=0)
     ds = np.linalg.norm(steps, axis=1)
     route_length = float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum())
     turn = np.angle(np.exp(1j * np.diff(headings)))
     moving = ds > 1e-6
     kappa = np.where(moving, np.abs(turn) / np.where(moving, ds, 1.0), 0.0)
-    d2 = ((positions[:, None, :] - route[None, ::2, :]) ** 2).sum(axis=2)
     accel = np.diff(velocities, axis=0) / dt
     jerk = np.diff(accel, axis=0) / dt
     return {
         "path_length_ratio": float(ds.sum() / route_length),
         "curvature_sq": float(np.sum(kappa ** 2 * ds)),
         "max_curvature": float(kappa.max()) if len(kappa) else 0.0,
-        "route_deviation": float(np.sqrt(d2.min(axis=1)).mean()),
+        "route_deviation": float(distance_to_polyline(positions, route).mean()),
         "rms_jerk": float(np.sqrt(np.mean(np.sum(jerk ** 2, axis=1)))) if len(jerk) else 0.0,
     }
 

@@ -385,3 +385,11 @@ def test_occupancy_grid_per_obstacle_windows_match_the_full_broadcast():
     near_edge = np.minimum(centres, WORLD - centres) < inflation
     expected = np.any(dx * dx + dy * dy <= reach * reach, axis=0) | near_edge[:, None] | near_edge[None, :]
     assert np.array_equal(occupancy_grid(obstacles, WORLD, RESOLUTION, inflation), expected)
+
+
+def test_distance_to_polyline_is_exact_between_vertices():
+    from uav_threat_env.route import distance_to_polyline
+
+    polyline = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
+    points = np.array([[5.0, 3.0], [12.0, 5.0], [-3.0, -4.0], [5.0, 0.0], [13.0, 14.0]])
+    assert np.allclose(distance_to_polyline(points, polyline), [3.0, 2.0, 5.0, 0.0, 5.0], atol=1e-12)

@@ -418,16 +418,27 @@ def _cumulative(lengths: np.ndarray) -> np.ndarray:
     return np.concatenate(([0.0], np.cumsum(lengths)))
 
 
+def segment_distances(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(S, K) distance (m) from each segment a[i] -> b[i] ((S, 2) each) to each of (K, 2) points."""
+    ab = b - a  # (S, 2)
+    ac = points[None, :, :] - a[:, None, :]  # (S, K, 2)
+    len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), np.finfo(float).tiny)
+    t = np.clip(np.einsum("ikj,ij->ik", ac, ab) / len2[:, None], 0.0, 1.0)
+    e = ac - t[..., None] * ab[:, None, :]
+    return np.sqrt(np.einsum("ikj,ikj->ik", e, e))
+
+
+def distance_to_polyline(points, polyline) -> np.ndarray:
+    """(N,) distance (m) from each of (N, 2) points to the nearest point of the (M >= 2, 2) polyline."""
+    polyline = np.asarray(polyline, dtype=np.float64)
+    return segment_distances(polyline[:-1], polyline[1:], np.asarray(points, dtype=np.float64)).min(axis=0)
+
+
 def _segment_clearance(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
     """Smallest distance (S,) m from each segment a[i] -> b[i] to any circle boundary (inf with no circles)."""
     if not len(obstacles):
         return np.full(len(a), math.inf)
-    ab = b - a  # (S, 2)
-    ac = obstacles[None, :, :2] - a[:, None, :]  # (S, K, 2)
-    len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), np.finfo(float).tiny)
-    t = np.clip(np.einsum("ikj,ij->ik", ac, ab) / len2[:, None], 0.0, 1.0)
-    e = ac - t[..., None] * ab[:, None, :]
-    return (np.sqrt(np.einsum("ikj,ikj->ik", e, e)) - obstacles[None, :, 2]).min(axis=1)
+    return (segment_distances(a, b, obstacles[:, :2]) - obstacles[None, :, 2]).min(axis=1)
 
 
 def _keeps_clearance(points: np.ndarray, obstacles: np.ndarray, clearance: float, world_size: float) -> bool:
