@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from uav_threat_env.route import arc_lengths
+from uav_threat_env.route import arc_lengths, nearest_vertex
 
 
 class PurePursuit:
@@ -53,8 +53,7 @@ class PurePursuit:
             lo, hi = 0, len(self.points)
         else:
             lo, hi = max(self.index - 2, 0), min(self.index + self.window, len(self.points))
-        d = self.points[lo:hi] - position
-        self.index = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        self.index = lo + nearest_vertex(self.points[lo:hi], position)
         return float(self.s[self.index])
 
     def remaining(self, position: np.ndarray) -> float:

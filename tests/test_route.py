@@ -393,3 +393,11 @@ def test_distance_to_polyline_is_exact_between_vertices():
     polyline = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
     points = np.array([[5.0, 3.0], [12.0, 5.0], [-3.0, -4.0], [5.0, 0.0], [13.0, 14.0]])
     assert np.allclose(distance_to_polyline(points, polyline), [3.0, 2.0, 5.0, 0.0, 5.0], atol=1e-12)
+
+
+def test_nearest_vertex_is_the_first_closest_vertex():
+    from uav_threat_env.route import nearest_vertex
+
+    polyline = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 0.0]])
+    assert nearest_vertex(polyline, (9.0, 1.0)) == 1
+    assert nearest_vertex(polyline, (-1.0, -1.0)) == 0  # the first of the two equal vertices

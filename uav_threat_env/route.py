@@ -428,6 +428,12 @@ def segment_distances(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.nd
     return np.sqrt(np.einsum("ikj,ikj->ik", e, e))
 
 
+def nearest_vertex(polyline, point) -> int:
+    """Index of the vertex of the (M, 2) polyline nearest to ``point`` (the first on a tie)."""
+    d = np.asarray(polyline) - point
+    return int(np.argmin(np.einsum("ij,ij->i", d, d)))
+
+
 def distance_to_polyline(points, polyline) -> np.ndarray:
     """(N,) distance (m) from each of (N, 2) points to the nearest point of the (M >= 2, 2) polyline."""
     polyline = np.asarray(polyline, dtype=np.float64)
