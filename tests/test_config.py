@@ -20,7 +20,7 @@ def test_defaults_are_valid_and_frozen():
 
 
 def test_overrides_reach_the_env():
-    env = gym.make("UAVSuddenThreat-v0", num_obstacles=3, dt=0.05, world_size=80.0, start_goal_min_distance=60.0)
+    env = gym.make(ENV_ID, num_obstacles=3, dt=0.05, world_size=80.0, start_goal_min_distance=60.0)
     cfg = env.unwrapped.config
     assert (cfg.num_obstacles, cfg.dt, cfg.world_size) == (3, 0.05, 80.0)
     assert env.unwrapped.metadata["render_fps"] == 20
@@ -30,7 +30,7 @@ def test_overrides_reach_the_env():
 
 def test_unknown_keyword_lists_valid_names():
     with pytest.raises(TypeError, match="num_obstacle.*valid names:.*num_obstacles"):
-        gym.make("UAVSuddenThreat-v0", num_obstacle=3)
+        gym.make(ENV_ID, num_obstacle=3)
 
 
 @pytest.mark.parametrize(

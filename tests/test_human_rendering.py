@@ -6,6 +6,7 @@ import pytest
 from gymnasium.wrappers import HumanRendering
 
 import uav_threat_env  # noqa: F401
+from uav_threat_env import ENV_ID
 
 
 @pytest.fixture
@@ -21,7 +22,7 @@ def headless_pygame(monkeypatch):
 def test_human_rendering_shows_the_env_frame(headless_pygame):
     import pygame
 
-    env = HumanRendering(gym.make("UAVSuddenThreat-v0", render_mode="rgb_array", num_dynamic_threats=1))
+    env = HumanRendering(gym.make(ENV_ID, render_mode="rgb_array", num_dynamic_threats=1))
     env.reset(seed=1)
     for _ in range(3):
         env.step(np.zeros(2, dtype=np.float32))

@@ -1,6 +1,7 @@
 """Imports run one way: no cycles, the env package never imports baselines or train, baselines never imports
 train, and inside ``uav_threat_env`` each module imports only modules of lower layers. Every import is read
-with ``ast`` (inside functions too), without importing anything."""
+with ``ast`` (inside functions too, and ``importlib.import_module`` of a literal name), without importing
+anything."""
 
 import ast
 from pathlib import Path
@@ -34,8 +35,11 @@ def _module_name(path: Path) -> str:
 def _imports(path: Path, modules) -> set[str]:
     """Every module ``path`` imports, at any depth (functions, ``if TYPE_CHECKING`` blocks included);
     ``from pkg import name`` imports the module ``pkg.name`` when there is one (of ``modules``), else ``pkg``."""
-    tree = ast.parse(path.read_text(), filename=str(path))
     package = _module_name(path) if path.name == "__init__.py" else _module_name(path).rpartition(".")[0]
+    return _imports_in(ast.parse(path.read_text(), filename=str(path)), package, modules)
+
+
+def _imports_in(tree: ast.AST, package: str, modules) -> set[str]:
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -48,6 +52,10 @@ def _imports(path: Path, modules) -> set[str]:
                 module = node.module
             for alias in node.names:
                 found.add(f"{module}.{alias.name}" if f"{module}.{alias.name}" in modules else module)
+        elif (isinstance(node, ast.Call) and node.args
+              and getattr(node.func, "attr", getattr(node.func, "id", None)) == "import_module"
+              and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)):
+            found.add(node.args[0].value)  # importlib.import_module("a.literal.name")
     return found
 
 
@@ -63,8 +71,11 @@ def _graph() -> dict[str, set[str]]:
 GRAPH = _graph()
 
 
-def test_the_walk_sees_function_level_imports():
+def test_the_walk_sees_function_level_relative_and_importlib_imports():
     assert "uav_threat_env.render" in GRAPH["uav_threat_env.env"]
+    code = "import importlib\ndef f():\n    from . import render\n    importlib.import_module('baselines.benchmark')\n"
+    found = _imports_in(ast.parse(code), "uav_threat_env", {"uav_threat_env.render"})
+    assert found == {"importlib", "uav_threat_env.render", "baselines.benchmark"}
     assert "baselines.sb3_policy" in GRAPH["baselines.policies"]
 
 
