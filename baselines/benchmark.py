@@ -1,6 +1,6 @@
 """uav-threat-bench: which avoidance policy is better, and by how much, on frozen seed suites.
 
-    uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip] [--suites static,dynamic,...]
+    uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip,module:Class] [--suites static,...]
                      [--episodes N] [--workers K] [--torch-threads T] [--out DIR] [--seed-offset S]
 
 An SB3 model is ``sb3:PATH.zip[:ALGO][:STATS.pkl]``: a zip from ``python -m train`` needs nothing more; a
@@ -35,11 +35,13 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import POLICIES, make_policy
-from baselines.sb3_policy import LOADABLE, SPEC_SYNTAX
-from baselines.sb3_policy import PREFIX as SB3_PREFIX
+from baselines import policies
+from baselines.policies import POLICIES, make_policy, policy_names
+from baselines.sb3_policy import LOADABLE
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
+from uav_threat_env.progress import progress_bar
+from uav_threat_env.route import distance_to_polyline
 
 EPISODE_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
@@ -59,51 +61,36 @@ class BenchmarkError(ValueError):
     """Bad benchmark input, reported before any work with exit status 2."""
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion."""
+def wilson_interval(successes, n: int, z: float = 1.959963984540054):
+    """95 % Wilson score interval of a binomial proportion: ``successes`` of ``n`` trials, a count (a pair of
+    floats back) or an array of counts (a pair of arrays back). The bounds are exactly 0 at no successes and
+    1 at all."""
+    counts = np.asarray(successes, dtype=np.float64)
     if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact bounds at the ends, no rounding noise
-    high = 1.0 if successes == n else min(1.0, centre + half)
+        low, high = np.zeros_like(counts), np.ones_like(counts)
+    else:
+        p = counts / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+        low = np.where(counts == 0, 0.0, np.maximum(0.0, centre - half))
+        high = np.where(counts == n, 1.0, np.minimum(1.0, centre + half))
+    if counts.ndim == 0:
+        return float(low), float(high)
     return low, high
 
 
 # --- policies ----------------------------------------------------------------------------------------
-def policy_names() -> list[str]:
-    """Valid policy names: the built-ins and the SB3 model spec."""
-    return [*POLICIES, SPEC_SYNTAX]
-
-
 def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
-    """Raise BenchmarkError unless ``spec`` names a built-in policy or an SB3 model that loads in full and
-    fits the env of every suite in ``suites`` (with no suites: whose spec and zip are well-formed)."""
-    if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy, describe_model
-
-        try:
-            describe_model(spec)
-            for name in suites:
-                env = gym.make(ENV_ID, **get_suite(name).env_kwargs(0))
-                try:
-                    SB3Policy(spec, env)  # weights, spaces, statistics: fails here, not in a worker
-                finally:
-                    env.close()
-        except (FileNotFoundError, ValueError) as error:
-            raise BenchmarkError(str(error)) from error
-    elif spec not in POLICIES:
-        raise BenchmarkError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
+    """Raise BenchmarkError unless ``spec`` names a policy ``baselines.policies.make_policy`` builds (an SB3
+    model must load in full and fit the env of every suite in ``suites``)."""
+    try:
+        policies.check_policy(spec, [get_suite(name).env_kwargs(0) for name in suites])
+    except (ValueError, ImportError, TypeError) as error:
+        raise BenchmarkError(str(error)) from error
 
 
-def build_policy(spec: str, env: gym.Env, seed: int, torch_threads: int | None = 1):
-    """The policy ``spec`` for ``env``; an SB3 model sets this process's torch threads (None: leaves them)."""
-    if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy
-
-        return SB3Policy(spec, env, torch_threads=torch_threads)
-    return make_policy(spec, env, seed=seed)
+#: The resolver under the name bench/ scripts import.
+build_policy = make_policy
 
 
 # --- episodes ----------------------------------------------------------------------------------------
@@ -118,21 +105,21 @@ class Task:
 
 def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.ndarray, dt: float,
                   route: np.ndarray) -> dict:
-    """Length ratio to the route, ∫κ² ds and max κ of the flown path, mean deviation, RMS jerk."""
+    """Length ratio to the route, ∫κ² ds and max κ of the flown path, mean distance to the route polyline,
+    RMS jerk."""
     steps = np.diff(positions, axis=0)
     ds = np.linalg.norm(steps, axis=1)
     route_length = float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum())
     turn = np.angle(np.exp(1j * np.diff(headings)))
     moving = ds > 1e-6
     kappa = np.where(moving, np.abs(turn) / np.where(moving, ds, 1.0), 0.0)
-    d2 = ((positions[:, None, :] - route[None, ::2, :]) ** 2).sum(axis=2)
     accel = np.diff(velocities, axis=0) / dt
     jerk = np.diff(accel, axis=0) / dt
     return {
         "path_length_ratio": float(ds.sum() / route_length),
         "curvature_sq": float(np.sum(kappa ** 2 * ds)),
         "max_curvature": float(kappa.max()) if len(kappa) else 0.0,
-        "route_deviation": float(np.sqrt(d2.min(axis=1)).mean()),
+        "route_deviation": float(distance_to_polyline(positions, route).mean()),
         "rms_jerk": float(np.sqrt(np.mean(np.sum(jerk ** 2, axis=1)))) if len(jerk) else 0.0,
     }
 
@@ -146,7 +133,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
     if own_env:
         env = gym.make(ENV_ID, **suite.env_kwargs(episode))
     if policy is None:
-        policy = build_policy(policy_spec, env, seed, torch_threads)
+        policy = make_policy(policy_spec, env, seed, torch_threads)
     if hasattr(policy, "reset"):
         policy.reset(seed)  # an episode's result must not depend on the episodes run before it
     start = time.perf_counter()
@@ -197,7 +184,7 @@ def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
     env = policy = None
     if not suite.scenarios:
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
-        policy = build_policy(task.policy, env, task.seeds[0], task.torch_threads)
+        policy = make_policy(task.policy, env, task.seeds[0], task.torch_threads)
     for episode, seed in zip(task.episodes, task.seeds):
         rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env,
                                 torch_threads=task.torch_threads))
@@ -297,14 +284,12 @@ def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:
 
 
 def _progress(total: int, enabled: bool):
-    """A callable advancing a tqdm bar (None closes it); a no-op when disabled or tqdm is absent."""
+    """A callable advancing a progress bar (None closes it); a no-op when disabled or tqdm is absent."""
     if enabled:
-        try:
-            from tqdm import tqdm
-        except ImportError:
+        bar = progress_bar(total, unit="ep", file=sys.stderr)
+        if bar is None:
             print("(install tqdm for a progress bar)", file=sys.stderr)
         else:
-            bar = tqdm(total=total, unit="ep", file=sys.stderr)
             return lambda n: bar.close() if n is None else bar.update(n)
     return lambda n: None
 

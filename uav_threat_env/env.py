@@ -1,10 +1,10 @@
-"""UAVSuddenThreatEnv: reset, step, reward terms, info and the planner's view of the world."""
+"""UAVSuddenThreatEnv: reset, step, reward terms, info, and the public snapshots ``planner_view()`` and
+``episode_log()``."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -15,13 +15,16 @@ from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, ObservationLayout, Sensed
 from uav_threat_env.physics import Physics, substeps_for
-from uav_threat_env.scenarios import SCENARIOS
-from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, schedule_from_specs
-from uav_threat_env.world import ScenarioError, World, draw_world, scenario_world
+from uav_threat_env.route import arc_lengths
+from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, preset_specs, schedule_from_specs
+from uav_threat_env.view import EpisodeLog, PlannerView
+from uav_threat_env.world import ScenarioError, World, draw_world, scenario_for, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
 MAX_EPISODE_STEPS = 400
-REWARD_TERMS = ("progress", "goal", "collision", "control", "deviation")
+#: Names of the reward terms in ``info["rewards"]``: those of the config's ``reward_*`` weights, in order.
+REWARD_TERMS = tuple(f.name.removeprefix("reward_") for f in dataclasses.fields(EnvConfig)
+                     if f.name.startswith("reward_"))
 #: Why a map draw fails at reset: (what the ``ScenarioError`` message counts, the fields that help).
 MAP_FAILURES = {
     "endpoints": ("without start and goal start_goal_min_distance apart", ("start_goal_min_distance",)),
@@ -33,36 +36,6 @@ MAP_FAILURES = {
                 ("num_static_threats", "num_dynamic_threats", "threat_radius_range", "trigger_progress_range",
                  "static_ahead_range", "dynamic_lead_range", "route_margin", "start_goal_min_distance")),
 }
-
-
-@dataclass(frozen=True)
-class PlannerView:
-    """What a classical planner may know at one instant. Arrays are read-only; lengths in m, angles in rad."""
-
-    time: float
-    uav_position: np.ndarray
-    uav_velocity: np.ndarray
-    uav_heading: float
-    uav_speed: float
-    uav_radius: float
-    route: np.ndarray
-    """(M, 2) the smoothed global route, uniformly spaced by arc length."""
-    route_s: float
-    """Arc length along ``route`` of the UAV's projection (m)."""
-    obstacles: np.ndarray
-    """(K, 3) known obstacles x, y, r."""
-    threats: np.ndarray
-    """(T, 5) visible threats x, y, vx, vy, r (m, m/s); appeared and within sensor range only."""
-    threat_ids: np.ndarray
-    """(T,) stable index of each visible threat in the episode's schedule."""
-    goal: np.ndarray
-    dt: float
-    cruise_speed: float
-    max_speed: float
-    max_acceleration: float
-    max_yaw_rate: float
-    world_size: float
-    sensor_range: float
 
 
 class UAVSuddenThreatEnv(gym.Env):
@@ -134,6 +107,7 @@ class UAVSuddenThreatEnv(gym.Env):
         if config is not None and not isinstance(config, EnvConfig):
             raise TypeError(f"config must be an EnvConfig or None, got {type(config).__name__}")
         self.config = EnvConfig.from_kwargs(config, **overrides)
+        self._scenario = scenario_for(self.config)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not supported; valid: None, "
                              f"{', '.join(map(repr, self.metadata['render_modes']))}")
@@ -157,10 +131,9 @@ class UAVSuddenThreatEnv(gym.Env):
         if options:
             raise ValueError(f"reset options {sorted(options)} are not supported; pass None or {{}}")
         cfg = self.config
-        if cfg.scenario is not None:
-            scenario = SCENARIOS[cfg.scenario]
-            world = scenario_world(cfg, scenario)
-            schedule = schedule_from_specs(cfg, world.route, scenario.threat_specs(world.route.length))
+        if self._scenario is not None:
+            world = scenario_world(cfg, self._scenario)
+            schedule = schedule_from_specs(cfg, world.route, preset_specs(self._scenario.threats, world.route.length))
         else:
             world, schedule = self._draw(cfg)
         self.world, self.schedule = world, schedule
@@ -190,8 +163,9 @@ class UAVSuddenThreatEnv(gym.Env):
         cfg, world, schedule = self.config, self.world, self.schedule
         route = world.route
         # Views of the episode's fixed arrays for planner_view(): stable identity, and no way back to writing.
-        self._views = {"route": readonly(route.points, copy=False), "obstacles": readonly(world.obstacles, copy=False),
-                       "goal": readonly(world.goal, copy=False)}
+        self._views = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
+                       "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
+                       "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
         # Obstacle centres then appeared threats' centres (moved each step), with their radius + UAV radius.
         self._n_obstacles = len(world.obstacles)
         self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
@@ -256,13 +230,7 @@ class UAVSuddenThreatEnv(gym.Env):
         goal = self.world.goal
         reached = math.hypot(position[0] - goal[0], position[1] - goal[1]) <= cfg.goal_radius
         success = reached and self.collision is None
-        rewards = {
-            "progress": cfg.reward_progress * (self.route_s - previous_s),
-            "goal": cfg.reward_goal if success else 0.0,
-            "collision": cfg.reward_collision if self.collision is not None else 0.0,
-            "control": cfg.reward_control * (accel * accel + yaw * yaw),
-            "deviation": cfg.reward_deviation * abs(self.cross_track),
-        }
+        rewards = self._rewards(self.route_s - previous_s, success, accel, yaw)
         reward = sum(rewards.values())
         self.cumulative_reward += reward
         self.event = ("collision: " + self.collision if self.collision else "goal reached" if success
@@ -271,6 +239,18 @@ class UAVSuddenThreatEnv(gym.Env):
         sensed = self._sense()
         info = self._info(sensed, threat_appeared, success, rewards)
         return self._observation(sensed), reward, terminated, False, info
+
+    def _rewards(self, progress: float, success: bool, accel: float, yaw: float) -> dict[str, float]:
+        """The weighted reward terms of a step (keys ``REWARD_TERMS``): ``progress`` metres of route gained,
+        ``accel`` and ``yaw`` the normalised action; collision and cross-track error from the env's state."""
+        cfg = self.config
+        return {
+            "progress": cfg.reward_progress * progress,
+            "goal": cfg.reward_goal if success else 0.0,
+            "collision": cfg.reward_collision if self.collision is not None else 0.0,
+            "control": cfg.reward_control * (accel * accel + yaw * yaw),
+            "deviation": cfg.reward_deviation * abs(self.cross_track),
+        }
 
     def _validate_action(self, action) -> tuple[float, float]:
         a = action if type(action) is np.ndarray else np.asarray(action)
@@ -411,10 +391,23 @@ class UAVSuddenThreatEnv(gym.Env):
             uav_position=readonly(physics.position),
             uav_velocity=readonly((physics.speed * c, physics.speed * s)),
             uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
-            route=self._views["route"], route_s=float(self.route_s), obstacles=self._views["obstacles"],
-            threats=readonly(self.threat_states()[ids]), threat_ids=ids, goal=self._views["goal"], dt=cfg.dt,
+            route=self._views["route"], route_arc=self._views["route_arc"], route_s=float(self.route_s),
+            obstacles=self._views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
+            threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=self._views["goal"], dt=cfg.dt,
             cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
             max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)
+
+
+    def episode_log(self) -> EpisodeLog:
+        """An immutable record of the episode so far, for rendering and analysis."""
+        self._require_reset()
+        n = self._next_threat
+        return EpisodeLog(
+            start=self._views["start"], raw_route=self._views["raw_route"], trail=readonly(self.trail),
+            steps=self.steps, time=self.time, episode_return=self.cumulative_reward, event=self.event,
+            collision=self.collision, min_clearance=self.min_clearance(),
+            appear_times=readonly(self.appear_time[:n]), threats=readonly(self.threat_states()),
+            threat_kinds=self.schedule.kind[:n])
 
 
 UAVSuddenThreatEnv.__doc__ = UAVSuddenThreatEnv.__doc__.replace(
