@@ -89,10 +89,6 @@ def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
         raise BenchmarkError(str(error)) from error
 
 
-#: The resolver under the name bench/ scripts import.
-build_policy = make_policy
-
-
 # --- episodes ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Task:

@@ -40,6 +40,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from uav_threat_env.config import ENV_ID
+
 METADATA_KEY = "uav_threat_env"
 FORMAT = 1
 #: Algorithm names (as ``python -m train --algo`` takes them) and their SB3 classes.
@@ -60,7 +62,7 @@ ACTIONS = ("continuous", "candidate")
 PREFIX = "sb3:"
 SPEC_SYNTAX = "sb3:PATH.zip[:ALGO][:STATS.pkl]"
 #: Where rl-zoo3 keeps a model's VecNormalize statistics, relative to the model's folder.
-ZOO_VECNORMALIZE = ("UAVSuddenThreat-v0", "vecnormalize.pkl")
+ZOO_VECNORMALIZE = (ENV_ID, "vecnormalize.pkl")
 
 
 def algo_class(name: str) -> type:

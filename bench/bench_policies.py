@@ -20,8 +20,8 @@ from pathlib import Path
 import gymnasium as gym
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import build_policy, run_episode
-from baselines.policies import POLICIES
+from baselines.benchmark import run_episode
+from baselines.policies import POLICIES, make_policy
 from baselines.suites import get_suite
 from uav_threat_env import ENV_ID
 
@@ -38,7 +38,7 @@ def decision_ms(spec: str, episodes: int, torch_threads: int | None) -> tuple[fl
     """(mean, median of per-episode medians) decision ms of ``spec`` over the first ``episodes`` episodes."""
     suite = get_suite(SUITE)
     env = gym.make(ENV_ID, **suite.env_kwargs(0))
-    policy = build_policy(spec, env, 0, torch_threads)
+    policy = make_policy(spec, env, seed=0, torch_threads=torch_threads)
     rows = [run_episode(spec, SUITE, i, seed, policy=policy, env=env)
             for i, seed in enumerate(suite.seeds(episodes))]
     env.close()

@@ -104,11 +104,7 @@ def _cycle(package: str) -> list[str] | None:
     return None
 
 
-@pytest.mark.parametrize("package", [
-    "uav_threat_env", "baselines",
-    pytest.param("train", marks=pytest.mark.xfail(strict=True, reason="train.config._check_env_and_model imports "
-                                                  "train.trainer, which imports train.config")),
-])
+@pytest.mark.parametrize("package", ["uav_threat_env", "baselines", "train"])
 def test_no_import_cycles(package):
     cycle = _cycle(package)
     assert cycle is None, "import cycle: " + " -> ".join(cycle)

@@ -31,6 +31,7 @@ from baselines.paper.cluster import paper_omegas
 from baselines.paper.dynamic import GaussianAccelerationFilter
 from baselines.paper.evaluate import ClusterEvaluation, evaluate_cluster
 from baselines.paper.parameters import PAPER_PARAMETERS, CostParameters
+from uav_threat_env.route import nearest_vertex
 
 #: Velocity change of a moving threat (m/s) that makes its prediction stale and triggers a re-plan.
 REPLAN_VELOCITY_CHANGE = 0.1
@@ -70,8 +71,8 @@ class Episode:
 
     route: np.ndarray
     """The env's route ``(M, 2)``, metres; a new route object is a new episode."""
-    route_s: np.ndarray = field(init=False)
-    """Arc length of each route point, metres."""
+    route_s: np.ndarray
+    """Distance along the route to each of its points, metres (``PlannerView.route_arc``)."""
     seen: dict[int, np.ndarray] = field(default_factory=dict)
     """Last seen velocity ``(2,)`` m/s of each visible threat, by id."""
     accelerations: GaussianAccelerationFilter = field(
@@ -83,9 +84,6 @@ class Episode:
     """The committed candidate is infeasible or collides: flown slowly, re-planned every step."""
     decisions: int = 0
     """Decisions committed so far."""
-
-    def __post_init__(self) -> None:
-        self.route_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.route, axis=0), axis=1))])
 
 
 #: Picks a candidate index of a pending decision: ``cost_selector``, an agent, a trained model.
@@ -122,8 +120,8 @@ class ClusterPilot:
     def sync(self, view) -> Episode:
         """The current episode's state; a new one (and the route as the path) when ``view.route`` is new."""
         if self.episode is None or view.route is not self.episode.route:
-            self.controller.set_path(view.route)
-            self.episode = Episode(view.route)
+            self.controller.set_path(view.route, view.route_arc)
+            self.episode = Episode(view.route, view.route_arc)
         return self.episode
 
     # --- decisions ---------------------------------------------------------------------------------
@@ -216,7 +214,7 @@ class ClusterPilot:
         episode.accelerations.push(decision.evaluation.dynamic.acceleration)
         chosen = decision.evaluation.candidates[index]
         end = chosen[-1]
-        nearest = int(np.argmin(np.sum((episode.route - end) ** 2, axis=1)))
+        nearest = nearest_vertex(episode.route, end)
         rejoin = int(np.searchsorted(episode.route_s, episode.route_s[nearest] + REJOIN_DISTANCE))
         self.controller.set_path(np.vstack([chosen, episode.route[min(rejoin, len(episode.route) - 1):]]))
 

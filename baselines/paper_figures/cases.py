@@ -8,7 +8,7 @@ What is computed, and how
   10 × 10 units, threat radius ``CLUSTER_RADIUS``, ω ∈ [-2, 2] / [-4, 4] step 0.5.
 * The cost charts (Figs. 9-11, 14, 15, 19, 24), the rendered paths (Figs. 23, 25) and Table 1 use the
   env's paper presets: ``gym.make("UAVSuddenThreat-v0", scenario=...)``, ``reset(seed=0)``, fly
-  ``RouteFollowPolicy`` until every threat has appeared (``appear_time``), then call what the policy
+  ``RouteFollowPolicy`` until every threat has appeared (``episode_log().appear_times``), then call what the policy
   calls: ``ClusterPilot(n_candidates, parameters=CostParameters(moving_threats=...)).pending(view)``.
   ``PaperSplinePolicy`` is then flown through the whole episode to check that it makes the same choice
   and to measure how close it really passes the moving threat.
@@ -35,14 +35,15 @@ from baselines import paper
 from baselines.paper import ClusterPilot
 from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import RouteFollowPolicy
+from uav_threat_env import ENV_ID, MAX_EPISODE_STEPS
+from uav_threat_env.scenarios import SCENARIOS
 
-ENV_ID = "UAVSuddenThreat-v0"
 SEED = 0
 VARIANTS = ("current", "predicted")
 """``moving_threats`` of ``paper.CostParameters``: the paper's literal R (moving threats at their current
 position) and our extension (tested in space-time), which the ``paper`` policy uses."""
 VARIANT_LABEL = {"current": "paper R (current)", "predicted": "ours (predicted)"}
-MAX_STEPS = 400
+MAX_STEPS = MAX_EPISODE_STEPS
 """Safety stop for the route-follower and the flown episodes (the env's time limit)."""
 
 # ------------------------------------------------------------------------------------------- the cases
@@ -129,7 +130,7 @@ def decision_env(scenario: str, seed: int = SEED):
     u = env.unwrapped
     policy = RouteFollowPolicy(env)
     for _ in range(MAX_STEPS):
-        if np.isfinite(u.appear_time).all():
+        if len(u.episode_log().appear_times) == len(SCENARIOS[scenario].threats):
             return env, u.planner_view()
         obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
         if terminated or truncated:
@@ -144,17 +145,19 @@ def without_moving(view):
     ids = np.array(view.threat_ids[static])
     threats.flags.writeable = False
     ids.flags.writeable = False
-    return dataclasses.replace(view, threats=threats, threat_ids=ids)
+    kinds = tuple(k for k, keep in zip(view.threat_kinds, static.tolist()) if keep)
+    return dataclasses.replace(view, threats=threats, threat_ids=ids, threat_kinds=kinds)
 
 
-def evaluate(view, n: int, moving_threats: str, kinds) -> paper.ClusterEvaluation:
+def evaluate(view, n: int, moving_threats: str) -> paper.ClusterEvaluation:
     """The policy's evaluation at ``view``: ``ClusterPilot.pending``; it must surround the static threat."""
     parameters = paper.CostParameters(moving_threats=moving_threats)
     decision = ClusterPilot(n_candidates=n, parameters=parameters).pending(view)
     if decision is None:
         raise RuntimeError("the pilot saw no conflict at the moment the threats appeared")
-    if kinds[decision.threat_id] != "static":
-        raise RuntimeError(f"the cluster surrounds threat {decision.threat_id} ({kinds[decision.threat_id]}), "
+    kind = dict(zip(view.threat_ids.tolist(), view.threat_kinds))[decision.threat_id]
+    if kind != "static":
+        raise RuntimeError(f"the cluster surrounds threat {decision.threat_id} ({kind}), "
                            "not the static one: the with/without comparison would change the cluster")
     return decision.evaluation
 
@@ -165,27 +168,28 @@ def fly(scenario: str, n: int, moving_threats: str, seed: int = SEED) -> Flight:
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     policy = PaperSplinePolicy(env, n_candidates=n, overlay=False, moving_threats=moving_threats)
-    moving_id = next((i for i, k in enumerate(u.schedule.kind) if k != "static"), None)
-    trail, moving, min_clearance = [u.physics.position], [], math.inf
+    kinds = [t.kind for t in SCENARIOS[scenario].threats]  # the scenario's, in trigger order
+    moving_id = next((i for i, k in enumerate(kinds) if k != "static"), None)
+    moving, min_clearance = [], math.inf
     info = {"is_success": False, "collision": None}
     for _ in range(MAX_STEPS):
         obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        trail.append(u.physics.position)
         min_clearance = min(min_clearance, info["min_clearance"])
         if moving_id is not None:
-            states = u.threat_states()
+            states = u.episode_log().threats
             moving.append(states[moving_id, :2] if moving_id < len(states) else (np.nan, np.nan))
         if terminated or truncated:
             break
+    log = u.episode_log()
     env.close()
     if not policy.diagnostics:
         raise RuntimeError(f"{scenario}: PaperSplinePolicy made no decision")
-    trail = np.array(trail, dtype=float)
+    trail = np.array(log.trail)
     if moving_id is None:
         return Flight(policy.diagnostics[0]["chosen"], trail, None, 0.0, math.inf, 0, min_clearance,
                       bool(info["is_success"]), info["collision"])
     track = np.vstack([[np.nan, np.nan], np.array(moving, dtype=float)])
-    radius = float(u.schedule.radius[moving_id])
+    radius = float(log.threats[moving_id, 4])
     gap = np.hypot(*(trail - track).T) - radius - u.config.uav_radius
     step = int(np.nanargmin(gap))
     return Flight(policy.diagnostics[0]["chosen"], trail, track, radius, float(gap[step]), step, min_clearance,
@@ -200,18 +204,16 @@ def compute_results() -> dict[str, CaseResult]:
     results: dict[str, CaseResult] = {}
     for case in STATIC_CASES:
         env, view = envs[case.scenario]
-        kinds = env.unwrapped.schedule.kind
-        ev = evaluate(view, case.n, "current", kinds)
+        ev = evaluate(view, case.n, "current")
         res = CaseResult(case, env, view, ev)
         res.flights["current"] = fly(case.scenario, case.n, "current")
         _check_flight(res, "current", ev)
         results[case.key] = res
     for case in DYNAMIC_CASES:
         env, view = envs[case.scenario]
-        kinds = env.unwrapped.schedule.kind
-        res = CaseResult(case, env, view, evaluate(without_moving(view), case.n, "current", kinds))
+        res = CaseResult(case, env, view, evaluate(without_moving(view), case.n, "current"))
         for variant in VARIANTS:
-            ev = evaluate(view, case.n, variant, kinds)
+            ev = evaluate(view, case.n, variant)
             res.with_[variant] = ev
             total = paper.total_cost(ev.f_safe, ev.f_smooth, ev.f_coherence, np.zeros(case.n))
             res.no_fdyn[variant] = paper.select_candidate(total, np.asarray(ev.feasible)).index
