@@ -12,9 +12,9 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("uav_threat_env", "baselines", "train")
 #: The layers of ``uav_threat_env``, lowest first; a module may import only modules of lower layers.
 LAYERS = (
-    ("arrays", "progress"),
+    ("arrays", "progress", "geometry"),
     ("config",),
-    ("route", "scenarios"),  # geometry; scenarios are plain data
+    ("route", "scenarios"),  # scenarios are plain data
     ("world", "threats"),
     ("physics", "observation"),
     ("view",),  # the public snapshots PlannerView and EpisodeLog

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
+from uav_threat_env.geometry import inv_len2, segment_sq_dist
+
 _SQRT2 = math.sqrt(2.0)
 _TOL = 1e-9  # m, floating-point slack of the clearance and in-map checks
 _DENSE_STEP = 0.05  # m of spline parameter between the samples used to integrate arc length
@@ -277,9 +279,9 @@ class Route:
             raise ValueError(f"window must be >= 0 segments, got {window!r}")
         lo = max(int(hint) - window, 0)
         best = math.inf
-        for i, (ax, ay, dx, dy, inv_len2, s0, ds) in enumerate(self._segments[lo : hint + window + 1], lo):
+        for i, (ax, ay, dx, dy, inv_l2, s0, ds) in enumerate(self._segments[lo : hint + window + 1], lo):
             rx, ry = x - ax, y - ay
-            t = (rx * dx + ry * dy) * inv_len2
+            t = (rx * dx + ry * dy) * inv_l2
             if t < 0.0:
                 t = 0.0
             elif t > 1.0:
@@ -420,12 +422,10 @@ def _cumulative(lengths: np.ndarray) -> np.ndarray:
 
 def segment_distances(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.ndarray:
     """(S, K) distance (m) from each segment a[i] -> b[i] ((S, 2) each) to each of (K, 2) points."""
-    ab = b - a  # (S, 2)
-    ac = points[None, :, :] - a[:, None, :]  # (S, K, 2)
-    len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), np.finfo(float).tiny)
-    t = np.clip(np.einsum("ikj,ij->ik", ac, ab) / len2[:, None], 0.0, 1.0)
-    e = ac - t[..., None] * ab[:, None, :]
-    return np.sqrt(np.einsum("ikj,ikj->ik", e, e))
+    ex = (b[:, 0] - a[:, 0])[:, None]
+    ey = (b[:, 1] - a[:, 1])[:, None]
+    return np.sqrt(segment_sq_dist(points[None, :, 0], points[None, :, 1], a[:, 0, None], a[:, 1, None], ex, ey,
+                                   inv_len2(ex, ey)))
 
 
 def nearest_vertex(polyline, point) -> int:

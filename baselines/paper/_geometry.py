@@ -1,4 +1,5 @@
-"""Polyline kernels shared by the cost modules: segments, point-to-segment distances, the nearest segment."""
+"""Polyline kernels shared by the cost modules: segments and the nearest segment (the point-to-segment distance
+itself is ``uav_threat_env.geometry``'s, shared with the route)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+from uav_threat_env.geometry import MIN_LEN2, clip01
 
 _BLOCK_PAIRS = 8192
 """Sample-segment pairs per block in the route-distance search: temporaries of 64 KB stay in cache and
@@ -26,44 +29,12 @@ def _segs(pts: NDArray) -> _Segs:
     return _Segs(ax, ay, pts[:, 1:, 0] - ax, pts[:, 1:, 1] - ay)
 
 
-def _segment_sq_dist(px: NDArray, py: NDArray, ax: NDArray, ay: NDArray, ex: NDArray, ey: NDArray,
-                     inv: NDArray) -> NDArray:
-    """Squared distance from points ``p`` to segments ``a + t e`` (all broadcast); ``inv = 1/|e|^2`` or 0."""
-    dx = px - ax
-    dy = py - ay
-    t = dx * ex
-    t += dy * ey
-    t *= inv
-    _clip01(t, out=t)
-    dx -= t * ex
-    dy -= t * ey
-    dx *= dx
-    dy *= dy
-    dx += dy
-    return dx
-
-
-def _clip01(x: NDArray, out: NDArray | None = None) -> NDArray:
-    """``clip(x, 0, 1)`` with two ufuncs (``np.clip``'s Python wrapper costs more than the work here)."""
-    r = np.maximum(x, 0.0, out=out)
-    return np.minimum(r, 1.0, out=r)
-
-
 def _linspace(stop: float, num: int) -> NDArray:
     """``np.linspace(0, stop, num)`` without its overhead; the last point is exactly ``stop``."""
     x = np.arange(num, dtype=float)
     x *= stop / (num - 1)
     x[-1] = stop
     return x
-
-
-_MIN_LEN2 = 1e-200
-"""Squared length (m^2) below which a segment is treated as a point (its 1/|e|^2 would overflow)."""
-
-
-def _inv_len2(ex: NDArray, ey: NDArray) -> NDArray:
-    l2 = ex * ex + ey * ey
-    return np.divide(1.0, l2, out=np.zeros_like(l2), where=l2 > _MIN_LEN2)
 
 
 class _SegTerms(NamedTuple):
@@ -80,7 +51,7 @@ class _SegTerms(NamedTuple):
 def _seg_terms(a: NDArray, e: NDArray) -> _SegTerms:
     ax, ay, ex, ey = a[:, 0], a[:, 1], e[:, 0], e[:, 1]
     l2 = ex * ex + ey * ey
-    inv = np.divide(1.0, l2, out=np.zeros_like(l2), where=l2 > _MIN_LEN2)
+    inv = np.divide(1.0, l2, out=np.zeros_like(l2), where=l2 > MIN_LEN2)
     e_inv_t = np.empty((2, l2.size))
     np.multiply(ex, inv, out=e_inv_t[0])
     np.multiply(ey, inv, out=e_inv_t[1])
@@ -101,7 +72,7 @@ def _nearest_segment(p: NDArray, terms: _SegTerms) -> NDArray:
     """
     tu = p @ terms.e_inv_t
     tu -= terms.ae_inv
-    t = _clip01(tu)
+    t = clip01(tu)
     tu *= -2.0
     tu += t
     tu *= t

@@ -7,7 +7,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from baselines.paper._checks import _candidates, _lambdas, _route
-from baselines.paper._geometry import _BLOCK_PAIRS, _nearest_segment, _seg_terms, _segment_sq_dist
+from baselines.paper._geometry import _BLOCK_PAIRS, _nearest_segment, _seg_terms
+from uav_threat_env.geometry import segment_sq_dist
 
 
 def consistency_cost(
@@ -82,7 +83,7 @@ def _consistency(pts: NDArray, heads: NDArray, route: NDArray, l1: float, l2: fl
         j[i:i + step] = _nearest_segment(flat[i:i + step], terms)
     aj = a[j]
     ej = e[j]
-    dist = np.sqrt(_segment_sq_dist(flat[:, 0], flat[:, 1], aj[:, 0], aj[:, 1], ej[:, 0], ej[:, 1],
+    dist = np.sqrt(segment_sq_dist(flat[:, 0], flat[:, 1], aj[:, 0], aj[:, 1], ej[:, 0], ej[:, 1],
                                     terms.inv[j])).reshape(n, p)  # direct formula: no cancellation
     dtheta = np.arctan2(ej[:, 1], ej[:, 0]).reshape(n, p)  # route heading of the nearest segment
     dtheta -= heads

@@ -9,8 +9,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from baselines.paper._checks import _candidates, _rows, _scalar, _vector
-from baselines.paper._geometry import _inv_len2, _segment_sq_dist, _Segs, _segs
+from baselines.paper._geometry import _Segs, _segs
 from baselines.paper.parameters import SIGMA, Normalisation
+from uav_threat_env.geometry import inv_len2, segment_sq_dist
 
 
 def collision_indicator(
@@ -45,8 +46,8 @@ def _collision_indicator(pts: NDArray, circles: NDArray, pad: float, segs: _Segs
         return np.zeros(n, dtype=np.int_)
     c = circles[near]
     sg = _segs(pts) if segs is None else segs
-    d2 = _segment_sq_dist(c[:, 0, None, None], c[:, 1, None, None], sg.ax, sg.ay, sg.ex, sg.ey,
-                          _inv_len2(sg.ex, sg.ey))  # (C, N, S)
+    d2 = segment_sq_dist(c[:, 0, None, None], c[:, 1, None, None], sg.ax, sg.ay, sg.ex, sg.ey,
+                          inv_len2(sg.ex, sg.ey))  # (C, N, S)
     return (d2.min(axis=2) < (radii[near] ** 2)[:, None]).any(axis=0).astype(np.int_)
 
 
