@@ -178,3 +178,11 @@ def test_env_package_never_imports_baselines():
     result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True,
                             timeout=60)
     assert result.returncode == 0, result.stderr
+
+
+def test_the_old_recorder_command_names_the_new_one(tmp_path):
+    out = tmp_path / "ep.gif"
+    result = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--policy", "random", "--out", str(out)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1 and "python -m baselines.record" in result.stderr
+    assert not out.exists()

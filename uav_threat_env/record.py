@@ -134,3 +134,8 @@ def check_writable(path: str | os.PathLike) -> None:
             os.remove(probe)
         except OSError:
             pass
+
+
+if __name__ == "__main__":  # the command line moved up a layer, beside the policy resolver it needs
+    raise SystemExit("python -m uav_threat_env.record: the recorder's command line is now "
+                     "`python -m baselines.record` (same flags)")
