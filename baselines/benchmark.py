@@ -251,21 +251,22 @@ def _run_pool(tasks: list[Task], processes: int, rows: list[dict], bar) -> None:
     pool = concurrent.futures.ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
                                                   initializer=_ignore_sigint)
     futures = [pool.submit(run_task, task) for task in tasks]
-    collected = set()
+    results: dict[int, list[dict]] = {}  # by task index, so a Ctrl-C anywhere cannot collect a task twice
     try:
         for i, future in enumerate(futures):
-            rows.extend(future.result())
-            collected.add(i)
+            results[i] = future.result()
             bar(len(tasks[i].episodes))
     except BaseException:
         for future in futures:
             future.cancel()
         for i, future in enumerate(futures):
-            if i not in collected and future.done() and not future.cancelled() and future.exception() is None:
-                rows.extend(future.result())
+            if i not in results and future.done() and not future.cancelled() and future.exception() is None:
+                results[i] = future.result()
         _stop_workers(pool)
         raise
     finally:
+        for i in sorted(results):
+            rows.extend(results[i])
         pool.shutdown(wait=True, cancel_futures=True)
 
 

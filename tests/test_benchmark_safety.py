@@ -171,10 +171,13 @@ def test_sigint_to_a_parallel_run_keeps_finished_episodes(tmp_path):
                 progress.set()
         progress.set()
 
-    threading.Thread(target=watch, daemon=True).start()
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
     assert progress.wait(120), "no progress"
     process.send_signal(signal.SIGINT)
-    stdout, _ = process.communicate(timeout=120)
+    process.wait(timeout=120)
+    watcher.join(timeout=30)  # the watcher alone reads stderr, to its end
+    stdout = process.stdout.read()
     assert process.returncode == 130, "".join(seen)
     rows = _read(out / "episodes.csv")
     assert 0 < len(rows) < episodes
