@@ -180,9 +180,12 @@ def test_env_package_never_imports_baselines():
     assert result.returncode == 0, result.stderr
 
 
-def test_the_old_recorder_command_names_the_new_one(tmp_path):
+def test_the_old_recorder_command_hands_over_to_the_new_one(tmp_path):
     out = tmp_path / "ep.gif"
-    result = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--policy", "random", "--out", str(out)],
-                            capture_output=True, text=True, timeout=60)
-    assert result.returncode == 1 and "python -m baselines.record" in result.stderr
-    assert not out.exists()
+    help_text = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--help"], capture_output=True,
+                               text=True, timeout=60)
+    assert help_text.returncode == 0 and "python -m baselines.record" in help_text.stdout
+    result = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--policy", "random", "--steps", "3",
+                             "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert Image.open(out).n_frames == 4

@@ -136,6 +136,9 @@ def check_writable(path: str | os.PathLike) -> None:
             pass
 
 
-if __name__ == "__main__":  # the command line moved up a layer, beside the policy resolver it needs
-    raise SystemExit("python -m uav_threat_env.record: the recorder's command line is now "
-                     "`python -m baselines.record` (same flags)")
+if __name__ == "__main__":
+    # The command line lives a layer up, beside the policy resolver it needs; the old command hands over to it
+    # as a new program (this package imports nothing from baselines).
+    import sys
+
+    os.execv(sys.executable, [sys.executable, "-m", "baselines.record", *sys.argv[1:]])
