@@ -66,7 +66,7 @@ POLICIES = {
     "random": lambda env, seed=None: RandomPolicy(env, seed=seed),
     "route-follow": lambda env, seed=None: RouteFollowPolicy(env),
     "paper": lambda env, seed=None: _paper(env),
-    "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current"),
+    "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current", total_sum="printed"),
 }
 
 

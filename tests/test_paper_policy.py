@@ -8,7 +8,7 @@ from episodes import fly_episode
 import uav_threat_env  # noqa: F401
 from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, cost_selector
 from baselines.paper_policy import PaperSplinePolicy
-from baselines.policies import RouteFollowPolicy
+from baselines.policies import RouteFollowPolicy, make_policy
 from baselines.wrappers import CandidateActionWrapper
 from uav_threat_env import ENV_ID
 from uav_threat_env.env import PlannerView
@@ -175,3 +175,37 @@ def test_a_new_route_starts_a_new_episode():
     assert pilot.sync(view) is first
     fresh = _view([[40.0, 80.0, 3.0]])  # an equal route, but a new object: a new episode
     assert pilot.sync(fresh) is not first and pilot.episode.decisions == 0 and pilot.episode.decision is None
+
+
+def test_printed_sum_lets_f_dynamic_decide_the_literal_planners_choice():
+    """Eq. (20) as printed (raw sub-costs, no per-candidate normalisation): in the paper's case a (map 1,
+    9 candidates, moving threat on the left) f_dynamic moves the literal planner's choice from r3 to r7."""
+    from baselines import paper
+    from baselines.paper_figures.cases import decision_env, fly
+
+    n = 9
+    env, view = decision_env("paper-1-left")
+    env.close()
+    for total_sum, expected_r in (("normalised", 3), ("printed", 7)):
+        params = paper.CostParameters(moving_threats="current", total_sum=total_sum)
+        ev = paper.ClusterPilot(n_candidates=n, parameters=params).pending(view).evaluation
+        without = paper.total_cost(ev.f_safe, ev.f_smooth, ev.f_coherence, np.zeros(n),
+                                   normalised=total_sum == "normalised")
+        assert n - paper.select_candidate(without, np.asarray(ev.feasible)).index == 3  # f_dynamic left out
+        assert n - ev.index == expected_r
+    flown = fly("paper-1-left", n, "current")  # the figures' flight: the normalised sum, r3
+    assert n - flown.chosen == 3
+    policy_env = gym.make("UAVSuddenThreat-v0", scenario="paper-1-left")
+    policy = PaperSplinePolicy(policy_env, n_candidates=n, overlay=False, moving_threats="current",
+                               total_sum="printed")
+    fly_episode(policy_env, policy, seed=0)
+    assert n - policy.diagnostics[0]["chosen"] == 7
+
+
+def test_paper_literal_is_literal_in_eq_20_too():
+    env = gym.make("UAVSuddenThreat-v0")
+    params = make_policy("paper-literal", env).pilot.parameters
+    assert (params.moving_threats, params.total_sum) == ("current", "printed")
+    assert make_policy("paper", env).pilot.parameters.total_sum == "normalised"
+    with pytest.raises(ValueError, match="total_sum"):
+        PaperSplinePolicy(env, total_sum="raw")

@@ -119,7 +119,7 @@ def evaluate_cluster(
     dyn = _dynamic_safety(pts, thr, f_safe, max_curv, hist, pad, heading, speed, params, segs)
 
     # total and selection, eq. (20)
-    total = _total([f_safe, f_smooth, f_coh, dyn.f_dynamic], params.weights)
+    total = _total([f_safe, f_smooth, f_coh, dyn.f_dynamic], params.weights, params.total_sum == "normalised")
     sel = _select(total, feasible)
     _readonly(pts, w, r_ind, f_safe, f_smooth, f_coh, total, feasible, max_curv, max_defl,
               dyn.f_dynamic, dyn.acceleration, dyn.acceleration_filtered, dyn.delta_s, dyn.s_g, dyn.v_lim,

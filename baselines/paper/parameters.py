@@ -37,10 +37,12 @@ DEFAULT_COHERENCE_POINTS = 11
 Normalisation = Literal["standard", "printed", "unit_sum"]
 CoherenceSpan = Literal["start_to_mid", "start_to_end"]
 MovingThreats = Literal["current", "predicted"]
+TotalSum = Literal["normalised", "printed"]
 
 _CHOICES = {"normalisation": ("standard", "printed", "unit_sum"),
             "coherence_span": ("start_to_mid", "start_to_end"),
-            "moving_threats": ("current", "predicted")}
+            "moving_threats": ("current", "predicted"),
+            "total_sum": ("normalised", "printed")}
 
 
 def check_weights(weights) -> tuple[float, float, float, float]:
@@ -77,6 +79,9 @@ class CostParameters:
     """Samples over the span of eq. (12), >= 2."""
     weights: tuple[float, float, float, float] = PAPER_WEIGHTS
     """β1..β4 of eq. (20), >= 0, summing to 1."""
+    total_sum: TotalSum = "normalised"
+    """Eq. (20)'s sum: of each sub-cost divided by its max over the candidates ("normalised", our reading), or
+    of the raw sub-costs, as printed ("printed")."""
     v_sign: float = V_K
     """The UAV's maximum speed in eq. (15), m/s, >= 0."""
     a_lat_max: float = A_LAT_MAX

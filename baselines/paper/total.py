@@ -37,11 +37,13 @@ def total_cost(
     f_coherence: ArrayLike,
     f_dynamic: ArrayLike,
     weights: ArrayLike = PAPER_WEIGHTS,
+    normalised: bool = True,
 ) -> NDArray[np.float64]:
-    """Eq. (20): ``f_z = β1 f_safe + β2 f_smooth + β3 f_coherence + β4 f_dynamic``, ``(N,)`` in [0, 1].
+    """Eq. (20): ``f_z = β1 f_safe + β2 f_smooth + β3 f_coherence + β4 f_dynamic``, ``(N,)``.
 
-    ``Σβ = 1``, ``β >= 0`` (ValueError otherwise). The sub-costs have different units, so each is first
-    normalised across the candidates (:func:`normalise_cost`: divided by its max, all-zero stays 0).
+    ``Σβ = 1``, ``β >= 0`` (ValueError otherwise). The sub-costs have different units, so by default each is
+    first normalised across the candidates (:func:`normalise_cost`: divided by its max, all-zero stays 0) and
+    the total is in [0, 1]; ``normalised=False`` is the printed sum of the raw sub-costs.
     """
     w = check_weights(weights)
     fs = [_vector(f, name) for f, name in zip((f_safe, f_smooth, f_coherence, f_dynamic),
@@ -51,10 +53,12 @@ def total_cost(
     for f, name in zip(fs, ("f_safe", "f_smooth", "f_coherence", "f_dynamic")):
         if (f < 0).any():
             raise ValueError(f"{name} must be >= 0, got {f.tolist()}")
-    return _total(fs, w)
+    return _total(fs, w, normalised)
 
 
-def _total(fs: list[NDArray], w: tuple[float, float, float, float]) -> NDArray:
+def _total(fs: list[NDArray], w: tuple[float, float, float, float], normalised: bool = True) -> NDArray:
+    if not normalised:
+        return w[0] * fs[0] + w[1] * fs[1] + w[2] * fs[2] + w[3] * fs[3]
     return w[0] * _normalise(fs[0]) + w[1] * _normalise(fs[1]) + w[2] * _normalise(fs[2]) + w[3] * _normalise(fs[3])
 
 
