@@ -91,7 +91,9 @@ docstring of the function that implements it:
 15. Eq. (20): each sub-cost is divided by its maximum over the candidates (all-zero stays zero), so
     each lies in [0, 1] before weighting. With ``σ = 0.5`` and the paper's weights a collision-free
     candidate always beats a colliding one: ``0.65 * (1 - 2Σ_{k≥1} e^{-2k^2}) / (1 + 2Σ_{k≥1}
-    e^{-2k^2}) = 0.3725 > 0.15 + 0.10 + 0.10``.
+    e^{-2k^2}) = 0.3725 > 0.15 + 0.10 + 0.10``. The printed weighted sum of the raw sub-costs, whose units
+    differ (f_dynamic is an acceleration and dominates wherever it is non-zero), is
+    ``CostParameters(total_sum="printed")``, which the ``paper-literal`` policy uses.
 16. Ties in the selector go to the lowest index.
 """
 
