@@ -7,40 +7,23 @@ import torch
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+from training import Crash, tiny
 
 from baselines.sb3_policy import check_model
 from train import __main__ as cli
-from train.config import resolve
 from train.trainer import NothingToTrain, save_model, train
-
-# PPO, 2 envs x 32-step rollouts = 64 timesteps a rollout; checkpoints every 64, killed at 160: 64 and 128
-SETS = ["policy_kwargs.net_arch=[16]", "eval.freq=0", "eval.episodes=1", "checkpoint.freq=64",
-        "hyperparams.n_steps=32", "hyperparams.batch_size=32", "hyperparams.n_epochs=1"]
 
 
 def config(timesteps=256, extra=()):
-    return resolve("ppo", "continuous", timesteps=timesteps, n_envs=2, sets=[*SETS, *extra])
-
-
-class Kill(BaseCallback):
-    """Stops the run (an exception out of learn) at ``at`` timesteps, its TensorBoard events on disk."""
-
-    def __init__(self, at):
-        super().__init__()
-        self.at = at
-
-    def _on_step(self):
-        if self.num_timesteps >= self.at:
-            self.model.logger.close()
-            raise KeyboardInterrupt("killed")
-        return True
+    """PPO, 2 envs x 32-step rollouts = 64 timesteps a rollout; checkpoints every 64 (killed at 160: 64, 128)."""
+    return tiny("ppo", "continuous", timesteps, n_envs=2, extra=["checkpoint.freq=64", *extra])
 
 
 @pytest.fixture(scope="module")
 def killed_run(tmp_path_factory):
     run = tmp_path_factory.mktemp("killed") / "run"
     with pytest.raises(KeyboardInterrupt):
-        train(config(), run, callbacks=(Kill(160),))
+        train(config(), run, callbacks=(Crash(160, close_logger=True),))
     return run
 
 
@@ -125,7 +108,7 @@ def test_tensorboard_log_continues_at_the_checkpoint(tmp_path):
     # checkpoints every 128 (rollouts of 64): killed at 200 after logging 64, 128 and 192, resumed from 128
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
-        train(config(extra=["checkpoint.freq=128"]), run, callbacks=(Kill(200),))
+        train(config(extra=["checkpoint.freq=128"]), run, callbacks=(Crash(200, close_logger=True),))
     assert scalar_steps(run)["time/fps"] == [64, 128, 192]
     # TensorBoard reads a folder's event files in name order, which starts with the writer's start time in
     # seconds: date the killed session back, as a real restart is seconds later and in another process

@@ -8,43 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from stable_baselines3.common.callbacks import BaseCallback
+from training import COMMON, TINY, Crash, tiny
 
 from baselines.paper import CostParameters
 from baselines.sb3_policy import check_model
 from train import __main__ as cli
-from train.config import SUPPORTED, ConfigError, check_combination, resolve
+from train.config import SUPPORTED, ConfigError, check_combination
 from train.trainer import train
 
 PAIRS = [(algo, action) for algo, actions in SUPPORTED.items() for action in actions]
-COMMON = ["policy_kwargs.net_arch=[16]", "eval.freq=0", "eval.episodes=1", "checkpoint.freq=0"]
-TINY = {
-    "ppo": ["hyperparams.n_steps=32", "hyperparams.batch_size=32", "hyperparams.n_epochs=1"],
-    "a2c": ["hyperparams.n_steps=8"],
-    "dqn": ["hyperparams.learning_starts=16", "hyperparams.buffer_size=500", "hyperparams.batch_size=16",
-            "hyperparams.target_update_interval=16"],
-    "sac": ["hyperparams.learning_starts=32", "hyperparams.buffer_size=500", "hyperparams.batch_size=16"],
-    "td3": ["hyperparams.learning_starts=32", "hyperparams.buffer_size=500", "hyperparams.batch_size=16"],
-}
-
-
-def tiny(algo, action, timesteps, n_envs=1, extra=()):
-    return resolve(algo, action, timesteps=timesteps, n_envs=n_envs, sets=[*COMMON, *TINY[algo], *extra])
-
-
-class Crash(BaseCallback):
-    """Kills the run (an exception out of learn) once ``at`` timesteps have passed."""
-
-    def __init__(self, at):
-        super().__init__()
-        self.at = at
-
-    def _on_step(self):
-        if self.num_timesteps >= self.at:
-            raise KeyboardInterrupt("killed")
-        return True
-
-
 @pytest.mark.parametrize("algo, action", PAIRS, ids=[f"{a}-{b}" for a, b in PAIRS])
 def test_smoke_training(algo, action, tmp_path):
     timesteps = 40 if action == "candidate" else 96
