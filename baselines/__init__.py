@@ -4,10 +4,11 @@ Everything here reads the env only through ``env.unwrapped.planner_view()`` and 
 """
 
 from baselines.control import PurePursuit
+from baselines.paper_multi import MultiThreatSplinePolicy
 from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import POLICIES, RandomPolicy, RouteFollowPolicy, make_policy
 from baselines.sb3_policy import SB3Policy
 from baselines.wrappers import CandidateActionWrapper
 
-__all__ = ["POLICIES", "CandidateActionWrapper", "PaperSplinePolicy", "PurePursuit", "RandomPolicy",
-           "RouteFollowPolicy", "SB3Policy", "make_policy"]
+__all__ = ["POLICIES", "CandidateActionWrapper", "MultiThreatSplinePolicy", "PaperSplinePolicy", "PurePursuit",
+           "RandomPolicy", "RouteFollowPolicy", "SB3Policy", "make_policy"]

@@ -67,6 +67,7 @@ POLICIES = {
     "route-follow": lambda env, seed=None: RouteFollowPolicy(env),
     "paper": lambda env, seed=None: _paper(env),
     "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current", total_sum="printed"),
+    "paper-multi": lambda env, seed=None: importlib.import_module("baselines.paper_multi").MultiThreatSplinePolicy(env),
 }
 
 

@@ -1,0 +1,303 @@
+"""``MultiThreatSplinePolicy`` (``paper-multi``): the paper's cluster planner against every visible threat at once.
+
+``MultiThreatPilot`` is a ``ClusterPilot`` (decision loop, commit, path following, overlay, records) that keeps
+the paper's candidate family (eqs. (1)-(7), ``candidate_paths``) and its costs and selector
+(``evaluate_cluster``, eqs. (8)-(21)) but chooses the cluster, and re-plans, against all visible threats and
+known obstacles jointly. It reads only ``planner_view()``.
+
+Departures from the paper (and from ``paper``, whose own extensions - every visible threat in R and the
+dynamic cost, predicted R for moving threats, the map edge in R - it keeps):
+
+1. **Where the common end point A lies.** The paper puts A at ``1.5 Δx`` along O -> threat. Here a family of
+   end points is tried: the paper's A and its stretches (``stretches``), and points on the route beyond the
+   conflict (``route_ends``, arc metres past the conflict point's route projection), each also shifted
+   sideways (``lateral_offsets``, metres along the route's normal). A cluster with end point A is the
+   paper's cluster around the virtual centre ``O + (A - O) / 1.5`` (so it ends exactly at A), ω in the unit
+   of the conflicting threat (radius + UAV radius + margin), as ``paper`` does. Far end points give one
+   cluster around a group of threats.
+2. **Which cluster is flown.** Every cluster of the family is screened (``screen_points`` samples per
+   candidate) in space-time: each candidate is flown from O at cruise speed against every visible threat's
+   constant-velocity track, the known obstacles and the map edge, and so is its continuation - the rejoin
+   leg from A to the route and ``continuation`` metres of route after it. The paper's own cluster is kept
+   when one of its candidates passes both tests (so single-threat decisions are the paper's); otherwise the
+   cluster whose best passing candidate gives the shortest path to a common point on the route. Only that
+   cluster is scored with ``evaluate_cluster`` (with the buffer, then bare contact, as ``paper``).
+3. **Which candidate is flown.** The least total cost (eq. (20)) among candidates that are feasible (eq. (11)),
+   collision-free (R = 0) and whose continuation passed the screen; the evaluation's ``index`` is replaced by
+   that choice, so ``cost_selector`` (and a ``CandidateActionWrapper`` agent that copies it) flies it. With
+   no such candidate the paper's rule applies: the least cost candidate, flown slowly as a fallback.
+4. **Chained clusters.** A continuation that runs into the next threat fails the screen, so A is placed
+   beyond it (or beside it); a cluster whose end point leads into a threat is not flown while another exists.
+5. **When to re-plan.** The paper plans when a threat appears. Here the current plan (candidate and route,
+   ``PLAN_HORIZON`` metres) is checked at every step in space-time against every visible threat, the known
+   obstacles and the map edge; a new threat, a changed velocity or a fallback re-plans when the plan
+   conflicts with the buffer (as ``paper``), and any remaining conflict with bare contact re-plans at once -
+   so a threat that appears mid-dodge, or a prediction that went stale, re-plans the dodge. The cluster
+   surrounds the first conflict: the threat where it will be then, or the obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import gymnasium as gym
+import numpy as np
+
+from baselines.paper.cluster import END_FACTOR, _curvature, _rotate, cluster_frame, cubic_local, paper_omegas
+from baselines.paper.evaluate import ClusterEvaluation
+from baselines.paper.pilot import PLAN_HORIZON, REJOIN_DISTANCE, REPLAN_VELOCITY_CHANGE, ClusterPilot, Decision
+from baselines.paper_policy import PaperSplinePolicy
+from uav_threat_env.route import nearest_vertex
+
+__all__ = ["MultiThreatPilot", "MultiThreatSplinePolicy"]
+
+#: ``MultiThreatSplinePolicy`` keyword arguments that go to the pilot (the rest are ``CostParameters``).
+PILOT_OPTIONS = ("margin", "stretches", "route_ends", "lateral_offsets", "continuation", "screen_points", "clearance",
+                 "curvature_limit")
+#: Spacing of the continuation's samples in the screen (m).
+CONTINUATION_SPACING = 1.0
+
+
+def _arc(points: np.ndarray) -> np.ndarray:
+    """Cumulative arc length ``(..., P)`` along the last-but-one axis of ``(..., P, 2)`` polylines."""
+    steps = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+    return np.concatenate([np.zeros(steps.shape[:-1] + (1,)), np.cumsum(steps, axis=-1)], axis=-1)
+
+
+def _static_circles(threats: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
+    """``(C, 3)`` circles that do not move: the known obstacles and the threats at rest."""
+    still = threats[(threats[:, 2] == 0.0) & (threats[:, 3] == 0.0)]
+    return np.concatenate([obstacles[:, :3], still[:, [0, 1, 4]]], axis=0)
+
+
+def _gap(points: np.ndarray, times: np.ndarray, threats: np.ndarray, circles: np.ndarray, side: float,
+         reach: float) -> np.ndarray:
+    """Smallest clearance (m, centre distance less radius) of each polyline ``(..., P, 2)``, its samples reached
+    at ``times`` ``(..., P)`` s, to the still ``circles`` ``(C, 3)``, to every moving threat where it is then
+    (constant velocity) and to the map edge [0, side]^2; circles further than ``reach`` beyond the samples'
+    bounding box are left out (their clearance exceeds ``reach``)."""
+    gap = np.minimum(points.min(axis=-2), side - points.max(axis=-2)).min(axis=-1)
+    flat = points.reshape(-1, 2)
+    lo, hi = flat.min(axis=0), flat.max(axis=0)
+    far = circles[:, 2:3] + reach
+    near = circles[((circles[:, :2] > lo - far) & (circles[:, :2] < hi + far)).all(axis=1)]
+    for x, y, r in near:
+        d2 = (points[..., 0] - x) ** 2 + (points[..., 1] - y) ** 2
+        np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r, out=gap)
+    for x, y, vx, vy, r in threats[(threats[:, 2] != 0.0) | (threats[:, 3] != 0.0)]:
+        d2 = (points[..., 0] - x - vx * times) ** 2 + (points[..., 1] - y - vy * times) ** 2
+        np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r, out=gap)
+    return gap
+
+
+@dataclass
+class MultiThreatPilot(ClusterPilot):
+    """``ClusterPilot`` whose clusters end where the path is free of every visible threat (module docstring)."""
+
+    stretches: tuple[float, ...] = (1.0, 1.4, 1.8, 2.2)
+    """Factors on the O -> conflict distance of the paper's end point A (1: the paper's cluster, tried first)."""
+    route_ends: tuple[float, ...] = (6.0, 12.0, 20.0, 30.0)
+    """End points on the route this far (m, arc) beyond the conflict point's projection."""
+    lateral_offsets: tuple[float, ...] = (0.0, -6.0, 6.0)
+    """Sideways shifts (m, along the route normal, + to the left) of each route end point."""
+    continuation: float = 20.0
+    """Route checked after the rejoin point (m)."""
+    screen_points: int = 31
+    """Samples per candidate in the screen (the chosen cluster is then scored with the costs' own)."""
+    clearance: float = 1.0
+    """Clearance (m) beyond the buffer that the screen asks of candidate and continuation first: pure pursuit
+    cuts the candidate's bends."""
+    curvature_limit: float = 0.8
+    """Largest candidate curvature the screen asks for first, as a fraction of the UAV's tightest turn at
+    cruise speed (``max_yaw_rate / cruise_speed``)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("stretches", "route_ends", "lateral_offsets"):
+            values = getattr(self, name)
+            if not (isinstance(values, tuple) and values and all(
+                    isinstance(v, (int, float)) and math.isfinite(v) for v in values)):
+                raise ValueError(f"{name} must be a non-empty tuple of finite numbers, got {values!r}")
+        if not all(v > 0 for v in self.stretches) or self.stretches[0] != 1.0:
+            raise ValueError(f"stretches must be > 0 and start with the paper's 1.0, got {self.stretches!r}")
+        if not all(v > 0 for v in self.route_ends):
+            raise ValueError(f"route_ends must be > 0 m, got {self.route_ends!r}")
+        for name in ("continuation", "clearance", "curvature_limit"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if isinstance(self.screen_points, bool) or not isinstance(self.screen_points, int) or self.screen_points < 2:
+            raise ValueError(f"screen_points must be an integer >= 2, got {self.screen_points!r}")
+
+    # --- decisions ---------------------------------------------------------------------------------
+    def pending(self, view) -> Decision | None:
+        """A new decision when the current plan conflicts in space-time: with the buffer after a new threat,
+        a changed velocity or a fallback (as ``ClusterPilot``), with bare contact at any step."""
+        episode = self.sync(view)
+        new = episode.fallback
+        for threat_id, row in zip(view.threat_ids.tolist(), view.threats):
+            old = episode.seen.get(threat_id)
+            if old is None or np.hypot(*(row[2:4] - old)) > REPLAN_VELOCITY_CHANGE:
+                new = True
+            episode.seen[threat_id] = row[2:4].copy()
+        target = self._first_conflict(view, view.uav_radius + self.margin) if new else None
+        if target is None:
+            target = self._first_conflict(view, view.uav_radius)
+        if target is None:
+            return None
+        return self._plan(view, *target)
+
+    def _first_conflict(self, view, pad: float):
+        """(id, centre, radius) of the first conflict of the current plan flown at cruise speed from here,
+        ``PLAN_HORIZON`` metres: a threat (id >= 0) where it will be then, or a known obstacle or the map edge
+        (id -1, the obstacle's centre, or the conflict point with radius 0); None when it is clear or the UAV
+        is already on top of the conflict."""
+        controller = self.controller
+        s_here = controller.project(view.uav_position)
+        ahead = (controller.s >= s_here) & (controller.s <= s_here + PLAN_HORIZON)
+        points = controller.points[ahead]
+        if not len(points):
+            return None
+        times = (controller.s[ahead] - s_here) / view.cruise_speed
+        first, found = len(points), None
+        threats = view.threats
+        if len(threats):
+            future = threats[:, None, :2] + threats[:, None, 2:4] * times[None, :, None]  # (T, K, 2)
+            hit = np.linalg.norm(future - points[None], axis=2) < threats[:, None, 4] + pad
+            if hit.any():
+                k = np.where(hit.any(axis=1), hit.argmax(axis=1), len(points))
+                row = int(np.argmin(k))
+                first = int(k[row])
+                found = int(view.threat_ids[row]), future[row, first], float(threats[row, 4])
+        obstacles = view.obstacles
+        if len(obstacles):
+            hit = np.linalg.norm(points[:, None] - obstacles[None, :, :2], axis=2) < obstacles[:, 2] + pad
+            if hit.any():
+                k = np.where(hit.any(axis=0), hit.argmax(axis=0), len(points))
+                row = int(np.argmin(k))
+                if k[row] < first:
+                    first = int(k[row])
+                    found = -1, obstacles[row, :2].copy(), float(obstacles[row, 2])
+        edge = ((points < pad) | (points > view.world_size - pad)).any(axis=1)
+        if edge.any() and int(edge.argmax()) < first:
+            first = int(edge.argmax())
+            found = -1, points[first].copy(), 0.0
+        if found is None or np.hypot(*(found[1] - view.uav_position)) <= found[2] + view.uav_radius:
+            return None  # clear, or already on top of it: no cluster can start here
+        return found
+
+    def _end_points(self, view, origin: np.ndarray, centre: np.ndarray) -> tuple[list[np.ndarray], list[tuple]]:
+        """The family of end points A (module docstring, 1) and a key per end point naming its rule."""
+        ends = [origin + END_FACTOR * s * (centre - origin) for s in self.stretches]
+        keys = [("stretch", s) for s in self.stretches]
+        route, arc = view.route, view.route_arc
+        s_c = arc[nearest_vertex(route, centre)]
+        for d in self.route_ends:
+            i = min(int(np.searchsorted(arc, s_c + d)), len(route) - 1)
+            j = min(i + 1, len(route) - 1)
+            tangent = route[j] - route[max(j - 1, 0)]
+            normal = np.array([-tangent[1], tangent[0]]) / max(np.hypot(*tangent), 1e-9)
+            for lateral in self.lateral_offsets:
+                ends.append(route[i] + lateral * normal)
+                keys.append(("route", d, lateral))
+        return ends, keys
+
+    def _plan(self, view, threat_id: int, centre: np.ndarray, radius: float) -> Decision:
+        """Screen the family of clusters, score the chosen one (module docstring, 2-3). The paper's own
+        cluster is screened first and the others only when it has no candidate that passes."""
+        origin = np.asarray(view.uav_position, dtype=float)
+        ends, keys = self._end_points(view, origin, centre)
+        unit = radius + view.uav_radius + self.margin
+        omegas = paper_omegas(self.n_candidates, unit)
+        tiers = self._tiers(view)
+        screen = self._screen(view, origin, ends[:1], omegas)
+        if not tiers[0](*screen).any():
+            # an end point that puts the virtual centre inside the conflict's own reach cannot surround it
+            keep = [k for k in range(1, len(ends)) if np.hypot(*(ends[k] - origin)) / END_FACTOR > unit]
+            ends, keys = [ends[0]] + [ends[k] for k in keep], [keys[0]] + [keys[k] for k in keep]
+            screen = tuple(np.concatenate([p, q]) for p, q in
+                           zip(screen, self._screen(view, origin, ends[1:], omegas)))
+        chosen, passing = 0, np.zeros(len(omegas), dtype=bool)  # none passes: the paper's cluster, least cost
+        for tier in tiers:
+            ok = tier(*screen)
+            if ok.any():
+                chosen = int(np.argmin(np.where(ok, screen[3], np.inf).min(axis=1)))
+                passing = ok[chosen]
+                break
+        end_centre = origin + (ends[chosen] - origin) / END_FACTOR
+        evaluation = self._evaluate(view, end_centre, radius, threat_id, keys[chosen])
+        return Decision(self._choose(evaluation, passing), threat_id, keys[chosen])
+
+    def _tiers(self, view):
+        """The screen's tests, strictest first, each ``(gap, gap_after, curvature, path) -> (C, N)`` bools:
+        candidate and continuation clear by ``clearance`` and flyable (curvature); clear by the buffer and
+        flyable; clear by the buffer; the candidate alone clear by the buffer."""
+        strict = view.uav_radius + self.margin + self.clearance
+        buffer = view.uav_radius + self.margin
+        flyable = self.curvature_limit * view.max_yaw_rate / view.cruise_speed
+        return (lambda g, c, k, _: (g > strict) & (c > strict) & (k <= flyable),
+                lambda g, c, k, _: (g > buffer) & (c > buffer) & (k <= flyable),
+                lambda g, c, k, _: (g > buffer) & (c > buffer),
+                lambda g, c, k, _: g > buffer)
+
+    def _screen(self, view, origin: np.ndarray, ends: list[np.ndarray], omegas: np.ndarray):
+        """Per cluster ending at each of ``ends`` and per candidate, ``(C, N)`` each: the clearance (m) of the
+        candidate and of its continuation, the candidate's largest curvature (1/m) and its path length to a
+        common route point less a constant (m) (module docstring, 2)."""
+        n, p = len(omegas), self.screen_points
+        if not ends:
+            return np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n))
+        u = np.linspace(0.0, END_FACTOR, p)
+        lateral, slope, bend = cubic_local(omegas, 1.0, u)  # eq. (1) at unit Δx: y(x) = lateral(x / Δx)
+        pts = np.empty((len(ends), n, p, 2))
+        kappa = np.empty((len(ends), n))
+        for c, a in enumerate(ends):
+            alpha, dx = cluster_frame(origin, origin + (a - origin) / END_FACTOR)
+            pts[c] = _rotate(origin, alpha, (u * dx)[None, :], lateral)  # eq. (7)
+            kappa[c] = np.abs(_curvature(slope / dx, bend / dx**2)).max(axis=1)
+        arc = _arc(pts)
+        reach = view.uav_radius + self.margin + self.clearance
+        circles = _static_circles(view.threats, view.obstacles)
+        gap = _gap(pts, arc / view.cruise_speed, view.threats, circles, view.world_size, reach)  # (C, N)
+
+        # continuation: A -> the route point REJOIN_DISTANCE past A's nearest, then `continuation` m of route
+        route, route_arc = view.route, view.route_arc
+        after = np.empty_like(gap)
+        to_route = np.zeros(len(ends))
+        rejoin_s = np.zeros(len(ends))
+        for c, a in enumerate(ends):
+            i = min(int(np.searchsorted(route_arc, route_arc[nearest_vertex(route, a)] + REJOIN_DISTANCE)),
+                    len(route) - 1)
+            stop = int(np.searchsorted(route_arc, route_arc[i] + self.continuation))
+            to_route[c] = np.hypot(*(route[i] - a))
+            rejoin_s[c] = route_arc[i]
+            steps = max(int(to_route[c] / CONTINUATION_SPACING), 1)
+            w = np.arange(steps)[:, None] / steps
+            line = np.vstack([a + w * (route[i] - a), route[i:stop + 1:2]])
+            s = np.concatenate([w[:, 0] * to_route[c], to_route[c] + route_arc[i:stop + 1:2] - route_arc[i]])
+            t = (arc[c, :, -1:] + s[None, :]) / view.cruise_speed  # (N, S)
+            after[c] = _gap(np.broadcast_to(line, (n,) + line.shape), t, view.threats, circles, view.world_size,
+                            reach)
+        return gap, after, kappa, arc[..., -1] + to_route[:, None] - rejoin_s[:, None]
+
+    @staticmethod
+    def _choose(evaluation: ClusterEvaluation, passing: np.ndarray) -> ClusterEvaluation:
+        """The evaluation with ``index`` the least total among feasible, collision-free candidates that passed
+        the screen (module docstring, 3); unchanged when there is none."""
+        ok = evaluation.feasible & (evaluation.collision == 0) & passing
+        if not ok.any():
+            return evaluation
+        index = int(np.argmin(np.where(ok, evaluation.total, np.inf)))
+        return evaluation if index == evaluation.index else replace(evaluation, index=index, fallback=False)
+
+
+class MultiThreatSplinePolicy(PaperSplinePolicy):
+    """``paper-multi``: ``PaperSplinePolicy`` flying a ``MultiThreatPilot`` (moving threats predicted in R)."""
+
+    def __init__(self, env: gym.Env, n_candidates: int = 17, overlay: bool = True, **options) -> None:
+        pilot_options = {k: options.pop(k) for k in PILOT_OPTIONS if k in options}
+        super().__init__(env, n_candidates=n_candidates, overlay=overlay, **options)
+        self.pilot = MultiThreatPilot(n_candidates=n_candidates, parameters=self.pilot.parameters,
+                                      **pilot_options)
+
