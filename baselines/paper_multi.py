@@ -55,6 +55,8 @@ __all__ = ["MultiThreatPilot", "MultiThreatSplinePolicy"]
 #: ``MultiThreatSplinePolicy`` keyword arguments that go to the pilot (the rest are ``CostParameters``).
 PILOT_OPTIONS = ("margin", "stretches", "route_ends", "lateral_offsets", "continuation", "screen_points", "clearance",
                  "curvature_limit")
+#: Spacing of the plan's samples in the conflict test (m).
+PLAN_SPACING = 0.5
 #: Spacing of the continuation's samples in the screen (m).
 CONTINUATION_SPACING = 1.0
 
@@ -155,11 +157,13 @@ class MultiThreatPilot(ClusterPilot):
         is already on top of the conflict."""
         controller = self.controller
         s_here = controller.project(view.uav_position)
-        ahead = (controller.s >= s_here) & (controller.s <= s_here + PLAN_HORIZON)
-        points = controller.points[ahead]
-        if not len(points):
+        # resampled: a rejoin leg from A to the route is one long segment of the path
+        s = np.arange(s_here, min(s_here + PLAN_HORIZON, controller.length), PLAN_SPACING)
+        if not len(s):
             return None
-        times = (controller.s[ahead] - s_here) / view.cruise_speed
+        points = np.column_stack([np.interp(s, controller.s, controller.points[:, 0]),
+                                  np.interp(s, controller.s, controller.points[:, 1])])
+        times = (s - s_here) / view.cruise_speed
         first, found = len(points), None
         threats = view.threats
         if len(threats):
@@ -218,13 +222,15 @@ class MultiThreatPilot(ClusterPilot):
             ends, keys = [ends[0]] + [ends[k] for k in keep], [keys[0]] + [keys[k] for k in keep]
             screen = tuple(np.concatenate([p, q]) for p, q in
                            zip(screen, self._screen(view, origin, ends[1:], omegas)))
-        chosen, passing = 0, np.zeros(len(omegas), dtype=bool)  # none passes: the paper's cluster, least cost
         for tier in tiers:
             ok = tier(*screen)
             if ok.any():
                 chosen = int(np.argmin(np.where(ok, screen[3], np.inf).min(axis=1)))
                 passing = ok[chosen]
                 break
+        else:  # none passes: the candidate that keeps farthest from everything, flown as a fallback
+            chosen = int(np.argmax(screen[0].max(axis=1)))
+            passing = screen[0][chosen] == screen[0][chosen].max()
         end_centre = origin + (ends[chosen] - origin) / END_FACTOR
         evaluation = self._evaluate(view, end_centre, radius, threat_id, keys[chosen])
         return Decision(self._choose(evaluation, passing), threat_id, keys[chosen])
@@ -287,9 +293,11 @@ class MultiThreatPilot(ClusterPilot):
         the screen (module docstring, 3); unchanged when there is none."""
         ok = evaluation.feasible & (evaluation.collision == 0) & passing
         if not ok.any():
-            return evaluation
+            ok = passing  # the screen's least bad candidate (a fallback), else the paper's least cost
+            if not ok.any():
+                return evaluation
         index = int(np.argmin(np.where(ok, evaluation.total, np.inf)))
-        return evaluation if index == evaluation.index else replace(evaluation, index=index, fallback=False)
+        return evaluation if index == evaluation.index else replace(evaluation, index=index)
 
 
 class MultiThreatSplinePolicy(PaperSplinePolicy):
