@@ -63,7 +63,8 @@ CONTINUATION_SPACING = 1.0
 
 def _arc(points: np.ndarray) -> np.ndarray:
     """Cumulative arc length ``(..., P)`` along the last-but-one axis of ``(..., P, 2)`` polylines."""
-    steps = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+    d = np.diff(points, axis=-2)
+    steps = np.hypot(d[..., 0], d[..., 1])
     return np.concatenate([np.zeros(steps.shape[:-1] + (1,)), np.cumsum(steps, axis=-1)], axis=-1)
 
 
@@ -73,11 +74,9 @@ def _static_circles(threats: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
     return np.concatenate([obstacles[:, :3], still[:, [0, 1, 4]]], axis=0)
 
 
-def _gap(points: np.ndarray, times: np.ndarray, threats: np.ndarray, circles: np.ndarray, side: float,
-         reach: float) -> np.ndarray:
-    """Smallest clearance (m, centre distance less radius) of each polyline ``(..., P, 2)``, its samples reached
-    at ``times`` ``(..., P)`` s, to the still ``circles`` ``(C, 3)``, to every moving threat where it is then
-    (constant velocity) and to the map edge [0, side]^2; circles further than ``reach`` beyond the samples'
+def _still_gap(points: np.ndarray, circles: np.ndarray, side: float, reach: float) -> np.ndarray:
+    """Smallest clearance (m, centre distance less radius) of each polyline ``(..., P, 2)`` to the still
+    ``circles`` ``(C, 3)`` and to the map edge [0, side]^2; circles further than ``reach`` beyond the samples'
     bounding box are left out (their clearance exceeds ``reach``)."""
     gap = np.minimum(points.min(axis=-2), side - points.max(axis=-2)).min(axis=-1)
     flat = points.reshape(-1, 2)
@@ -87,8 +86,15 @@ def _gap(points: np.ndarray, times: np.ndarray, threats: np.ndarray, circles: np
     for x, y, r in near:
         d2 = (points[..., 0] - x) ** 2 + (points[..., 1] - y) ** 2
         np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r, out=gap)
-    for x, y, vx, vy, r in threats[(threats[:, 2] != 0.0) | (threats[:, 3] != 0.0)]:
-        d2 = (points[..., 0] - x - vx * times) ** 2 + (points[..., 1] - y - vy * times) ** 2
+    return gap
+
+
+def _track_gap(x: np.ndarray, y: np.ndarray, times: np.ndarray, threats: np.ndarray) -> np.ndarray:
+    """Smallest clearance (m) of polylines with sample coordinates ``x``, ``y`` reached at ``times`` (s; the
+    three broadcast to ``(..., P)``) to every moving threat where it is then (constant velocity); inf if none."""
+    gap = np.full(np.broadcast_shapes(x.shape, y.shape, times.shape)[:-1], np.inf)
+    for tx, ty, vx, vy, r in threats[(threats[:, 2] != 0.0) | (threats[:, 3] != 0.0)]:
+        d2 = (x - tx - vx * times) ** 2 + (y - ty - vy * times) ** 2
         np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r, out=gap)
     return gap
 
@@ -257,35 +263,38 @@ class MultiThreatPilot(ClusterPilot):
         u = np.linspace(0.0, END_FACTOR, p)
         lateral, slope, bend = cubic_local(omegas, 1.0, u)  # eq. (1) at unit Δx: y(x) = lateral(x / Δx)
         pts = np.empty((len(ends), n, p, 2))
-        kappa = np.empty((len(ends), n))
+        dxs = np.empty(len(ends))
         for c, a in enumerate(ends):
-            alpha, dx = cluster_frame(origin, origin + (a - origin) / END_FACTOR)
-            pts[c] = _rotate(origin, alpha, (u * dx)[None, :], lateral)  # eq. (7)
-            kappa[c] = np.abs(_curvature(slope / dx, bend / dx**2)).max(axis=1)
+            alpha, dxs[c] = cluster_frame(origin, origin + (a - origin) / END_FACTOR)
+            pts[c] = _rotate(origin, alpha, (u * dxs[c])[None, :], lateral)  # eq. (7)
+        dxs = dxs[:, None, None]
+        kappa = np.abs(_curvature(slope / dxs, bend / dxs**2)).max(axis=2)  # (C, N)
         arc = _arc(pts)
         reach = view.uav_radius + self.margin + self.clearance
         circles = _static_circles(view.threats, view.obstacles)
-        gap = _gap(pts, arc / view.cruise_speed, view.threats, circles, view.world_size, reach)  # (C, N)
+        gap = np.minimum(_still_gap(pts, circles, view.world_size, reach),
+                         _track_gap(pts[..., 0], pts[..., 1], arc / view.cruise_speed, view.threats))  # (C, N)
 
         # continuation: A -> the route point REJOIN_DISTANCE past A's nearest, then `continuation` m of route
         route, route_arc = view.route, view.route_arc
-        after = np.empty_like(gap)
-        to_route = np.zeros(len(ends))
-        rejoin_s = np.zeros(len(ends))
-        for c, a in enumerate(ends):
-            i = min(int(np.searchsorted(route_arc, route_arc[nearest_vertex(route, a)] + REJOIN_DISTANCE)),
-                    len(route) - 1)
-            stop = int(np.searchsorted(route_arc, route_arc[i] + self.continuation))
-            to_route[c] = np.hypot(*(route[i] - a))
-            rejoin_s[c] = route_arc[i]
-            steps = max(int(to_route[c] / CONTINUATION_SPACING), 1)
-            w = np.arange(steps)[:, None] / steps
-            line = np.vstack([a + w * (route[i] - a), route[i:stop + 1:2]])
-            s = np.concatenate([w[:, 0] * to_route[c], to_route[c] + route_arc[i:stop + 1:2] - route_arc[i]])
-            t = (arc[c, :, -1:] + s[None, :]) / view.cruise_speed  # (N, S)
-            after[c] = _gap(np.broadcast_to(line, (n,) + line.shape), t, view.threats, circles, view.world_size,
-                            reach)
-        return gap, after, kappa, arc[..., -1] + to_route[:, None] - rejoin_s[:, None]
+        a = np.asarray(ends)  # (C, 2)
+        nearest = (((route[None] - a[:, None]) ** 2).sum(axis=2)).argmin(axis=1)
+        i = np.minimum(np.searchsorted(route_arc, route_arc[nearest] + REJOIN_DISTANCE), len(route) - 1)
+        rejoin = route[i]
+        to_route = np.hypot(*(rejoin - a).T)  # (C,)
+        length = to_route + np.minimum(self.continuation, route_arc[-1] - route_arc[i])
+        s = np.minimum(np.arange(0.0, length.max() + CONTINUATION_SPACING, CONTINUATION_SPACING)[None],
+                       length[:, None])  # (C, S), held at each line's end
+        leg = s < to_route[:, None]
+        w = (s / np.maximum(to_route, 1e-9)[:, None])[..., None]
+        on_route = route_arc[i][:, None] + s - to_route[:, None]
+        line = np.where(leg[..., None], a[:, None] + w * (rejoin - a)[:, None],
+                        np.stack([np.interp(on_route, route_arc, route[:, 0]),
+                                  np.interp(on_route, route_arc, route[:, 1])], axis=-1))  # (C, S, 2)
+        t = (arc[..., -1:] + s[:, None]) / view.cruise_speed  # (C, N, S)
+        after = np.minimum(_still_gap(line, circles, view.world_size, reach)[:, None],
+                           _track_gap(line[:, None, :, 0], line[:, None, :, 1], t, view.threats))
+        return gap, after, kappa, arc[..., -1] + to_route[:, None] - route_arc[i][:, None]
 
     @staticmethod
     def _choose(evaluation: ClusterEvaluation, passing: np.ndarray) -> ClusterEvaluation:
