@@ -1,39 +1,49 @@
 """``MultiThreatSplinePolicy`` (``paper-multi``): the paper's cluster planner against every visible threat at once.
 
 ``MultiThreatPilot`` is a ``ClusterPilot`` (decision loop, commit, path following, overlay, records) that keeps
-the paper's candidate family (eqs. (1)-(7), ``candidate_paths``) and its costs and selector
-(``evaluate_cluster``, eqs. (8)-(21)) but chooses the cluster, and re-plans, against all visible threats and
-known obstacles jointly. It reads only ``planner_view()``.
+the paper's candidate family (eqs. (1)-(7)) and its costs and selector (``evaluate_cluster``, eqs. (8)-(21)) but
+chooses the cluster, and re-plans, against all visible threats and known obstacles jointly. It reads only
+``planner_view()``; ``paper`` and ``paper-literal`` are untouched (nothing in ``baselines.paper`` changed).
 
-Departures from the paper (and from ``paper``, whose own extensions - every visible threat in R and the
-dynamic cost, predicted R for moving threats, the map edge in R - it keeps):
+Departures from the paper (beyond those of ``paper``, which it keeps: every visible threat in R and the dynamic
+cost, R for moving threats tested where they will be, the map edge in R, the planner's buffer ``margin``):
 
 1. **Where the common end point A lies.** The paper puts A at ``1.5 Δx`` along O -> threat. Here a family of
-   end points is tried: the paper's A and its stretches (``stretches``), and points on the route beyond the
-   conflict (``route_ends``, arc metres past the conflict point's route projection), each also shifted
-   sideways (``lateral_offsets``, metres along the route's normal). A cluster with end point A is the
-   paper's cluster around the virtual centre ``O + (A - O) / 1.5`` (so it ends exactly at A), ω in the unit
-   of the conflicting threat (radius + UAV radius + margin), as ``paper`` does. Far end points give one
-   cluster around a group of threats.
-2. **Which cluster is flown.** Every cluster of the family is screened (``screen_points`` samples per
-   candidate) in space-time: each candidate is flown from O at cruise speed against every visible threat's
-   constant-velocity track, the known obstacles and the map edge, and so is its continuation - the rejoin
-   leg from A to the route and ``continuation`` metres of route after it. The paper's own cluster is kept
-   when one of its candidates passes both tests (so single-threat decisions are the paper's); otherwise the
-   cluster whose best passing candidate gives the shortest path to a common point on the route. Only that
+   end points is tried: the paper's A and its stretches (``stretches``, 1 first), and points on the route
+   beyond the conflict (``route_ends``, arc metres past the conflict point's route projection), each also
+   shifted sideways (``lateral_offsets``, metres along the route's normal). The cluster ending at A is the
+   paper's cluster around the virtual centre ``O + (A - O) / 1.5`` (eqs. (1)-(2), (7) unchanged, so every
+   candidate ends exactly at A), ω in the unit of the conflicting threat (radius + UAV radius + margin), as in
+   ``paper``. A far end point gives one cluster around a group of threats.
+2. **Which cluster is flown: a space-time screen.** Each cluster's candidates (``screen_points`` samples) are
+   flown from O at cruise speed against every visible threat's constant-velocity track (its clearance
+   reduced by the distance the threat covers in ``lag`` seconds), the known obstacles, the threats at rest and
+   the map edge; so is the continuation - the rejoin leg from A to the route point ``REJOIN_DISTANCE`` past
+   A's nearest (where ``ClusterPilot.commit`` rejoins) and ``continuation`` metres of route after it, its
+   times offset by the candidate's length. Tests in order (``_tiers``): candidate and continuation clear by
+   the buffer plus ``clearance``, plus half of it, plus nothing, each also *flyable* (largest curvature at most
+   ``curvature_limit`` of the UAV's tightest turn at cruise, ``max_yaw_rate / cruise_speed``, and no turn
+   above ``turn_limit`` at O, at A or at the rejoin point: pure pursuit cuts bends and corners); then clear
+   by the buffer; then the candidate alone clear by the buffer. At the first test some candidate passes, the
+   paper's own cluster is kept if one of its candidates passes (so most single-threat decisions are the
+   paper's), else the cluster whose passing candidate gives the shortest path to a common route point. The
+   paper's cluster is screened first and the others only when it fails the first test. Only the chosen
    cluster is scored with ``evaluate_cluster`` (with the buffer, then bare contact, as ``paper``).
 3. **Which candidate is flown.** The least total cost (eq. (20)) among candidates that are feasible (eq. (11)),
-   collision-free (R = 0) and whose continuation passed the screen; the evaluation's ``index`` is replaced by
-   that choice, so ``cost_selector`` (and a ``CandidateActionWrapper`` agent that copies it) flies it. With
-   no such candidate the paper's rule applies: the least cost candidate, flown slowly as a fallback.
-4. **Chained clusters.** A continuation that runs into the next threat fails the screen, so A is placed
-   beyond it (or beside it); a cluster whose end point leads into a threat is not flown while another exists.
-5. **When to re-plan.** The paper plans when a threat appears. Here the current plan (candidate and route,
-   ``PLAN_HORIZON`` metres) is checked at every step in space-time against every visible threat, the known
-   obstacles and the map edge; a new threat, a changed velocity or a fallback re-plans when the plan
-   conflicts with the buffer (as ``paper``), and any remaining conflict with bare contact re-plans at once -
-   so a threat that appears mid-dodge, or a prediction that went stale, re-plans the dodge. The cluster
-   surrounds the first conflict: the threat where it will be then, or the obstacle.
+   collision-free (R = 0) and passed the screen's test; the evaluation's ``index`` is replaced by that choice
+   (``dataclasses.replace``), so ``cost_selector`` - and a ``CandidateActionWrapper`` agent that copies it -
+   flies it. When no candidate of the family passes any test, the candidate that keeps farthest from
+   everything is flown (the paper's least-cost candidate is often the straight one through the threat),
+   slowly and re-planned every step as ``paper``'s fallback.
+4. **Chained clusters.** A continuation that runs into the next threat fails the screen, so A moves beyond it
+   (or beside it); a cluster whose end point leads into a threat is not flown while another passes.
+5. **When to re-plan.** The paper plans when a threat appears. Here the current plan (flown path, resampled
+   every ``PLAN_SPACING`` m over ``PLAN_HORIZON`` m: a rejoin leg is one long segment) is checked at every step
+   in space-time against every visible threat, the known obstacles and the map edge: after a new threat, a
+   changed velocity or a fallback, a conflict with the buffer re-plans (as ``paper``); at any other step a
+   conflict with bare contact does - so a threat that appears mid-dodge, a prediction gone stale or a
+   continuation that now meets a threat re-plans the dodge. The cluster surrounds the first conflict: a
+   threat where it will be then, or a known obstacle.
 """
 
 from __future__ import annotations
@@ -54,7 +64,7 @@ __all__ = ["MultiThreatPilot", "MultiThreatSplinePolicy"]
 
 #: ``MultiThreatSplinePolicy`` keyword arguments that go to the pilot (the rest are ``CostParameters``).
 PILOT_OPTIONS = ("margin", "stretches", "route_ends", "lateral_offsets", "continuation", "screen_points", "clearance",
-                 "curvature_limit")
+                 "curvature_limit", "turn_limit", "lag")
 #: Spacing of the plan's samples in the conflict test (m).
 PLAN_SPACING = 0.5
 #: Spacing of the continuation's samples in the screen (m).
@@ -89,14 +99,20 @@ def _still_gap(points: np.ndarray, circles: np.ndarray, side: float, reach: floa
     return gap
 
 
-def _track_gap(x: np.ndarray, y: np.ndarray, times: np.ndarray, threats: np.ndarray) -> np.ndarray:
+def _track_gap(x: np.ndarray, y: np.ndarray, times: np.ndarray, threats: np.ndarray, lag: float) -> np.ndarray:
     """Smallest clearance (m) of polylines with sample coordinates ``x``, ``y`` reached at ``times`` (s; the
-    three broadcast to ``(..., P)``) to every moving threat where it is then (constant velocity); inf if none."""
+    three broadcast to ``(..., P)``) to every moving threat where it is then (constant velocity), less the
+    distance it covers in ``lag`` seconds (the UAV's timing is not exact); inf if none."""
     gap = np.full(np.broadcast_shapes(x.shape, y.shape, times.shape)[:-1], np.inf)
     for tx, ty, vx, vy, r in threats[(threats[:, 2] != 0.0) | (threats[:, 3] != 0.0)]:
         d2 = (x - tx - vx * times) ** 2 + (y - ty - vy * times) ** 2
-        np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r, out=gap)
+        np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r - lag * math.hypot(vx, vy), out=gap)
     return gap
+
+
+def _wrapped(angle: np.ndarray) -> np.ndarray:
+    """``|angle|`` wrapped to [0, π] (rad)."""
+    return np.abs(np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi)
 
 
 @dataclass
@@ -119,6 +135,11 @@ class MultiThreatPilot(ClusterPilot):
     curvature_limit: float = 0.8
     """Largest candidate curvature the screen asks for first, as a fraction of the UAV's tightest turn at
     cruise speed (``max_yaw_rate / cruise_speed``)."""
+    turn_limit: float = 1.2
+    """Largest turn (rad) the screen asks for first: from the UAV's heading onto a cluster's start direction, at A
+    onto the rejoin leg and at the rejoin point onto the route (pure pursuit cuts corners)."""
+    lag: float = 0.15
+    """Timing error (s) the screen allows the UAV: a moving threat's clearance shrinks by its speed times it."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -131,7 +152,7 @@ class MultiThreatPilot(ClusterPilot):
             raise ValueError(f"stretches must be > 0 and start with the paper's 1.0, got {self.stretches!r}")
         if not all(v > 0 for v in self.route_ends):
             raise ValueError(f"route_ends must be > 0 m, got {self.route_ends!r}")
-        for name in ("continuation", "clearance", "curvature_limit"):
+        for name in ("continuation", "clearance", "curvature_limit", "turn_limit", "lag"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -222,16 +243,16 @@ class MultiThreatPilot(ClusterPilot):
         omegas = paper_omegas(self.n_candidates, unit)
         tiers = self._tiers(view)
         screen = self._screen(view, origin, ends[:1], omegas)
-        if not tiers[0](*screen).any():
+        if not self._passes(view, screen, tiers[0]).any():
             # an end point that puts the virtual centre inside the conflict's own reach cannot surround it
             keep = [k for k in range(1, len(ends)) if np.hypot(*(ends[k] - origin)) / END_FACTOR > unit]
             ends, keys = [ends[0]] + [ends[k] for k in keep], [keys[0]] + [keys[k] for k in keep]
             screen = tuple(np.concatenate([p, q]) for p, q in
                            zip(screen, self._screen(view, origin, ends[1:], omegas)))
         for tier in tiers:
-            ok = tier(*screen)
-            if ok.any():
-                chosen = int(np.argmin(np.where(ok, screen[3], np.inf).min(axis=1)))
+            ok = self._passes(view, screen, tier)
+            if ok.any():  # the paper's cluster if it passes, else the shortest
+                chosen = 0 if ok[0].any() else int(np.argmin(np.where(ok, screen[4], np.inf).min(axis=1)))
                 passing = ok[chosen]
                 break
         else:  # none passes: the candidate that keeps farthest from everything, flown as a fallback
@@ -241,39 +262,48 @@ class MultiThreatPilot(ClusterPilot):
         evaluation = self._evaluate(view, end_centre, radius, threat_id, keys[chosen])
         return Decision(self._choose(evaluation, passing), threat_id, keys[chosen])
 
-    def _tiers(self, view):
-        """The screen's tests, strictest first, each ``(gap, gap_after, curvature, path) -> (C, N)`` bools:
-        candidate and continuation clear by ``clearance`` and flyable (curvature); clear by the buffer and
-        flyable; clear by the buffer; the candidate alone clear by the buffer."""
-        strict = view.uav_radius + self.margin + self.clearance
+    def _tiers(self, view) -> list[tuple[float, float, bool]]:
+        """The screen's tests, strictest first, each (clearance of the candidate and of its continuation, m;
+        whether it must be flyable - its curvature and its turn from the UAV's heading): clear by the buffer
+        plus ``clearance``, then half of it, then the buffer alone, each flyable; clear by the buffer; the
+        candidate alone clear by the buffer."""
         buffer = view.uav_radius + self.margin
-        flyable = self.curvature_limit * view.max_yaw_rate / view.cruise_speed
-        return (lambda g, c, k, _: (g > strict) & (c > strict) & (k <= flyable),
-                lambda g, c, k, _: (g > buffer) & (c > buffer) & (k <= flyable),
-                lambda g, c, k, _: (g > buffer) & (c > buffer),
-                lambda g, c, k, _: g > buffer)
+        half = buffer + self.clearance / 2
+        strict = buffer + self.clearance
+        return [(strict, strict, True), (half, half, True), (buffer, buffer, True), (buffer, buffer, False),
+                (buffer, -np.inf, False)]
+
+    def _passes(self, view, screen, tier) -> np.ndarray:
+        """``(C, N)``: which candidates pass ``tier`` (see ``_tiers``) of the ``screen``."""
+        gap, after, kappa, turn, _ = screen
+        ok = (gap > tier[0]) & (after > tier[1])
+        if tier[2]:
+            ok &= (kappa <= self.curvature_limit * view.max_yaw_rate / view.cruise_speed) & (turn <= self.turn_limit)
+        return ok
 
     def _screen(self, view, origin: np.ndarray, ends: list[np.ndarray], omegas: np.ndarray):
         """Per cluster ending at each of ``ends`` and per candidate, ``(C, N)`` each: the clearance (m) of the
-        candidate and of its continuation, the candidate's largest curvature (1/m) and its path length to a
-        common route point less a constant (m) (module docstring, 2)."""
+        candidate and of its continuation, the candidate's largest curvature (1/m), its turn from the UAV's
+        heading at O (rad) and its path length to a common route point less a constant (m) (module
+        docstring, 2)."""
         n, p = len(omegas), self.screen_points
         if not ends:
-            return np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n))
+            return tuple(np.zeros((0, n)) for _ in range(5))
         u = np.linspace(0.0, END_FACTOR, p)
         lateral, slope, bend = cubic_local(omegas, 1.0, u)  # eq. (1) at unit Δx: y(x) = lateral(x / Δx)
         pts = np.empty((len(ends), n, p, 2))
         dxs = np.empty(len(ends))
+        alphas = np.empty(len(ends))
         for c, a in enumerate(ends):
-            alpha, dxs[c] = cluster_frame(origin, origin + (a - origin) / END_FACTOR)
-            pts[c] = _rotate(origin, alpha, (u * dxs[c])[None, :], lateral)  # eq. (7)
+            alphas[c], dxs[c] = cluster_frame(origin, origin + (a - origin) / END_FACTOR)
+            pts[c] = _rotate(origin, alphas[c], (u * dxs[c])[None, :], lateral)  # eq. (7)
         dxs = dxs[:, None, None]
         kappa = np.abs(_curvature(slope / dxs, bend / dxs**2)).max(axis=2)  # (C, N)
         arc = _arc(pts)
         reach = view.uav_radius + self.margin + self.clearance
         circles = _static_circles(view.threats, view.obstacles)
         gap = np.minimum(_still_gap(pts, circles, view.world_size, reach),
-                         _track_gap(pts[..., 0], pts[..., 1], arc / view.cruise_speed, view.threats))  # (C, N)
+                         _track_gap(pts[..., 0], pts[..., 1], arc / view.cruise_speed, view.threats, self.lag))
 
         # continuation: A -> the route point REJOIN_DISTANCE past A's nearest, then `continuation` m of route
         route, route_arc = view.route, view.route_arc
@@ -293,8 +323,16 @@ class MultiThreatPilot(ClusterPilot):
                                   np.interp(on_route, route_arc, route[:, 1])], axis=-1))  # (C, S, 2)
         t = (arc[..., -1:] + s[:, None]) / view.cruise_speed  # (C, N, S)
         after = np.minimum(_still_gap(line, circles, view.world_size, reach)[:, None],
-                           _track_gap(line[:, None, :, 0], line[:, None, :, 1], t, view.threats))
-        return gap, after, kappa, arc[..., -1] + to_route[:, None] - route_arc[i][:, None]
+                           _track_gap(line[:, None, :, 0], line[:, None, :, 1], t, view.threats, self.lag))
+        # turns: onto α at O (every candidate leaves O and reaches A along α), onto the rejoin leg at A, onto
+        # the route at the rejoin point
+        leg_heading = np.arctan2(rejoin[:, 1] - a[:, 1], rejoin[:, 0] - a[:, 0])
+        ahead = np.minimum(i + 1, len(route) - 1)
+        route_heading = np.arctan2(*(route[ahead] - route[ahead - 1]).T[::-1])
+        turn = np.maximum.reduce([_wrapped(alphas - view.uav_heading), _wrapped(leg_heading - alphas),
+                                  _wrapped(route_heading - leg_heading)])
+        return (gap, after, kappa, np.broadcast_to(turn[:, None], gap.shape),
+                arc[..., -1] + to_route[:, None] - route_arc[i][:, None])
 
     @staticmethod
     def _choose(evaluation: ClusterEvaluation, passing: np.ndarray) -> ClusterEvaluation:
