@@ -93,9 +93,10 @@ def _still_gap(points: np.ndarray, circles: np.ndarray, side: float, reach: floa
     lo, hi = flat.min(axis=0), flat.max(axis=0)
     far = circles[:, 2:3] + reach
     near = circles[((circles[:, :2] > lo - far) & (circles[:, :2] < hi + far)).all(axis=1)]
-    for x, y, r in near:
-        d2 = (points[..., 0] - x) ** 2 + (points[..., 1] - y) ** 2
-        np.minimum(gap, np.sqrt(d2.min(axis=-1)) - r, out=gap)
+    if len(near):
+        extra = (slice(None),) + (None,) * (points.ndim - 1)  # circles on a new first axis
+        d2 = (points[..., 0] - near[extra + (0,)]) ** 2 + (points[..., 1] - near[extra + (1,)]) ** 2
+        np.minimum(gap, (np.sqrt(d2.min(axis=-1)) - near[extra[:-1] + (2,)]).min(axis=0), out=gap)
     return gap
 
 
