@@ -118,7 +118,11 @@ def _wrapped(angle: np.ndarray) -> np.ndarray:
 
 @dataclass
 class MultiThreatPilot(ClusterPilot):
-    """``ClusterPilot`` whose clusters end where the path is free of every visible threat (module docstring)."""
+    """``ClusterPilot`` whose clusters end where the path is free of every visible threat (module docstring).
+
+    A decision's ``stretch`` holds its end point's key, ``("stretch", s)`` or ``("route", d, lateral)``: it
+    names the cluster, so re-plans of one cluster share the dynamic cost's acceleration filter as in ``paper``.
+    """
 
     stretches: tuple[float, ...] = (1.0, 1.4, 1.8, 2.2)
     """Factors on the O -> conflict distance of the paper's end point A (1: the paper's cluster, tried first)."""
@@ -265,7 +269,7 @@ class MultiThreatPilot(ClusterPilot):
 
     def _tiers(self, view) -> list[tuple[float, float, bool]]:
         """The screen's tests, strictest first, each (clearance of the candidate and of its continuation, m;
-        whether it must be flyable - its curvature and its turn from the UAV's heading): clear by the buffer
+        whether it must be flyable - its curvature and its turns at O, A and the rejoin point): clear by the buffer
         plus ``clearance``, then half of it, then the buffer alone, each flyable; clear by the buffer; the
         candidate alone clear by the buffer."""
         buffer = view.uav_radius + self.margin
@@ -284,9 +288,9 @@ class MultiThreatPilot(ClusterPilot):
 
     def _screen(self, view, origin: np.ndarray, ends: list[np.ndarray], omegas: np.ndarray):
         """Per cluster ending at each of ``ends`` and per candidate, ``(C, N)`` each: the clearance (m) of the
-        candidate and of its continuation, the candidate's largest curvature (1/m), its turn from the UAV's
-        heading at O (rad) and its path length to a common route point less a constant (m) (module
-        docstring, 2)."""
+        candidate and of its continuation, the candidate's largest curvature (1/m), the largest of the cluster's
+        turns at O (from the UAV's heading), at A and at the rejoin point (rad), and the path length to a common
+        route point less a constant (m) (module docstring, 2)."""
         n, p = len(omegas), self.screen_points
         if not ends:
             return tuple(np.zeros((0, n)) for _ in range(5))
@@ -338,7 +342,8 @@ class MultiThreatPilot(ClusterPilot):
     @staticmethod
     def _choose(evaluation: ClusterEvaluation, passing: np.ndarray) -> ClusterEvaluation:
         """The evaluation with ``index`` the least total among feasible, collision-free candidates that passed
-        the screen (module docstring, 3); unchanged when there is none."""
+        the screen (module docstring, 3); when there is none, the least total among those that passed the
+        screen (in a fallback: the farthest-clear ones); unchanged when none did."""
         ok = evaluation.feasible & (evaluation.collision == 0) & passing
         if not ok.any():
             ok = passing  # the screen's least bad candidate (a fallback), else the paper's least cost
