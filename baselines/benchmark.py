@@ -30,6 +30,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -217,25 +218,79 @@ def sort_rows(rows: list[dict], policies: list[str], suites: list[str]) -> None:
 
 def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
                   seed_offset: int = 0, progress: bool = True, torch_threads: int | None = 1,
-                  rows: list[dict] | None = None) -> list[dict]:
-    """All episodes, sorted by (policy order, suite order, episode): independent of ``workers`` (at most
-    one process per task is started). On an exception or Ctrl-C the episodes finished so far are in
-    ``rows`` (when given), sorted, before it propagates."""
+                  rows: list[dict] | None = None, executor: Executor | None = None) -> list[dict]:
+    """All episodes, sorted by (policy order, suite order, episode): independent of ``workers`` and of the
+    executor (default: ``LocalExecutor(workers)``; an executor's own ``workers`` then sets the chunking).
+    On an exception or Ctrl-C the episodes finished so far are in ``rows`` (when given), sorted, before it
+    propagates."""
     rows = [] if rows is None else rows
-    chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * workers))))
+    executor = LocalExecutor(workers) if executor is None else executor
+    chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * executor.workers))))
     tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads)
     bar = _progress(len(policies) * len(suites) * episodes, progress)
     try:
-        if workers == 1 or len(tasks) == 1:
-            for task in tasks:
-                run_task(task, rows)
-                bar(len(task.episodes))
-        else:
-            _run_pool(tasks, min(workers, len(tasks)), rows, bar)
+        executor.run(tasks, rows, bar)
     finally:
         bar(None)
         sort_rows(rows, policies, suites)
     return rows
+
+
+# --- backends: where tasks run ----------------------------------------------------------------------
+#: ``--backend`` choices: this machine's processes, or Ray tasks (``baselines.ray_backend``).
+BACKENDS = ("local", "ray")
+
+
+class Executor(Protocol):
+    """Runs benchmark tasks: ``run`` appends each finished task's rows to ``rows`` (in any order, each task
+    once) and calls ``bar(n_episodes)``; on an exception or Ctrl-C it keeps the finished tasks' rows, drops
+    the rest and re-raises. ``workers`` is how many tasks it runs at once."""
+
+    workers: int
+
+    def run(self, tasks: list[Task], rows: list[dict], bar) -> None: ...
+
+    def describe(self) -> str: ...
+
+    def close(self) -> None: ...
+
+
+class LocalExecutor:
+    """Tasks in this process (one worker, or a single task) or in spawned worker processes, at most one
+    per task."""
+
+    def __init__(self, workers: int = 1) -> None:
+        self.workers = workers
+
+    def run(self, tasks: list[Task], rows: list[dict], bar) -> None:
+        if self.workers == 1 or len(tasks) == 1:
+            for task in tasks:
+                run_task(task, rows)
+                bar(len(task.episodes))
+        else:
+            _run_pool(tasks, min(self.workers, len(tasks)), rows, bar)
+
+    def describe(self) -> str:
+        return f"{self.workers} worker process(es) on {available_cpus()} CPUs"
+
+    def close(self) -> None:
+        pass
+
+
+def open_executor(backend: str, workers: int | None, address: str | None = None) -> Executor:
+    """The executor of ``backend`` (one of ``BACKENDS``); for ``ray``, connected to the cluster at
+    ``address`` or to a local Ray it starts with ``workers`` CPUs. BenchmarkError when Ray is missing or the
+    cluster cannot be reached."""
+    if backend == "local":
+        return LocalExecutor(workers or 1)
+    if backend != "ray":
+        raise BenchmarkError(f"unknown --backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    try:
+        from baselines.ray_backend import RayExecutor
+    except ImportError as error:
+        raise BenchmarkError(f"--backend ray needs Ray, which cannot be imported ({error}); install the "
+                             "distributed extra: pip install -e \".[distributed]\"") from error
+    return RayExecutor.connect(workers, address)
 
 
 def _ignore_sigint() -> None:
@@ -505,8 +560,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help=f"comma-separated: {', '.join(policy_names())} (ALGO: {', '.join(LOADABLE)})")
     parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
     parser.add_argument("--episodes", type=int, default=100, help="episodes per policy × suite (>= 1)")
-    parser.add_argument("--workers", type=int, default=min(2, available_cpus()),
-                        help="processes (>= 1; more than the CPUs available are capped, with a warning)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes (>= 1, default min(2, CPUs); more than the CPUs available are capped, "
+                             "with a warning); with --address: tasks at once (default: the cluster's CPUs)")
+    parser.add_argument("--backend", default="local", help=f"where episodes run: {', '.join(BACKENDS)} "
+                        "(default local: this machine's processes; ray: Ray tasks, needs the distributed extra)")
+    parser.add_argument("--address", help="with --backend ray: join the Ray cluster at auto or HOST:PORT "
+                        "(default: start a local Ray with --workers CPUs)")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads per process running an SB3 model (>= 1, default 1)")
     parser.add_argument("--out", type=Path, default=Path("bench/out/benchmark"), help="output folder")
@@ -516,8 +576,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     try:
         if args.episodes < 1:
             raise BenchmarkError(f"--episodes must be >= 1, got {args.episodes}")
-        if args.workers < 1:
+        if args.workers is not None and args.workers < 1:
             raise BenchmarkError(f"--workers must be >= 1, got {args.workers}")
+        if args.backend not in BACKENDS:
+            raise BenchmarkError(f"unknown --backend {args.backend!r}; valid: {', '.join(BACKENDS)}")
+        if args.address is not None and args.backend != "ray":
+            raise BenchmarkError(f"--address {args.address!r} joins a Ray cluster and needs --backend ray "
+                                 f"(got --backend {args.backend})")
+        if args.address is not None and not args.address.strip():
+            raise BenchmarkError("--address is empty; give auto or HOST:PORT")
         if args.torch_threads < 1:
             raise BenchmarkError(f"--torch-threads must be >= 1, got {args.torch_threads}")
         args.policies = [p for p in args.policies.split(",") if p]
@@ -536,7 +603,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         check_out(args.out)
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
+    if args.address is not None:
+        return args  # the cluster's CPUs, not this machine's, bound the workers (RayExecutor.connect)
     cpus = available_cpus()
+    if args.workers is None:
+        args.workers = min(2, cpus)
     if args.workers > cpus:
         print(f"uav-threat-bench: warning: --workers {args.workers} is more than the {cpus} CPUs available; "
               f"using {cpus}", file=sys.stderr)
@@ -548,20 +619,28 @@ def run(argv: list[str] | None = None) -> list[dict]:
     """Parse, run, write the outputs, print the tables; returns the aggregated rows. An interrupted or
     failed run writes the episodes finished so far, then exits with 130 (Ctrl-C) or re-raises."""
     args = parse_args(argv)
+    try:
+        executor = open_executor(args.backend, args.workers, args.address)
+    except BenchmarkError as error:
+        print(f"uav-threat-bench: error: {error}", file=sys.stderr)  # as argparse's errors: status 2
+        raise SystemExit(2) from error
+    args.workers = executor.workers
     start = time.perf_counter()
     rows: list[dict] = []
     stopped: BaseException | None = None
     try:
         run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
-                      progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows)
+                      progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows,
+                      executor=executor)
     except (KeyboardInterrupt, Exception) as error:
         stopped = error
+    finally:
+        executor.close()
     results = aggregate(rows, requested=args.episodes)
     write_outputs(args.out, rows, results)
     print(markdown_table(results))
     if rows:
-        print(f"\nSpeed per worker process ({args.workers} worker(s) on {available_cpus()} CPUs, "
-              f"torch threads {args.torch_threads}):\n")
+        print(f"\nSpeed per worker process ({executor.describe()}, torch threads {args.torch_threads}):\n")
         print(speed_table(rows))
     total = len(args.policies) * len(args.suites) * args.episodes
     print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/"
