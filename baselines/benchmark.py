@@ -2,6 +2,7 @@
 
     uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip,module:Class] [--suites static,...]
                      [--episodes N] [--workers K] [--torch-threads T] [--out DIR] [--seed-offset S]
+                     [--backend local|ray [--address auto|HOST:PORT]]
 
 An SB3 model is ``sb3:PATH.zip[:ALGO][:STATS.pkl]``: a zip from ``python -m train`` needs nothing more; a
 zip from plain SB3 or rl-zoo3 needs ``:ALGO`` when its policy class is shared (ppo, a2c, trpo) and
@@ -16,6 +17,10 @@ gives the same results. Every policy reads only the env's public surface (``plan
 observations). Bad input exits with status 2 before any work. Ctrl-C writes the episodes finished so far
 (``complete`` is False in results.csv for every policy × suite short of ``--episodes``; the batches still
 running in worker processes, up to 10 episodes each, are dropped) and exits with status 130.
+
+``--backend ray`` runs the same chunks of episodes as Ray tasks (``baselines.ray_backend``; the
+``distributed`` extra) on a local Ray with ``--workers`` CPUs, or with ``--address`` on a running cluster,
+with the same results and outputs.
 """
 
 from __future__ import annotations

@@ -1,0 +1,90 @@
+"""python -m train.sweep: bad input stopped before Ray starts, and a two-trial sweep on a local Ray that
+trains, reports its evaluations to Tune, writes its table and plot, and restores."""
+
+import csv
+
+import pytest
+import ray
+import yaml
+from ray_cluster import local_ray
+from training import COMMON, TINY
+
+from baselines.sb3_policy import check_model
+from train import sweep
+
+BASE = ["--algo", "ppo", "--action", "continuous", "--timesteps", "1024", "--n-envs", "1",
+        *[arg for item in [*COMMON, *TINY["ppo"], "hyperparams.n_steps=64", "hyperparams.batch_size=64",
+                           "eval.freq=512", "eval.episodes=2"] for arg in ("--set", item)]]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--seeds", "0", "--grid", "hyperparams.learnin_rate=1e-3"], "takes no hyperparameter(s) ['learnin_rate']"),
+    (["--seeds", "0", "--grid", "optimiser.lr=1e-3"], "unknown key 'optimiser'"),
+    (["--seeds", "0", "--grid", "hyperparams.learning_rate=3e-4,fast"],
+     "hyperparams.learning_rate must be a number > 0 or lin_<number > 0>, got 'fast'"),
+    (["--seeds", "0", "--grid", "n_envs=1,two"], "n_envs (--n-envs) must be an integer >= 1, got 'two'"),
+    (["--seeds", ","], "--seeds names no seed"),
+    (["--seeds", "0,0"], "--seeds: '0' is repeated"),
+    (["--seeds", "0", "--grid", "hyperparams.gamma"], "--grid takes KEY=V1,V2"),
+    (["--seeds", "0", "--search", "bayes"], "unknown --search 'bayes'; valid: grid, optuna"),
+    (["--seeds", "0", "--grid", "hyperparams.gamma=0.9", "--search", "optuna"], "--search optuna needs --samples"),
+    (["--seeds", "0", "--scheduler", "hyperband"], "unknown --scheduler 'hyperband'; valid: none, asha"),
+])
+def test_bad_sweep_input_exits_2_naming_it_before_any_trial(args, fragment, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        sweep.main([*BASE, *args, "--out", str(tmp_path / "sweep")])
+    assert exit_info.value.code == 2
+    assert fragment in capsys.readouterr().err
+    assert not (tmp_path / "sweep").exists() and not ray.is_initialized()
+
+
+def test_resume_needs_a_sweep(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        sweep.main(["--resume", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2 and "holds no sweep" in capsys.readouterr().err
+
+
+def test_grid_values():
+    assert sweep.parse_grid(["hyperparams.learning_rate=3e-4,lin_1e-3", "policy_kwargs.net_arch=[16],[32, 32]"]) \
+        == {"hyperparams.learning_rate": [3e-4, "lin_1e-3"], "policy_kwargs.net_arch": [[16], [32, 32]]}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with local_ray(2) as context:
+        yield context
+
+
+def _read(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_two_seed_sweep_writes_runs_table_and_plot_and_restores(cluster, tmp_path):
+    out = tmp_path / "sweep"
+    rows = sweep.main([*BASE, "--seeds", "0,1", "--grid", "hyperparams.learning_rate=1e-3", "--out", str(out)])
+    assert [(r["seed"], r["status"]) for r in rows] == [(0, "done"), (1, "done")]
+    table = _read(out / "results.csv")
+    assert [(r["seed"], r["hyperparams.learning_rate"], r["timesteps"]) for r in table] == \
+        [("0", "0.001", "1024"), ("1", "0.001", "1024")]
+    for row in table:
+        assert float(row["best_eval_success"]) >= float(row["final_eval_success"]) >= 0
+        assert float(row["wall_time_s"]) > 0
+        run = out / "trials" / row["trial"]
+        config = yaml.safe_load((run / "config.yaml").read_text())
+        assert config["seed"] == int(row["seed"]) and config["hyperparams"]["learning_rate"] == 1e-3
+        assert check_model(run / "model.zip")["algo"] == "ppo"
+        assert any((run / "tb").rglob("events.out.tfevents.*"))
+    markdown = (out / "results.md").read_text().splitlines()
+    assert len(markdown) == 4 and "hyperparams.learning_rate" in markdown[0]
+    assert (out / "sweep.png").stat().st_size > 10_000
+    # every evaluation reached Tune as it was made: 512 and the final one at 1024
+    progress = sorted((out / "tune").glob("*/progress.csv"))
+    assert len(progress) == 2
+    for path in progress:
+        assert [r["timesteps"] for r in _read(path)] == ["512", "1024"]
+    # restored, the finished sweep runs nothing again and writes the same table
+    models = {p: p.stat().st_mtime_ns for p in (out / "trials").glob("*/model.zip")}
+    again = sweep.main(["--resume", "--out", str(out)])
+    assert [(r["trial"], r["seed"]) for r in again] == [(r["trial"], int(r["seed"])) for r in table]
+    assert {p: p.stat().st_mtime_ns for p in (out / "trials").glob("*/model.zip")} == models
