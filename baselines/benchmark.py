@@ -665,4 +665,8 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # run the importable module, not this __main__ copy, so that classes (BenchmarkError, Task) are one and the
+    # same for this program and for the modules that import it (baselines.ray_backend)
+    from baselines.benchmark import main as _main
+
+    _main()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
+import socket
 import sys
 from pathlib import Path
 
@@ -112,6 +113,19 @@ def _run_remote(task: Task, model: tuple[str, list] | None) -> list[dict]:
     return rows
 
 
+def check_address(address: str | None, timeout: float = 5.0) -> None:
+    """ConnectionError unless something answers at a ``HOST:PORT`` address (``auto``, ``ray://...`` and None
+    are left to ``ray.init``): Ray itself retries an unreachable address for minutes."""
+    host, sep, port = (address or "").rpartition(":")
+    if not sep or not host or not port.isdigit() or address.startswith("ray://"):
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as error:
+        raise ConnectionError(f"nothing answers at {host}:{port} ({error.strerror or error}); start the "
+                              "cluster's head with `ray start --head` and pass the address it prints") from None
+
+
 class RayExecutor:
     """``baselines.benchmark.Executor`` on Ray: at most ``workers`` tasks in flight, collected as they
     finish. Build it with ``connect``."""
@@ -129,6 +143,7 @@ class RayExecutor:
         started = False
         if not ray.is_initialized():
             try:
+                check_address(address)
                 if address is None:
                     ray.init(num_cpus=workers or 1, include_dashboard=False, log_to_driver=False,
                              logging_level="WARNING")

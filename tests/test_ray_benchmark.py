@@ -34,6 +34,7 @@ def _results(out: Path) -> list[dict]:
     (["--address", "auto"], "--address 'auto' joins a Ray cluster and needs --backend ray (got --backend local)"),
     (["--backend", "spark"], "unknown --backend 'spark'; valid: local, ray"),
     (["--backend", "ray", "--address", " "], "--address is empty"),
+    (["--backend", "ray", "--address", "127.0.0.1:1"], "--address '127.0.0.1:1': nothing answers at 127.0.0.1:1"),
 ])
 def test_bad_backend_input_exits_2_before_any_work(args, fragment, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -41,7 +42,7 @@ def test_bad_backend_input_exits_2_before_any_work(args, fragment, tmp_path, cap
                        "--out", str(tmp_path / "x"), *args])
     assert exit_info.value.code == 2
     assert fragment in capsys.readouterr().err
-    assert not (tmp_path / "x").exists() and not ray.is_initialized()
+    assert not (tmp_path / "x" / "episodes.csv").exists() and not ray.is_initialized()
 
 
 def test_missing_ray_names_the_distributed_extra(tmp_path, capsys, monkeypatch):

@@ -29,6 +29,7 @@ BASE = ["--algo", "ppo", "--action", "continuous", "--timesteps", "1024", "--n-e
     (["--seeds", "0", "--search", "bayes"], "unknown --search 'bayes'; valid: grid, optuna"),
     (["--seeds", "0", "--grid", "hyperparams.gamma=0.9", "--search", "optuna"], "--search optuna needs --samples"),
     (["--seeds", "0", "--scheduler", "hyperband"], "unknown --scheduler 'hyperband'; valid: none, asha"),
+    (["--seeds", "0", "--address", "127.0.0.1:1"], "cannot connect to --address '127.0.0.1:1': nothing answers"),
 ])
 def test_bad_sweep_input_exits_2_naming_it_before_any_trial(args, fragment, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -47,6 +48,18 @@ def test_resume_needs_a_sweep(tmp_path, capsys):
 def test_grid_values():
     assert sweep.parse_grid(["hyperparams.learning_rate=3e-4,lin_1e-3", "policy_kwargs.net_arch=[16],[32, 32]"]) \
         == {"hyperparams.learning_rate": [3e-4, "lin_1e-3"], "policy_kwargs.net_arch": [[16], [32, 32]]}
+
+
+def test_optuna_runs_each_sampled_configuration_for_every_seed(tmp_path):
+    from ray.tune.search import Repeater
+    from ray.tune.search.repeater import TRIAL_INDEX
+
+    args = sweep.parse_args([*BASE, "--seeds", "3,5", "--grid", "hyperparams.gamma=0.9,0.99", "--search", "optuna",
+                             "--samples", "4", "--scheduler", "asha", "--out", str(tmp_path)])
+    _, space, config = sweep._tune_setup(args.sweep)
+    assert isinstance(config.search_alg, Repeater) and config.search_alg.repeat == 2 and config.num_samples == 8
+    assert config.scheduler._max_t == 1024 and list(space["grid"]) == ["hyperparams.gamma"]
+    assert [sweep.trial_seed({TRIAL_INDEX: i}, args.sweep["seeds"]) for i in (0, 1)] == [3, 5]
 
 
 @pytest.fixture(scope="module")

@@ -145,12 +145,15 @@ def check_sweep(sweep: dict) -> None:
 
 
 # --- a trial ----------------------------------------------------------------------------------------
-def report_callback(npz: Path):
-    """An SB3 callback that reports each new evaluation in the run's ``eval/evaluations.npz`` to Tune.
+def report_callback(npz: Path, until: int):
+    """An SB3 callback that reports each new evaluation in the run's ``eval/evaluations.npz`` to Tune, those
+    at ``until`` timesteps (the run's total) and later only on ``flush()``.
 
     It reads the file the run's ``SuiteEvalCallback`` (an ``EvalCallback``) writes after every evaluation
     rather than the callback object, which ``train.trainer.train`` builds itself; it runs after that
-    callback in the same ``CallbackList`` step, so each evaluation is reported as soon as it is made."""
+    callback in the same ``CallbackList`` step, so each evaluation is reported as soon as it is made. The
+    final evaluation waits for ``flush()`` after training: Tune may end a trial at any report (ASHA at its
+    ``max_t``), and the trainer saves ``model.zip`` after ``learn`` returns."""
     from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -165,13 +168,14 @@ def report_callback(npz: Path):
             self._reported = int(np.sum(_evaluations(self.npz)[0] <= self.model.num_timesteps))
 
         def _on_step(self) -> bool:
-            self._report_new()
+            self._report_new(until)
             return True
 
-        def _on_training_end(self) -> None:
-            self._report_new()
+        def flush(self) -> None:
+            self._stamp = None
+            self._report_new(None)
 
-        def _report_new(self) -> None:
+        def _report_new(self, before: int | None) -> None:
             try:
                 stat = os.stat(self.npz)
             except FileNotFoundError:
@@ -181,9 +185,11 @@ def report_callback(npz: Path):
             self._stamp = (stat.st_mtime_ns, stat.st_size)
             timesteps, success, reward = _evaluations(self.npz)
             for i in range(self._reported, len(timesteps)):
+                if before is not None and timesteps[i] >= before:
+                    break
                 tune.report({METRIC: float(success[i]), TIME_ATTR: int(timesteps[i]),
                              "eval_mean_reward": float(reward[i])})
-            self._reported = len(timesteps)
+                self._reported = i + 1
 
     return TuneReport()
 
@@ -214,9 +220,10 @@ def run_trial(config: dict, sweep: dict) -> None:
     run = Path(sweep["out"]) / "trials" / tune.get_context().get_trial_id()
     overrides = config.get("grid", {})
     run_config = configure(sweep["base"], overrides, trial_seed(config, sweep["seeds"]))
-    callback = report_callback(run / "eval" / "evaluations.npz")
+    callback = report_callback(run / "eval" / "evaluations.npz", run_config["n_timesteps"])
     try:
         train(run_config, run, resume=(run / "config.yaml").is_file(), callbacks=(callback,))
+        callback.flush()
     except NothingToTrain:  # finished before the sweep was interrupted: report its last evaluation again
         timesteps, success, reward = _evaluations(run / "eval" / "evaluations.npz")
         if len(timesteps):
@@ -367,7 +374,10 @@ def _connect(address: str | None) -> None:
         raise ConfigError(f"python -m train.sweep needs Ray Tune, which cannot be imported ({error}); install the "
                           "distributed extra: pip install -e \".[distributed]\"") from error
     if not ray.is_initialized():
+        from baselines.ray_backend import check_address
+
         try:
+            check_address(address)
             ray.init(address=address, include_dashboard=False if address is None else None,
                      logging_level="WARNING")
         except (ConnectionError, RuntimeError, ValueError) as error:
@@ -400,4 +410,6 @@ def main(argv: list[str] | None = None) -> list[dict]:
 
 
 if __name__ == "__main__":
-    main()
+    from train.sweep import main as _main  # the importable module, which Tune's workers import too
+
+    _main()
