@@ -295,7 +295,10 @@ def open_executor(backend: str, workers: int | None, address: str | None = None)
     except ImportError as error:
         raise BenchmarkError(f"--backend ray needs Ray, which cannot be imported ({error}); install the "
                              "distributed extra: pip install -e \".[distributed]\"") from error
-    return RayExecutor.connect(workers, address)
+    try:
+        return RayExecutor.connect(run_task, workers, address)
+    except ConnectionError as error:
+        raise BenchmarkError(str(error)) from error
 
 
 def _ignore_sigint() -> None:

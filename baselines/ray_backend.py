@@ -1,6 +1,7 @@
 """The benchmark's Ray backend (``uav-threat-bench --backend ray [--address auto|HOST:PORT]``): the same
 tasks as the local backend (``baselines.benchmark.Task``: a chunk of one policy's episodes on one suite), run
-as Ray tasks of one CPU each on a local Ray or on a cluster.
+by the same function (``baselines.benchmark.run_task``, handed in, so this module does not import the
+benchmark) as Ray tasks of one CPU each on a local Ray or on a cluster.
 
 SB3 models travel through Ray's object store, so the workers need no shared folder: the driver reads each
 ``sb3:`` model's files (the zip, its VecNormalize statistics: the metadata's, rl-zoo3's or the spec's) and
@@ -23,7 +24,6 @@ from pathlib import Path
 
 import ray
 
-from baselines.benchmark import BenchmarkError, Task, run_task
 from baselines.sb3_policy import PREFIX, ZOO_VECNORMALIZE, describe_model, parse_spec
 
 #: Folder of the unpacked models, under a node's Ray temp folder.
@@ -101,8 +101,8 @@ def _worker_spec(digest: str, package_ref: list) -> str:
 
 
 @ray.remote(num_cpus=1)
-def _run_remote(task: Task, model: tuple[str, list] | None) -> list[dict]:
-    """``run_task`` in a Ray worker; ``model`` is (digest, [ObjectRef of its ModelPackage]) for an SB3
+def _run_remote(run_task, task, model: tuple[str, list] | None) -> list[dict]:
+    """``run_task(task)`` in a Ray worker; ``model`` is (digest, [ObjectRef of its ModelPackage]) for an SB3
     policy (inside a list, so Ray hands the reference over unresolved and only a worker without the model
     fetches it)."""
     if model is None:
@@ -130,16 +130,17 @@ class RayExecutor:
     """``baselines.benchmark.Executor`` on Ray: at most ``workers`` tasks in flight, collected as they
     finish. Build it with ``connect``."""
 
-    def __init__(self, workers: int, started: bool, where: str) -> None:
+    def __init__(self, run_task, workers: int, started: bool, where: str) -> None:
+        self.run_task = run_task
         self.workers = workers
         self.started = started  # this executor started the local Ray, so close() stops it
         self.where = where
 
     @classmethod
-    def connect(cls, workers: int | None, address: str | None = None) -> RayExecutor:
-        """Join the cluster at ``address`` (``workers`` default: its CPUs), or start a local Ray with
-        ``workers`` CPUs; a Ray this process is already connected to is used as it is. BenchmarkError when
-        the cluster cannot be reached."""
+    def connect(cls, run_task, workers: int | None, address: str | None = None) -> RayExecutor:
+        """An executor running ``run_task(task)`` per task on the cluster at ``address`` (``workers``
+        default: its CPUs), or on a local Ray it starts with ``workers`` CPUs; a Ray this process is
+        already connected to is used as it is. ConnectionError when the cluster cannot be reached."""
         started = False
         if not ray.is_initialized():
             try:
@@ -151,11 +152,11 @@ class RayExecutor:
                     ray.init(address=address, log_to_driver=False, logging_level="WARNING")
             except (ConnectionError, RuntimeError, ValueError) as error:
                 where = f"the Ray cluster at --address {address!r}" if address else "a local Ray"
-                raise BenchmarkError(f"cannot connect to {where}: {error}") from error
+                raise ConnectionError(f"cannot connect to {where}: {error}") from error
             started = address is None
         cpus = int(ray.cluster_resources().get("CPU", 0))
         if cpus < 1:
-            raise BenchmarkError(f"the Ray cluster at {address or 'this process'} has no CPUs for tasks")
+            raise ConnectionError(f"the Ray cluster at {address or 'this process'} has no CPUs for tasks")
         if workers is None:
             workers = cpus
         elif workers > cpus:
@@ -163,12 +164,12 @@ class RayExecutor:
                   f"cluster; using {cpus}", file=sys.stderr)
             workers = cpus
         nodes = sum(1 for node in ray.nodes() if node.get("Alive"))
-        return cls(workers, started, f"Ray, {workers} task(s) at once on {cpus} CPUs of {nodes} node(s)")
+        return cls(run_task, workers, started, f"Ray, {workers} task(s) at once on {cpus} CPUs of {nodes} node(s)")
 
     def describe(self) -> str:
         return self.where
 
-    def run(self, tasks: list[Task], rows: list[dict], bar) -> None:
+    def run(self, tasks: list, rows: list[dict], bar) -> None:
         packages = {}
         for policy in dict.fromkeys(task.policy for task in tasks):
             if policy.startswith(PREFIX):
@@ -181,7 +182,7 @@ class RayExecutor:
             while queue or running:
                 while queue and len(running) < self.workers:
                     i, task = queue.pop()
-                    running[_run_remote.remote(task, packages.get(task.policy))] = i
+                    running[_run_remote.remote(self.run_task, task, packages.get(task.policy))] = i
                 done, _ = ray.wait(list(running), num_returns=1)
                 for ref in done:
                     i = running.pop(ref)

@@ -15,7 +15,7 @@ import argparse
 import statistics
 import time
 
-from baselines.benchmark import TIMING_COLUMNS, LocalExecutor, run_benchmark
+from baselines.benchmark import TIMING_COLUMNS, LocalExecutor, run_benchmark, run_task
 
 
 def _timed(policies: list[str], suite: str, episodes: int, executor) -> tuple[float, list[dict]]:
@@ -36,7 +36,7 @@ def main() -> None:
     from baselines.ray_backend import RayExecutor
 
     start = time.perf_counter()
-    ray_executor = RayExecutor.connect(args.workers)
+    ray_executor = RayExecutor.connect(run_task, args.workers)
     startup = time.perf_counter() - start
     try:
         first, reference = _timed(policies, args.suite, args.episodes, ray_executor)

@@ -113,7 +113,7 @@ def test_join_a_running_cluster_with_address(cluster, tmp_path):
 
 def test_an_interrupt_keeps_the_finished_tasks(cluster):
     tasks = benchmark.make_tasks(["route-follow"], ["static"], 6, 0, 1)
-    executor = ray_backend.RayExecutor.connect(2)
+    executor = ray_backend.RayExecutor.connect(benchmark.run_task, 2)
     rows, counted = [], []
 
     def interrupting_bar(n):
