@@ -16,7 +16,8 @@ every seed (Tune's ``Repeater``; Optuna sees the mean over seeds). ``--scheduler
 early (ASHA over timesteps, grace period one evaluation). ``--resume`` restores an interrupted sweep
 (``Tuner.restore``): finished trials are kept, the others (interrupted or failed) continue from their
 run folder's newest checkpoint (``python -m train --resume``). Ctrl-C lets Tune save its state, writes the
-tables and exits with status 130. Without ``--address`` a local Ray is started.
+tables and (without ASHA, which stops trials itself) exits with status 130. Without ``--address`` a local
+Ray is started.
 
 Writes ``DIR/results.csv`` and ``DIR/results.md`` (one row per trial: status, seed, grid values, final and
 best evaluation success, wall time, run folder) and ``DIR/sweep.png``, each atomically; Tune's own state
@@ -403,16 +404,19 @@ def main(argv: list[str] | None = None) -> list[dict]:
         _replace_atomically(out / SWEEP_FILE, lambda tmp: tmp.write_text(text))
     results = run_sweep(sweep, resume=args.resume)
     rows = summarise(sweep, results)
-    interrupted = len(results) - results.num_terminated - results.num_errors  # Tune's Ctrl-C: state saved
     done = sum(row["status"] == "done" for row in rows)
-    print(f"{len(rows)} trial(s): {done} trained to the end, {results.num_errors} failed, {interrupted} interrupted"
-          f"; wrote {out}/results.csv, results.md, sweep.png", file=sys.stderr)
-    if interrupted:
+    failed = [row["trial"] for row in rows if row["status"] == "error"]
+    # Tune's Ctrl-C handler saves the state and returns; a trial without its model.zip that did not fail was
+    # interrupted then, or stopped early by ASHA
+    stopped = len(rows) - done - len(failed)
+    print(f"{len(rows)} trial(s): {done} trained to the end, {len(failed)} failed, {stopped} stopped"
+          f"{' (by ASHA or interrupted)' if sweep['scheduler'] == 'asha' else ' (interrupted)'}; wrote "
+          f"{out}/results.csv, results.md, sweep.png", file=sys.stderr)
+    if stopped and sweep["scheduler"] == "none":
         print(f"python -m train.sweep: interrupted; python -m train.sweep --resume --out {out} continues the "
-              f"{interrupted} unfinished trial(s)", file=sys.stderr)
+              f"{stopped} unfinished trial(s)", file=sys.stderr)
         raise SystemExit(130)
-    if results.num_errors:
-        failed = [row["trial"] for row in rows if row["status"] == "error"]
+    if failed:
         raise SystemExit(f"python -m train.sweep: {len(failed)} trial(s) failed: {', '.join(failed)} (Tune's "
                          f"error.txt in {out / EXPERIMENT}/<trial> says why); --resume retries them")
     return rows
