@@ -668,8 +668,8 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    # run the importable module, not this __main__ copy, so that classes (BenchmarkError, Task) are one and the
-    # same for this program and for the modules that import it (baselines.ray_backend)
+    # run the importable module, not this __main__ copy: Ray workers then import run_task and Task by name
+    # instead of receiving copies pickled by value
     from baselines.benchmark import main as _main
 
     _main()
