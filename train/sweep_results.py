@@ -93,7 +93,7 @@ def plot(rows: list[dict], grid_keys: list[str], path: Path) -> None:
                 label=f"{name} ({len(members)} seed{'s' if len(members) != 1 else ''})")
     ax.set_xlabel("timesteps")
     ax.set_ylabel("eval success rate")
-    ax.set_ylim(0, 1.02)
+    ax.set_ylim(-0.02, 1.02)  # a curve at 0 stays visible
     ax.set_title("sweep: mean over seeds, range shaded, each seed thin")
     ax.grid(alpha=0.3)
     if groups:
