@@ -4,10 +4,13 @@ Everything here reads the env only through ``env.unwrapped.planner_view()`` and 
 """
 
 from baselines.control import PurePursuit
+from baselines.dwa import DWAParameters, DynamicWindowPolicy
 from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import POLICIES, RandomPolicy, RouteFollowPolicy, make_policy
 from baselines.sb3_policy import SB3Policy
+from baselines.vo import VelocityObstaclePolicy, VOParameters
 from baselines.wrappers import CandidateActionWrapper
 
-__all__ = ["POLICIES", "CandidateActionWrapper", "PaperSplinePolicy", "PurePursuit", "RandomPolicy",
-           "RouteFollowPolicy", "SB3Policy", "make_policy"]
+__all__ = ["POLICIES", "CandidateActionWrapper", "DWAParameters", "DynamicWindowPolicy", "PaperSplinePolicy",
+           "PurePursuit", "RandomPolicy", "RouteFollowPolicy", "SB3Policy", "VOParameters",
+           "VelocityObstaclePolicy", "make_policy"]

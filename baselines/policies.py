@@ -16,8 +16,10 @@ from typing import Any
 import gymnasium as gym
 
 from baselines.control import PurePursuit
+from baselines.dwa import DynamicWindowPolicy
 from baselines.sb3_policy import PREFIX as SB3_PREFIX
 from baselines.sb3_policy import SPEC_SYNTAX
+from baselines.vo import VelocityObstaclePolicy
 
 
 class RandomPolicy:
@@ -67,6 +69,8 @@ POLICIES = {
     "route-follow": lambda env, seed=None: RouteFollowPolicy(env),
     "paper": lambda env, seed=None: _paper(env),
     "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current", total_sum="printed"),
+    "dwa": lambda env, seed=None: DynamicWindowPolicy(env),
+    "vo": lambda env, seed=None: VelocityObstaclePolicy(env),
 }
 
 
