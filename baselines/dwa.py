@@ -10,18 +10,19 @@ Each step (``DynamicWindowPolicy.command``):
    env does; known obstacles, the map edge and visible threats at their constant-velocity predicted positions
    give the clearance along it (``baselines.reactive.clearance``).
 3. **Admissible.** Fox et al.: v' is admissible when the UAV can still stop on its arc before an obstacle.
-   Adapted: braking at ``max_acceleration`` from v' along the same arc (constant curvature) keeps clearance >= 0
-   (discs inflated by ``margin``) until the UAV stops, with threats predicted over that time; or, since a
-   stopped UAV can still be hit by a moving threat, the held arc itself keeps clearance >= 0 over the
-   horizon. Points past the goal (within ``arrive_radius`` of it; the episode ends there) are not checked.
+   Adapted: braking at ``max_acceleration`` from v' along the same arc (constant curvature) keeps clearance
+   >= ``margin`` until the UAV stops and, stopped, until the horizon, threats predicted over that time; or,
+   since a stopped UAV can still be hit by a moving threat, the held arc keeps clearance >= ``margin`` over
+   the horizon. Points past the goal (within ``arrive_radius`` of it; the episode ends there) are not checked.
 4. **Score.** ``heading_weight * heading + clearance_weight * clearance + speed_weight * speed`` over the
-   admissible samples, each term in [0, 1]: *heading* is Fox et al.'s, ``1 - |bearing error| / π`` at the
-   arc's end toward the route point ``lookahead`` m past the UAV's projection (the goal near the route's end;
-   1 for an arc that reaches the goal). A look-ahead point on the route rather than the goal itself, so that
-   the global route (which already threads the known obstacles) steers, as in Brock and Khatib's global
-   dynamic window; *clearance* is the arc's smallest clearance capped at ``clearance_cap`` (Fox et al.'s
-   ``dist``); *speed* is v' / cruise speed capped at 1 (Fox et al. reward speed up to the maximum; we stop at
-   the cruise speed every other planner flies).
+   admissible samples, each term normalised to [0, 1] over them (Fox et al. normalise the three terms):
+   *heading* is Fox et al.'s, ``1 - |bearing error| / π`` at the held arc's end toward the route point
+   ``lookahead`` m beyond the longest arc's length past the UAV's projection (the goal near the route's end;
+   1 for an arc that reaches the goal). A point on the route rather than the goal itself, so that the global
+   route (which already threads the known obstacles) steers, as in Brock and Khatib's global dynamic window;
+   *clearance* is the held arc's smallest clearance, capped at ``clearance_cap`` (Fox et al.'s ``dist``);
+   *speed* is ``-|v' - cruise speed|`` (Fox et al. reward speed up to the maximum; we reward the cruise speed
+   every other planner flies).
 
 With no admissible sample the UAV takes the one whose held arc or braking arc keeps the largest clearance
 (the least bad). Stalls: at speed 0 the window still holds turning on the spot and speeding up, and the
@@ -50,8 +51,9 @@ class DWAParameters:
     """Yaw rates sampled in [-ω_max, ω_max], >= 2 (odd keeps 0)."""
     horizon: float = 2.0
     """Rollout time of a held (v', ω) (s), in (0, 10]."""
-    lookahead: float = 12.0
-    """Arc length from the UAV's projection to the route point the heading term aims at (m), > 0."""
+    lookahead: float = 5.0
+    """How far past the longest arc's length (m of route arc length past the UAV's projection) the route point
+    lies that the heading term aims at, > 0."""
     heading_weight: float = 1.0
     """Weight of the heading term, >= 0."""
     clearance_weight: float = 0.5
@@ -127,7 +129,7 @@ class DynamicWindowPolicy(ReactivePolicy):
         steps = max(1, math.ceil(p.horizon / dt - 1e-9))
         held, held_heading = rollout(view, np.broadcast_to(v1[:, None], (n, steps)),
                                      np.broadcast_to(w1[:, None], (n, steps)))
-        reach = v_hi * steps * dt + p.clearance_cap  # braking stays on the held arc, and ends sooner
+        reach = v_hi * steps * dt + p.clearance_cap  # braking stays on the held arc
         rows = discs(view, 0.0, reach)
         goal = np.asarray(view.goal, dtype=np.float64)
         held_clear = clearance(view, held, rows, 0.0)
@@ -139,7 +141,8 @@ class DynamicWindowPolicy(ReactivePolicy):
         if len(retry):
             # braking on the same arc: v' for the first step, then -a_max until stopped, curvature ω / v' held
             vr, wr = v1[retry], w1[retry]
-            vb = np.maximum(vr[:, None] - a_max * dt * np.arange(math.ceil(vr.max() / (a_max * dt)) + 1), 0.0)
+            stop = max(math.ceil(vr.max() / (a_max * dt)) + 1, steps)  # stopped, then held until the horizon
+            vb = np.maximum(vr[:, None] - a_max * dt * np.arange(stop), 0.0)
             kappa = np.divide(wr, vr, out=np.zeros(len(retry)), where=vr > 0)
             braking, _ = rollout(view, vb, kappa[:, None] * vb)
             brake_clear = clearance(view, braking, rows, 0.0)
@@ -147,12 +150,12 @@ class DynamicWindowPolicy(ReactivePolicy):
             brake_min[retry] = brake_clear.min(axis=1)
             admissible[retry] = brake_min[retry] >= p.margin
 
-        carrot, _ = self.tracker.lookahead_point(view, p.lookahead)
+        carrot, _ = self.tracker.lookahead_point(view, v_hi * steps * dt + p.lookahead)
         end = held[:, -1]
         bearing = np.arctan2(carrot[1] - end[:, 1], carrot[0] - end[:, 0])
         heading = 1.0 - np.abs(wrap(bearing - held_heading[:, -1])) / math.pi
         heading[np.isinf(held_clear[:, -1])] = 1.0  # the arc reaches the goal
-        terms = (heading, np.minimum(held_min, p.clearance_cap), np.minimum(v1, view.cruise_speed))
+        terms = (heading, np.minimum(held_min, p.clearance_cap), -np.abs(v1 - view.cruise_speed))
         pool = admissible if admissible.any() else np.ones(n, dtype=bool)
         score = sum(w * _normalise(x, pool) for w, x in zip((p.heading_weight, p.clearance_weight, p.speed_weight),
                                                              terms))

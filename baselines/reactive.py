@@ -108,21 +108,19 @@ class RouteTracker:
 
 
 def discs(view: PlannerView, margin: float, reach: float) -> np.ndarray:
-    """(D, 5) x, y, vx, vy, R of the known obstacles and visible threats whose boundary can come within
-    ``reach`` m of the UAV's centre (taking their own motion over ``reach`` / UAV speed into account only
-    roughly: a threat's reach grows by its speed times ``reach`` / ``view.max_speed``), with R their radius
-    plus the UAV's radius plus ``margin`` (m). Obstacles have zero velocity."""
+    """(D, 5) x, y, vx, vy, R of every visible threat and of the known obstacles whose boundary is within
+    ``reach`` m of the UAV's centre, with R their radius plus the UAV's radius plus ``margin`` (m); obstacles
+    have zero velocity."""
     obstacles = np.asarray(view.obstacles, dtype=np.float64).reshape(-1, 3)
+    offset = obstacles[:, :2] - view.uav_position
+    obstacles = obstacles[np.hypot(offset[:, 0], offset[:, 1]) - obstacles[:, 2] <= reach + view.uav_radius + margin]
     threats = np.asarray(view.threats, dtype=np.float64).reshape(-1, 5)
     rows = np.zeros((len(obstacles) + len(threats), 5))
     rows[: len(obstacles), :2] = obstacles[:, :2]
     rows[: len(obstacles), 4] = obstacles[:, 2]
     rows[len(obstacles):] = threats
     rows[:, 4] += view.uav_radius + margin
-    offset = rows[:, :2] - view.uav_position
-    speed = np.hypot(rows[:, 2], rows[:, 3])
-    near = np.hypot(offset[:, 0], offset[:, 1]) - rows[:, 4] <= reach * (1.0 + speed / view.max_speed)
-    return rows[near]
+    return rows
 
 
 def rollout(view: PlannerView, speeds: np.ndarray, yaw_rates: np.ndarray) -> tuple[np.ndarray, np.ndarray,

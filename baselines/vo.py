@@ -8,7 +8,8 @@ Each step (``VelocityObstaclePolicy.decide``):
    length past the UAV's projection; the goal near the route's end).
 2. **Candidates.** Speeds reachable within ``reach_time`` seconds, ``[max(0, v - a reach_time),
    min(v_max, v + a reach_time)]``, times headings within ``±ω_max reach_time`` of the current one, on a
-   grid, plus a full stop.
+   grid; the reachable velocity nearest the preferred one (speed and heading clipped to those ranges); a full
+   stop.
 3. **Truncated VO.** A candidate velocity lies in the velocity obstacle of a disc (known obstacle, or visible
    threat moving at constant velocity; radius + UAV radius + ``margin``) when flying it straight would touch
    the disc within ``horizon`` seconds: the first root of ``|d - (v - u) t| = R`` (d the disc's offset, u its
@@ -144,8 +145,11 @@ class VelocityObstaclePolicy(ReactivePolicy):
                             p.speed_samples) if p.speed_samples > 1 else np.array([v])
         turn = min(w_max * p.reach_time, math.pi)
         head = heading + np.linspace(-turn, turn, p.heading_samples) if p.heading_samples > 1 else np.array([heading])
-        speeds = np.append(np.repeat(speed, len(head)), 0.0)
-        headings = np.append(np.tile(head, len(speed)), heading)
+        # the grid, the preferred velocity where reachable (its nearest reachable speed and heading), a full stop
+        pref_speed = min(max(math.hypot(*preferred), speed[0]), speed[-1])
+        pref_turn = min(max(float(wrap(math.atan2(preferred[1], preferred[0]) - heading)), -turn), turn)
+        speeds = np.concatenate([np.repeat(speed, len(head)), [pref_speed, 0.0]])
+        headings = np.concatenate([np.tile(head, len(speed)), [heading + pref_turn, heading]])
         velocity = speeds[:, None] * np.column_stack([np.cos(headings), np.sin(headings)])
 
         rows = discs(view, p.margin, view.max_speed * p.horizon)
