@@ -3,7 +3,8 @@ TRAINING seeds only (``baselines.suites.TRAIN_SEEDS``) with the benchmark suites
 benchmark episode (seeds from 2 000 000) is ever used to choose them.
 
 Every grid point flies the same episodes (``--episodes`` seeds from ``--seed-offset`` in TRAIN_SEEDS per
-suite); the score is the mean success rate over the suites, ties broken by fewer collisions. Preset suites
+suite); the score is the mean success rate over the suites, ties broken by fewer collisions, then by the
+larger mean (over episodes) of the episode's smallest clearance. Preset suites
 (fixed maps, e.g. ``paper``) are refused: their maps are the benchmark's. Prints one row per grid point as it
 finishes and rewrites ``--out`` (CSV, atomically) after each, so an interrupted search keeps what it did.
 
@@ -53,6 +54,7 @@ def evaluate(planner: str, parameters, suites: list[str], seeds: list[int]) -> d
         rows = [run_episode(planner, name, i, seed, policy=policy, env=env) for i, seed in enumerate(seeds)]
         env.close()
         out[name] = {k: sum(r["outcome"] == k for r in rows) for k in ("success", "collision", "timeout")}
+        out[name]["clearance"] = sum(r["min_clearance"] for r in rows) / len(rows)
     return out
 
 
@@ -93,14 +95,15 @@ def main(argv: list[str] | None = None) -> None:
         counts = evaluate(args.planner, params, suites, seeds)
         row = dict(point)
         for name in suites:
-            row.update({f"{name}_{k}": v for k, v in counts[name].items()})
+            row.update({f"{name}_{k}": counts[name][k] for k in ("success", "collision", "timeout")})
         row["success_rate"] = sum(c["success"] for c in counts.values()) / (len(suites) * len(seeds))
         row["collision_rate"] = sum(c["collision"] for c in counts.values()) / (len(suites) * len(seeds))
+        row["mean_min_clearance"] = sum(c["clearance"] for c in counts.values()) / len(suites)
         rows.append(row)
         print(" ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
         if args.out is not None:
             write_csv(args.out, rows, tuple(row))
-    best = max(rows, key=lambda r: (r["success_rate"], -r["collision_rate"]))
+    best = max(rows, key=lambda r: (r["success_rate"], -r["collision_rate"], r["mean_min_clearance"]))
     print("best:", {k: best[k] for k in points[0]}, f"success {best['success_rate']:.3f}")
     sys.stdout.flush()
 
