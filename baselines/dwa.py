@@ -49,16 +49,16 @@ class DWAParameters:
     """Speeds sampled in the one-step window, >= 1 (odd keeps the current speed)."""
     yaw_samples: int = 15
     """Yaw rates sampled in [-ω_max, ω_max], >= 2 (odd keeps 0)."""
-    horizon: float = 2.0
+    horizon: float = 2.5
     """Rollout time of a held (v', ω) (s), in (0, 10]."""
     lookahead: float = 5.0
     """How far past the longest arc's length (m of route arc length past the UAV's projection) the route point
     lies that the heading term aims at, > 0."""
     heading_weight: float = 1.0
     """Weight of the heading term, >= 0."""
-    clearance_weight: float = 0.5
+    clearance_weight: float = 0.4
     """Weight of the clearance term, >= 0."""
-    speed_weight: float = 0.5
+    speed_weight: float = 1.0
     """Weight of the speed term, >= 0."""
     clearance_cap: float = 4.0
     """Clearance beyond which the clearance term is 1 (m), > 0."""

@@ -49,7 +49,7 @@ class VOParameters:
     """Candidate speeds, >= 1."""
     heading_samples: int = 31
     """Candidate headings, >= 1 (odd keeps the current heading)."""
-    reach_time: float = 1.0
+    reach_time: float = 0.5
     """Time within which a candidate must be reachable at the limits (s), in (0, 10]."""
     horizon: float = 3.0
     """Truncation of the velocity obstacles (s), in (0, 20]."""
