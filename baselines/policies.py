@@ -16,8 +16,10 @@ from typing import Any
 import gymnasium as gym
 
 from baselines.control import PurePursuit
+from baselines.dwa import DynamicWindowPolicy
 from baselines.sb3_policy import PREFIX as SB3_PREFIX
 from baselines.sb3_policy import SPEC_SYNTAX
+from baselines.vo import VelocityObstaclePolicy
 
 
 class RandomPolicy:
@@ -68,6 +70,8 @@ POLICIES = {
     "paper": lambda env, seed=None: _paper(env),
     "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current", total_sum="printed"),
     "paper-multi": lambda env, seed=None: importlib.import_module("baselines.paper_multi").MultiThreatSplinePolicy(env),
+    "dwa": lambda env, seed=None: DynamicWindowPolicy(env),
+    "vo": lambda env, seed=None: VelocityObstaclePolicy(env),
 }
 
 
