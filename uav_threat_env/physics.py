@@ -40,18 +40,22 @@ class Physics:
         self._build(tuple(map(float, position)))
 
     def _build(self, position: tuple[float, float]) -> None:
+        """A fresh space: obstacles, then boundary, then the UAV, added in one ``Space.add`` (the order of
+        the one-by-one adds this replaces, so the spatial index is the same), and one wildcard handler for
+        the UAV's contacts (a handler per collision type costs more than the rest of the build)."""
         space = pymunk.Space()
         static = space.static_body
-        for x, y, r in self._obstacles:
-            circle = pymunk.Circle(static, float(r), (float(x), float(y)))
+        shapes = []
+        for x, y, r in self._obstacles.tolist():
+            circle = pymunk.Circle(static, r, (x, y))
             circle.collision_type = OBSTACLE
-            space.add(circle)
+            shapes.append(circle)
         w = self._world_size
         corners = [(0.0, 0.0), (w, 0.0), (w, w), (0.0, w)]
         for a, b in zip(corners, corners[1:] + corners[:1]):
             segment = pymunk.Segment(static, a, b, 0.0)
             segment.collision_type = BOUNDARY
-            space.add(segment)
+            shapes.append(segment)
         self.body = pymunk.Body(1.0, math.inf)
         self.body.position = position
         self.position = position
@@ -60,18 +64,18 @@ class Physics:
         shape = pymunk.Circle(self.body, self._uav_radius)
         shape.sensor = True
         shape.collision_type = UAV
-        space.add(self.body, shape)
-        for other in CONTACT_KIND:
-            space.on_collision(UAV, other, begin=self._on_contact, data=CONTACT_KIND[other])
+        space.add(self.body, *shapes, shape)
+        space.on_collision(UAV, None, begin=self._on_contact)
         self.space = space
         self._threat_bodies: dict[int, pymunk.Body] = {}
         threats, self._threats = self._threats, []
         for threat_id, centre, velocity, radius in threats:
             self.add_threat(threat_id, centre, velocity, radius)
 
-    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, kind: str) -> None:
+    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         if self.contact is None:
-            self.contact = kind
+            a, b = arbiter.shapes
+            self.contact = CONTACT_KIND[b.collision_type if a.collision_type == UAV else a.collision_type]
 
     def add_threat(self, threat_id: int, centre, velocity, radius: float) -> None:
         """Put an appeared threat into the space as a kinematic circle with constant velocity."""

@@ -12,6 +12,7 @@ array of circles (x, y, r) in metres. Grid cells are indexed [ix, iy] with centr
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ _DENSE_STEP = 0.05  # m of spline parameter between the samples used to integrat
 _ARC_STEP = 0.05  # rad, largest turn between consecutive vertices of a rounded corner
 _DENSIFY = (2, 4, 8)  # spline fallbacks: each shortcut segment split into this many equal pieces
 _ARC_FRACTIONS = (1.0, 0.25)  # arc fallbacks: tangent length as a fraction of half the shorter segment
+_RASTER_CHUNK = 1 << 20  # cells tested at once by occupancy_grid (bounds its memory)
 
 
 def occupancy_grid(obstacles, world_size: float, resolution: float, inflation: float) -> np.ndarray:
@@ -43,14 +45,23 @@ def occupancy_grid(obstacles, world_size: float, resolution: float, inflation: f
     centres = (np.arange(n) + 0.5) * resolution
     near_edge = np.minimum(centres, world_size - centres) < inflation
     blocked = near_edge[:, None] | near_edge[None, :]
-    # One obstacle at a time, over the cells within reach plus one (memory and work ~ the circle, not K n^2).
-    for x, y, r in obstacles.tolist():
-        reach = r + inflation
-        ix = slice(*np.searchsorted(centres, (x - reach - resolution, x + reach + resolution)))
-        iy = slice(*np.searchsorted(centres, (y - reach - resolution, y + reach + resolution)))
-        dx = centres[ix, None] - x
-        dy = centres[None, iy] - y
-        blocked[ix, iy] |= dx * dx + dy * dy <= reach * reach
+    if not len(obstacles):
+        return blocked
+    # Each circle over a window of cells around it holding every cell within reach, all circles of a chunk
+    # at once (work and memory ~ the circles, not K n^2); cells outside a window fail the test anyway.
+    reach = obstacles[:, 2] + inflation
+    reach2 = reach * reach
+    span = min(math.ceil(2.0 * float(reach.max()) / resolution) + 3, n)
+    first = np.floor((obstacles[:, :2] - reach[:, None]) / resolution - 0.5).astype(np.int64) - 1
+    first = np.zeros_like(first) if span == n else first
+    window = np.arange(span)
+    chunk = max(1, _RASTER_CHUNK // (span * span))
+    for k0 in range(0, len(obstacles), chunk):
+        cells = np.clip(first[k0 : k0 + chunk, :, None] + window, 0, n - 1)  # (k, 2, span) cell indices
+        dx = centres[cells[:, 0]] - obstacles[k0 : k0 + chunk, 0, None]
+        dy = centres[cells[:, 1]] - obstacles[k0 : k0 + chunk, 1, None]
+        k, i, j = np.nonzero((dx * dx)[:, :, None] + (dy * dy)[:, None, :] <= reach2[k0 : k0 + chunk, None, None])
+        blocked[cells[k, 0, i], cells[k, 1, j]] = True
     return blocked
 
 
@@ -74,36 +85,38 @@ def astar(occupancy, start_cell, goal_cell) -> tuple[list[tuple[int, int]] | Non
     w = ny + 2
     padded = np.ones((nx + 2, w), dtype=bool)
     padded[1:-1, 1:-1] = occupancy
-    blocked = padded.ravel().tolist()
+    blocked = padded.tobytes()  # 1 = blocked; bytes index faster than a list and cost nothing to make
     start = (int(start_cell[0]) + 1) * w + int(start_cell[1]) + 1
     goal = (int(goal_cell[0]) + 1) * w + int(goal_cell[1]) + 1
     if blocked[start] or blocked[goal]:
         return None, math.inf
-
-    dx = (np.arange(-1, nx + 1) - int(goal_cell[0]))[:, None]
-    dy = (np.arange(-1, ny + 1) - int(goal_cell[1]))[None, :]
-    h = octile_distance(dx, dy).ravel().tolist()
-
+    x0, y0 = nx - 1 - int(goal_cell[0]), ny - 1 - int(goal_cell[1])  # the goal's window of the H table
+    h = []
+    for row in _octile_rows(nx, ny)[x0 : x0 + nx + 2]:
+        h += row[y0 : y0 + w]
+    # g is -inf for closed and blocked cells, so one comparison `ng < g[j]` both skips them and relaxes.
+    closed = -math.inf
+    g = [math.inf] * len(blocked)
+    for j in np.flatnonzero(padded).tolist():
+        g[j] = closed
     orthogonal = (w, -w, 1, -1)
     diagonal = ((w + 1, w, 1), (w - 1, w, -1), (-w + 1, -w, 1), (-w - 1, -w, -1))  # (step, orth a, orth b)
-    g = [math.inf] * len(blocked)
     g[start] = 0.0
     parent = [-1] * len(blocked)
-    closed = blocked[:]  # blocked cells are never opened
     heap = [(h[start], h[start], start)]
     pop, push = heapq.heappop, heapq.heappush
     while heap:
         i = pop(heap)[2]
-        if closed[i]:
+        gi = g[i]
+        if gi == closed:
             continue
         if i == goal:
             break
-        closed[i] = True
-        gi = g[i]
+        g[i] = closed
         ng = gi + 1.0
         for d in orthogonal:
             j = i + d
-            if not closed[j] and ng < g[j]:
+            if ng < g[j]:
                 g[j] = ng
                 parent[j] = i
                 hj = h[j]
@@ -111,7 +124,7 @@ def astar(occupancy, start_cell, goal_cell) -> tuple[list[tuple[int, int]] | Non
         ng = gi + _SQRT2
         for d, a, b in diagonal:
             j = i + d
-            if not closed[j] and ng < g[j] and not (blocked[i + a] and blocked[i + b]):
+            if ng < g[j] and not (blocked[i + a] and blocked[i + b]):
                 g[j] = ng
                 parent[j] = i
                 hj = h[j]
@@ -127,6 +140,16 @@ def astar(occupancy, start_cell, goal_cell) -> tuple[list[tuple[int, int]] | Non
         i = parent[i]
     path.reverse()
     return path, g[goal]
+
+
+@functools.lru_cache(maxsize=8)
+def _octile_rows(nx: int, ny: int) -> tuple[list[float], ...]:
+    """`octile_distance` of every cell offset (dx, dy), |dx| <= nx, |dy| <= ny, as rows of Python floats at
+    [nx + dx][ny + dy]: A*'s H over the padded grid for a goal cell (gx, gy) is the window starting at
+    [nx - 1 - gx][ny - 1 - gy], made once per grid size; a window of list rows is copied without
+    converting a float (an array's ``tolist`` converts every one, each search)."""
+    table = octile_distance(np.arange(-nx, nx + 1)[:, None], np.arange(-ny, ny + 1)[None, :])
+    return tuple(table.tolist())
 
 
 def octile_distance(dx, dy) -> np.ndarray:
