@@ -162,13 +162,11 @@ class UAVSuddenThreatEnv(gym.Env):
         """Episode state for the drawn world and schedule: physics, clocks, per-episode tables."""
         cfg, world, schedule = self.config, self.world, self.schedule
         route = world.route
-        # Views of the episode's fixed arrays for planner_view(): stable identity, and no way back to writing.
-        self._views = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
-                       "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
-                       "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
+        self._views = None  # made by _episode_views() when first asked for
         # Obstacle centres then appeared threats' centres (moved each step), with their radius + UAV radius.
         self._n_obstacles = len(world.obstacles)
-        self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
+        self._circles = np.zeros((self._n_obstacles + len(schedule), 2))
+        self._circles[: self._n_obstacles] = world.obstacles[:, :2]
         self._reach = np.concatenate([world.obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         self._threat_velocity = schedule.velocity.copy()
         self._observations.start_episode(world.obstacles[:, 2], schedule.radius, schedule.dynamic)
@@ -184,7 +182,10 @@ class UAVSuddenThreatEnv(gym.Env):
                                float(route.headings[0]), cfg.cruise_speed)
         self.time = 0.0
         self.steps = 0
-        self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=None)
+        # The route begins at world.start (plan_route keeps its endpoints), so its nearest point is on
+        # segment 0 at distance 0: the windowed search from there finds what the full one would, cheaper.
+        self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=0,
+                                                                          window=self._project_window)
         self.appear_time = np.full(len(schedule), np.nan)
         self._next_threat = 0
         self._next_trigger = float(schedule.trigger[0]) if len(schedule) else math.inf
@@ -195,6 +196,18 @@ class UAVSuddenThreatEnv(gym.Env):
         self.cumulative_reward = 0.0
         self.overlay = None
         self.event: str | None = None
+
+    def _episode_views(self) -> dict[str, np.ndarray]:
+        """Read-only views of the episode's fixed arrays for planner_view() and episode_log(), made on first
+        use: stable identity within the episode, and no way back to writing."""
+        if self._views is None:
+            world, route = self.world, self.world.route
+            self._views = {"route": readonly(route.points, copy=False),
+                           "route_arc": readonly(arc_lengths(route.points)),
+                           "obstacles": readonly(world.obstacles, copy=False),
+                           "goal": readonly(world.goal, copy=False), "start": readonly(world.start, copy=False),
+                           "raw_route": readonly(route.raw, copy=False)}
+        return self._views
 
     def _first_observation(self) -> tuple[np.ndarray, dict]:
         threat_appeared = self._trigger_threats()
@@ -385,15 +398,16 @@ class UAVSuddenThreatEnv(gym.Env):
         physics = self.physics
         ids = self._sense().visible.copy()
         ids.flags.writeable = False
+        views = self._episode_views()
         c, s = math.cos(physics.heading), math.sin(physics.heading)
         return PlannerView(
             time=self.time,
             uav_position=readonly(physics.position),
             uav_velocity=readonly((physics.speed * c, physics.speed * s)),
             uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
-            route=self._views["route"], route_arc=self._views["route_arc"], route_s=float(self.route_s),
-            obstacles=self._views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
-            threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=self._views["goal"], dt=cfg.dt,
+            route=views["route"], route_arc=views["route_arc"], route_s=float(self.route_s),
+            obstacles=views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
+            threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=views["goal"], dt=cfg.dt,
             cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
             max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)
 
@@ -402,8 +416,9 @@ class UAVSuddenThreatEnv(gym.Env):
         """An immutable record of the episode so far, for rendering and analysis."""
         self._require_reset()
         n = self._next_threat
+        views = self._episode_views()
         return EpisodeLog(
-            start=self._views["start"], raw_route=self._views["raw_route"], trail=readonly(self.trail),
+            start=views["start"], raw_route=views["raw_route"], trail=readonly(self.trail),
             steps=self.steps, time=self.time, episode_return=self.cumulative_reward, event=self.event,
             collision=self.collision, min_clearance=self.min_clearance(),
             appear_times=readonly(self.appear_time[:n]), threats=readonly(self.threat_states()),

@@ -28,6 +28,7 @@ _DENSE_STEP = 0.05  # m of spline parameter between the samples used to integrat
 _ARC_STEP = 0.05  # rad, largest turn between consecutive vertices of a rounded corner
 _DENSIFY = (2, 4, 8)  # spline fallbacks: each shortcut segment split into this many equal pieces
 _ARC_FRACTIONS = (1.0, 0.25)  # arc fallbacks: tangent length as a fraction of half the shorter segment
+_TINY = np.finfo(float).tiny
 _RASTER_CHUNK = 1 << 20  # cells tested at once by occupancy_grid (bounds its memory)
 
 
@@ -200,8 +201,8 @@ class Route:
     raw: np.ndarray
     smoothing: str
     length: float = field(init=False)
-    # Per segment (x0, y0, dx, dy, 1/length^2, s0, ds) as tuples of floats, for the windowed `project`.
-    _segments: tuple = field(init=False, repr=False)
+    # Per segment [x0, y0, dx, dy, 1/length^2, s0, ds] as Python floats, for the windowed `project`.
+    _segments: list = field(init=False, repr=False)
 
     def __post_init__(self):
         for name in ("points", "s", "tangents", "headings", "curvature", "raw"):
@@ -217,9 +218,9 @@ class Route:
                              f"{self.headings.shape}, {self.curvature.shape}")
         object.__setattr__(self, "length", float(self.s[-1]))
         d = np.diff(self.points, axis=0)
-        inv_len2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
+        inv_len2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), _TINY)
         seg = np.column_stack([self.points[:-1], d, inv_len2, self.s[:-1], np.diff(self.s)])
-        object.__setattr__(self, "_segments", tuple(map(tuple, seg.tolist())))
+        object.__setattr__(self, "_segments", seg.tolist())
 
     @classmethod
     def from_spline(cls, waypoints, spacing: float = 0.5, *, raw=None, smoothing: str = "spline") -> Route:
@@ -233,22 +234,26 @@ class Route:
         """
         waypoints = _as_polyline("waypoints", waypoints)
         _require_positive(spacing=spacing)
-        u = _cumulative(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))
-        spline = make_interp_spline(u, waypoints, k=3, bc_type="natural", axis=0)
+        return cls._from_spline(waypoints, spacing, waypoints if raw is None else raw, smoothing)
+
+    @classmethod
+    def _from_spline(cls, waypoints: np.ndarray, spacing: float, raw: np.ndarray, smoothing: str) -> Route:
+        """`from_spline` for checked arguments (the candidates of `plan_route`)."""
+        u = _cumulative(_row_norms(np.diff(waypoints, axis=0)))
+        spline = make_interp_spline(u, waypoints, k=3, bc_type="natural", axis=0, check_finite=False)
         u_dense = np.linspace(0.0, u[-1], math.ceil(u[-1] / _DENSE_STEP) + 1)
-        speed = np.linalg.norm(spline(u_dense, 1), axis=1)
+        speed = _row_norms(spline(u_dense, 1))
         if speed.min() < 1e-6:
             raise ValueError(f"the spline has a cusp at u = {u_dense[np.argmin(speed)]:.3f} m")
         s_dense = _cumulative(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_dense))
         s = np.linspace(0.0, s_dense[-1], math.ceil(s_dense[-1] / spacing) + 1)
         us = np.interp(s, s_dense, u_dense)
         points, d1, d2 = spline(us), spline(us, 1), spline(us, 2)
-        points[[0, -1]] = waypoints[[0, -1]]
-        norm = np.linalg.norm(d1, axis=1)
+        points[0], points[-1] = waypoints[0], waypoints[-1]
+        norm = _row_norms(d1)
         tangents = d1 / norm[:, None]
         curvature = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / norm**3
-        return cls(points, s, tangents, np.arctan2(tangents[:, 1], tangents[:, 0]), curvature,
-                   waypoints if raw is None else raw, smoothing)
+        return cls(points, s, tangents, np.arctan2(tangents[:, 1], tangents[:, 0]), curvature, raw, smoothing)
 
     @classmethod
     def from_polyline(cls, vertices, spacing: float = 0.5, *, raw=None, smoothing: str = "polyline") -> Route:
@@ -274,15 +279,19 @@ class Route:
 
     def point_at(self, s) -> np.ndarray:
         """Point(s) (..., 2) m at arc length s m, linear between samples; s is clipped to [0, length]."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        return np.stack([np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1])], -1)
+        s = self._clip(s)
+        return _pair(np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1]))
 
     def tangent_at(self, s) -> np.ndarray:
         """Unit tangent(s) (..., 2) at arc length s m, normalised linear blend of the sample tangents;
         s is clipped to [0, length]."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        t = np.stack([np.interp(s, self.s, self.tangents[:, 0]), np.interp(s, self.s, self.tangents[:, 1])], -1)
-        return t / np.linalg.norm(t, axis=-1, keepdims=True)
+        s = self._clip(s)
+        t = _pair(np.interp(s, self.s, self.tangents[:, 0]), np.interp(s, self.s, self.tangents[:, 1]))
+        return t / np.sqrt(np.add.reduce(t * t, axis=-1, keepdims=True))  # np.linalg.norm's sum, undispatched
+
+    def _clip(self, s) -> np.ndarray:
+        """s clipped to [0, length], as float64 (two ufuncs: `np.clip`'s wrapper costs more than the work)."""
+        return np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length)
 
     def project(self, p, hint: int | None = None, window: int = 8) -> tuple[float, float, int]:
         """Nearest point on the route polyline to p (x, y) m: returns (s m, lateral m, segment index i).
@@ -384,8 +393,7 @@ def _smoothing_candidates(waypoints: np.ndarray, raw: np.ndarray, spacing: float
     """Routes from the smoothest to the guaranteed one, in the order documented in `plan_route`."""
     for k in (1, *_DENSIFY):
         try:
-            yield Route.from_spline(_densify(waypoints, k), spacing, raw=raw,
-                                    smoothing="spline" if k == 1 else f"spline/{k}")
+            yield Route._from_spline(_densify(waypoints, k), spacing, raw, "spline" if k == 1 else f"spline/{k}")
         except ValueError:  # the spline has a cusp: a corner, not a smooth candidate
             continue
     for f in _ARC_FRACTIONS:
@@ -436,6 +444,21 @@ def _drop_repeats(vertices: np.ndarray) -> np.ndarray:
 def arc_lengths(points) -> np.ndarray:
     """(M,) distance along a (M, 2) polyline from its first point to each point (m)."""
     return _cumulative(np.linalg.norm(np.diff(points, axis=0), axis=1))
+
+
+def _row_norms(v: np.ndarray) -> np.ndarray:
+    """(N,) Euclidean norms of the rows of (N, 2) v: ``np.linalg.norm(v, axis=1)``'s own computation
+    (sqrt of the summed squares), without its per-call dispatch, since the spline calls it on every candidate."""
+    return np.sqrt(np.add.reduce(v * v, axis=1))
+
+
+def _pair(x, y) -> np.ndarray:
+    """(..., 2) array of x and y ((...) each): ``np.stack([x, y], -1)`` without its per-call checks."""
+    x = np.asarray(x)
+    out = np.empty(x.shape + (2,))
+    out[..., 0] = x
+    out[..., 1] = y
+    return out
 
 
 def _cumulative(lengths: np.ndarray) -> np.ndarray:
