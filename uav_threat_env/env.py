@@ -117,6 +117,7 @@ class UAVSuddenThreatEnv(gym.Env):
         self.observation_space = self._observations.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._no_ids = np.empty(0, dtype=np.int64)
+        self._position = np.empty(2)  # the UAV's position as _sense() last read it from the physics
         # a threat is visible when its boundary is within sensor_range of the UAV's centre: clearance (boundary
         # to boundary, m) at most this
         self._visible_clearance = self.config.sensor_range - self.config.uav_radius
@@ -170,6 +171,7 @@ class UAVSuddenThreatEnv(gym.Env):
         self._reach = np.concatenate([world.obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         self._threat_velocity = schedule.velocity.copy()
         self._observations.start_episode(world.obstacles[:, 2], schedule.radius, schedule.dynamic)
+        self._route_headings = route.headings.tolist()  # Python floats: cheaper to index and compute with
         spacing = route.length / (len(route.points) - 1)
         # The projection moves at most max_speed * dt per step: search that many segments, plus two.
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -240,7 +242,7 @@ class UAVSuddenThreatEnv(gym.Env):
             position, hint=self._route_index, window=self._project_window)
         threat_appeared = self._trigger_threats()
         self.collision = physics.contact
-        goal = self.world.goal
+        goal = self.world.goal.tolist()  # Python floats: cheaper to compute with than numpy scalars
         reached = math.hypot(position[0] - goal[0], position[1] - goal[1]) <= cfg.goal_radius
         success = reached and self.collision is None
         rewards = self._rewards(self.route_s - previous_s, success, accel, yaw)
@@ -315,7 +317,9 @@ class UAVSuddenThreatEnv(gym.Env):
         """Every known obstacle and appeared threat relative to the UAV, in one pass, and which threats are
         visible: appeared, boundary within ``sensor_range``."""
         n = self._n_obstacles + self._next_threat
-        offset = self._circles[:n] - self.physics.position
+        position = self._position
+        position[0], position[1] = self.physics.position  # numpy converts a tuple operand more slowly
+        offset = self._circles[:n] - position
         clearance = np.hypot(offset[:, 0], offset[:, 1])
         clearance -= self._reach[:n]
         if self._next_threat == 0:
@@ -336,9 +340,9 @@ class UAVSuddenThreatEnv(gym.Env):
     def _observation(self, sensed: Sensed) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        return self._observations.build(physics.position, physics.heading, physics.speed,
-                                        float(route.headings[self._route_index]), self.cross_track,
-                                        self.route_s / route.length, self.world.goal,
+        return self._observations.build(self._position, physics.heading, physics.speed,
+                                        self._route_headings[self._route_index], self.cross_track,
+                                        self.route_s / route.length, self.world.goal.tolist(),
                                         self._ahead[self._route_index], sensed, self._threat_velocity)
 
     def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:

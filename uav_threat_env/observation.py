@@ -101,6 +101,7 @@ class ObservationBuilder:
         self.layout = layout
         self._size = layout.size  # read once: the property walks the slices on every call
         self._scratch = np.zeros(self._size)
+        self._rot = np.empty((2, 2))
         self._views()
         self.start_episode(np.empty(0), np.empty(0), np.empty(0, dtype=bool))
 
@@ -127,14 +128,14 @@ class ObservationBuilder:
         self._threats[:] = 0.0
         self._threats_shown = 0
 
-    def build(self, position: tuple[float, float], heading: float, speed: float, route_heading: float,
-              cross_track: float, progress: float, goal: np.ndarray, route_ahead: np.ndarray, sensed: Sensed,
+    def build(self, position: np.ndarray, heading: float, speed: float, route_heading: float,
+              cross_track: float, progress: float, goal, route_ahead: np.ndarray, sensed: Sensed,
               threat_velocity: np.ndarray) -> np.ndarray:
-        """The observation for one state. ``route_ahead`` (K, 2) world points; ``sensed`` from the env's one
-        pass over the episode's obstacles then its appeared threats (whose velocities, m/s, are the first
-        rows of ``threat_velocity``)."""
+        """The observation for one state. ``position`` (2,) float64 array and ``goal`` (x, y), m;
+        ``route_ahead`` (K, 2) world points; ``sensed`` from the env's one pass over the episode's obstacles
+        then its appeared threats (whose velocities, m/s, are the first rows of ``threat_velocity``)."""
         layout = self.layout
-        x, y = position
+        x, y = position.tolist()
         c, s = math.cos(heading), math.sin(heading)
         inv = 1.0 / layout.position_scale
         error = heading - route_heading
@@ -145,7 +146,8 @@ class ObservationBuilder:
         scratch = self._scratch
         scratch[:EGO_SIZE] = (speed / layout.max_speed, math.sin(error), math.cos(error), cross_track * inv,
                               progress, c * gx + s * gy, c * gy - s * gx, goal_distance / layout.world_diagonal)
-        rot = np.array(((c * inv, -s * inv), (s * inv, c * inv)))  # world offset . rot = body offset / scale
+        rot = self._rot  # world offset . rot = body offset / scale
+        rot[0, 0], rot[0, 1], rot[1, 0], rot[1, 1] = c * inv, -s * inv, s * inv, c * inv
         np.dot(route_ahead - position, rot, out=self._route)
         body = sensed.offset.dot(rot)  # every obstacle and appeared threat at once
         clearance = sensed.clearance

@@ -361,7 +361,7 @@ def plan_route(obstacles, start, goal, world_size: float, *, clearance: float, r
     if not clearance >= 0.0:
         raise ValueError(f"clearance must be >= 0 m, got {clearance!r}")
     start, goal = _as_point("start", start, world_size), _as_point("goal", goal, world_size)
-    if np.array_equal(start, goal):
+    if (start == goal).all():
         raise ValueError(f"start and goal must differ, both are {start.tolist()}")
 
     occupancy = occupancy_grid(obstacles, world_size, resolution, clearance + resolution * _SQRT2 / 2)
@@ -382,10 +382,15 @@ def _attach_endpoints(centres: np.ndarray, start: np.ndarray, goal: np.ndarray, 
                       clearance: float) -> np.ndarray:
     """The A* polyline in m: start replaces the first cell centre when its segment to the second keeps
     `clearance`, else it is joined to its own cell centre (clear by the inflation); likewise for goal."""
-    if len(centres) > 1 and _segment_clearance(start[None], centres[1:2], obstacles)[0] >= clearance:
-        centres = centres[1:]
-    if len(centres) > 1 and _segment_clearance(centres[-2:-1], goal[None], obstacles)[0] >= clearance:
-        centres = centres[:-1]
+    n = len(centres)
+    if n > 2:  # the two tests do not depend on each other: one call
+        clear = _segment_clearance(np.array((start, centres[-2])), np.array((centres[1], goal)), obstacles)
+        centres = centres[int(clear[0] >= clearance) : n - int(clear[1] >= clearance)]
+    else:
+        if n > 1 and _segment_clearance(start[None], centres[1:2], obstacles)[0] >= clearance:
+            centres = centres[1:]
+        if len(centres) > 1 and _segment_clearance(centres[-2:-1], goal[None], obstacles)[0] >= clearance:
+            centres = centres[:-1]
     return _drop_repeats(np.vstack([start, centres, goal]))
 
 
@@ -515,7 +520,7 @@ def _as_obstacles(obstacles) -> np.ndarray:
         obstacles = obstacles.reshape(0, 3)
     if obstacles.ndim != 2 or obstacles.shape[1] != 3:
         raise ValueError(f"obstacles must be an (K, 3) array of circles (x, y, r) m, got shape {obstacles.shape}")
-    if not np.all(np.isfinite(obstacles)) or np.any(obstacles[:, 2] < 0.0):
+    if not np.isfinite(obstacles).all() or (obstacles[:, 2] < 0.0).any():
         raise ValueError(f"obstacles must be finite with radius r >= 0 m, got {obstacles.tolist()}")
     return obstacles
 
@@ -524,14 +529,14 @@ def _as_polyline(name: str, vertices) -> np.ndarray:
     vertices = np.asarray(vertices, dtype=float)
     if vertices.ndim != 2 or vertices.shape[1] != 2 or len(vertices) < 2:
         raise ValueError(f"{name} must be an (N, 2) array with N >= 2, got shape {vertices.shape}")
-    if not np.all(np.isfinite(vertices)) or np.any(np.all(np.diff(vertices, axis=0) == 0.0, axis=1)):
+    if not np.isfinite(vertices).all() or (np.diff(vertices, axis=0) == 0.0).all(axis=1).any():
         raise ValueError(f"{name} must be finite without consecutive repeats, got {vertices.tolist()}")
     return vertices
 
 
 def _as_point(name: str, point, world_size: float) -> np.ndarray:
     point = np.asarray(point, dtype=float)
-    if point.shape != (2,) or not np.all((point >= 0.0) & (point <= world_size)):
+    if point.shape != (2,) or not ((point >= 0.0) & (point <= world_size)).all():
         raise ValueError(f"{name} must be (x, y) m in [0, {world_size}]^2, got {point.tolist()}")
     return point
 
