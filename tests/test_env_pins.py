@@ -12,6 +12,7 @@ import pytest
 import uav_threat_env
 from baselines.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID
+from uav_threat_env.route import arc_lengths as route_arc_lengths
 
 NO_THREATS = dict(num_static_threats=0, num_dynamic_threats=0)
 WEIGHTS = dict(reward_progress=2.0, reward_goal=30.0, reward_collision=-20.0, reward_control=-0.2,
@@ -188,6 +189,31 @@ def test_starting_state():
     assert view.uav_speed == env.config.cruise_speed and obs[0] == np.float32(8.0 / 12.0)
     assert info["rewards"] == dict.fromkeys(uav_threat_env.env.REWARD_TERMS, 0.0)
     assert info["route_progress"] == 0.0 and not info["threat_appeared"] and info["visible_threats"] == 0
+
+
+def test_the_start_is_projected_as_the_full_route_search_would():
+    """reset searches the route from segment 0 only (the route begins at the start): the same (s, lateral,
+    segment) as searching every segment, on drawn and preset maps."""
+    for overrides in ({}, {"num_obstacles": 30}, {"scenario": "paper-2"}):
+        env = gym.make(ENV_ID, **overrides).unwrapped
+        for seed in range(8):
+            env.reset(seed=seed)
+            full = env.world.route.project(env.world.start)
+            assert (env.route_s, env.cross_track, env._route_index) == full
+            assert [type(v) for v in full] == [float, float, int]
+
+
+def test_planner_view_arrays_keep_their_identity_within_an_episode_only():
+    env = gym.make(ENV_ID).unwrapped
+    env.reset(seed=1)
+    first = env.planner_view()
+    env.step(np.zeros(2))
+    again = env.planner_view()
+    assert again.route is first.route and again.route_arc is first.route_arc and again.goal is first.goal
+    assert np.array_equal(first.route_arc, route_arc_lengths(env.world.route.points))
+    env.reset(seed=2)
+    assert env.planner_view().route is not first.route
+    assert np.array_equal(env.planner_view().route, env.world.route.points)
 
 
 def test_threat_appeared_flags_exactly_the_step_its_trigger_is_reached():

@@ -1,6 +1,7 @@
 """Tests of uav_threat_env.route: grid, A* against scipy's Dijkstra, shortcut, smoothing, Route geometry."""
 
 import dataclasses
+import heapq
 import math
 
 import numpy as np
@@ -10,9 +11,11 @@ from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from uav_threat_env import route as route_module
 from uav_threat_env.route import (
     Route,
     _round_corners,
+    _row_norms,
     astar,
     occupancy_grid,
     octile_distance,
@@ -57,6 +60,51 @@ def random_grid(seed: int, n: int = 12, fraction: float = 0.15):
     free = np.argwhere(~blocked)
     start, goal = free[rng.choice(len(free), 2, replace=False)]
     return blocked, tuple(int(v) for v in start), tuple(int(v) for v in goal)
+
+
+def reference_astar(blocked: np.ndarray, start, goal):
+    """A* as astar documents it, written plainly: F = G + H on (ix, iy) cells, H the octile distance, the
+    heap ordered by (F, H, cell index ix * ny + iy), a closed set, a relaxation only when strictly cheaper,
+    neighbours visited orthogonal (+x, -x, +y, -y) then diagonal (+x+y, +x-y, -x+y, -x-y)."""
+    nx, ny = blocked.shape
+    sqrt2 = math.sqrt(2.0)
+
+    def h(cell):
+        dx, dy = abs(cell[0] - goal[0]), abs(cell[1] - goal[1])
+        return max(dx, dy) + (sqrt2 - 1.0) * min(dx, dy)
+
+    def free(cell):
+        return 0 <= cell[0] < nx and 0 <= cell[1] < ny and not blocked[cell]
+
+    def key(cell):  # the padded grid's flat index orders cells as ix * ny + iy does
+        return cell[0] * ny + cell[1]
+
+    g, parent, closed = {start: 0.0}, {start: None}, set()
+    heap = [(h(start), h(start), key(start), start)]
+    moves = [((1, 0), 1.0), ((-1, 0), 1.0), ((0, 1), 1.0), ((0, -1), 1.0),
+             ((1, 1), sqrt2), ((1, -1), sqrt2), ((-1, 1), sqrt2), ((-1, -1), sqrt2)]
+    while heap:
+        cell = heapq.heappop(heap)[3]
+        if cell in closed:
+            continue
+        if cell == goal:
+            path = []
+            while cell is not None:
+                path.append(cell)
+                cell = parent[cell]
+            return path[::-1], g[goal]
+        closed.add(cell)
+        for (dx, dy), cost in moves:
+            nxt = (cell[0] + dx, cell[1] + dy)
+            if not free(nxt) or nxt in closed:
+                continue
+            if dx and dy and not free((cell[0] + dx, cell[1])) and not free((cell[0], cell[1] + dy)):
+                continue
+            ng = g[cell] + cost
+            if ng < g.get(nxt, math.inf):
+                g[nxt], parent[nxt] = ng, cell
+                heapq.heappush(heap, (ng + h(nxt), h(nxt), key(nxt), nxt))
+    return None, math.inf
 
 
 def random_map(seed: int, n_circles: int = 12, radii: tuple[float, float] = (3.0, 8.0)):
@@ -129,6 +177,24 @@ def test_astar_is_optimal_against_dijkstra(seed):
     for (ix, iy), (dx, dy) in zip(path, steps.tolist()):
         assert not (dx and dy and blocked[ix + dx, iy] and blocked[ix, iy + dy])
     assert np.sum(np.where(np.abs(steps).sum(axis=1) == 2, math.sqrt(2.0), 1.0)) == pytest.approx(cost)
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_astar_takes_the_reference_search_path_cell_for_cell(seed):
+    """Not just an optimal path: the same one, tie-breaks included, and the same float cost (the route, and
+    so every episode, is built from it)."""
+    blocked, start, goal = random_grid(seed, n=10 + seed % 23, fraction=0.1 + 0.25 * (seed % 3) / 2)
+    blocked[start] = blocked[goal] = seed % 7 == 0  # blocked endpoints too, now and then
+    assert astar(blocked, start, goal) == reference_astar(blocked, start, goal)
+
+
+def test_astar_follows_the_reference_on_default_maps():
+    inflation = CLEARANCE + RESOLUTION * math.sqrt(2.0) / 2
+    for seed in range(15):
+        obstacles, start, goal = random_map(seed)
+        grid = occupancy_grid(obstacles, WORLD, RESOLUTION, inflation)
+        cells = [tuple(int(v) for v in p // RESOLUTION) for p in (start, goal)]
+        assert astar(grid, *cells) == reference_astar(grid, *cells)
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -385,6 +451,26 @@ def test_occupancy_grid_per_obstacle_windows_match_the_full_broadcast():
     near_edge = np.minimum(centres, WORLD - centres) < inflation
     expected = np.any(dx * dx + dy * dy <= reach * reach, axis=0) | near_edge[:, None] | near_edge[None, :]
     assert np.array_equal(occupancy_grid(obstacles, WORLD, RESOLUTION, inflation), expected)
+
+
+@pytest.mark.parametrize("chunk", [1, 97, 1 << 20])
+def test_occupancy_grid_is_the_same_whatever_the_chunk_of_circles_rasterised_at_once(chunk, monkeypatch):
+    """Chunks of one circle, of a few windows, and all at once; with a circle wider than the map, whose
+    window is the whole grid."""
+    rng = np.random.default_rng(9)
+    obstacles = np.column_stack([rng.uniform(0.0, WORLD, (30, 2)), rng.uniform(0.5, 9.0, 30)])
+    expected = occupancy_grid(obstacles, WORLD, RESOLUTION, 2.9)
+    monkeypatch.setattr(route_module, "_RASTER_CHUNK", chunk)
+    assert np.array_equal(occupancy_grid(obstacles, WORLD, RESOLUTION, 2.9), expected)
+    assert occupancy_grid(np.vstack([obstacles, [[50.0, 50.0, 80.0]]]), WORLD, RESOLUTION, 0.0).all()
+    huge = occupancy_grid(np.array([[50.0, 50.0, 30.0]]), WORLD, RESOLUTION, 0.0)
+    centres = (np.arange(50) + 0.5) * RESOLUTION
+    assert np.array_equal(huge, (centres[:, None] - 50.0) ** 2 + (centres[None, :] - 50.0) ** 2 <= 900.0)
+
+
+def test_row_norms_are_numpys_norms_bit_for_bit():
+    v = np.random.default_rng(2).normal(scale=30.0, size=(5000, 2))
+    assert np.array_equal(_row_norms(v), np.linalg.norm(v, axis=1))
 
 
 def test_distance_to_polyline_is_exact_between_vertices():
