@@ -468,6 +468,27 @@ def test_occupancy_grid_is_the_same_whatever_the_chunk_of_circles_rasterised_at_
     assert np.array_equal(huge, (centres[:, None] - 50.0) ** 2 + (centres[None, :] - 50.0) ** 2 <= 900.0)
 
 
+def test_keeps_clearance_decides_as_measuring_every_pair_does():
+    """Points at clearance + r from a circle's centre give or take a few ulps and 1e-9 m (where the
+    hypot-free shortcut must not decide), and far ones: the answer of measuring every pair with hypot."""
+    from uav_threat_env.route import _TOL, _keeps_clearance
+
+    rng = np.random.default_rng(4)
+    obstacles = np.array([[40.0, 60.0, 5.0], [70.0, 20.0, 3.3]])
+    angles = rng.uniform(0.0, 2 * math.pi, 400)
+    outcomes = set()
+    for clearance in (0.0, 1.5, 2.0 / 3.0):
+        for nudge in (-2e-9, -1e-9, -1e-12, 0.0, 1e-12, 1e-9, 2e-9):
+            distance = obstacles[0, 2] + clearance + nudge
+            ring = obstacles[0, :2] + distance * np.column_stack([np.cos(angles), np.sin(angles)])
+            for points in (ring, np.vstack([ring, [[90.0, 90.0]]]), ring[:1], np.array([[10.0, 90.0]])):
+                d = np.hypot(points[:, None, 0] - obstacles[None, :, 0], points[:, None, 1] - obstacles[None, :, 1])
+                expected = bool((d - obstacles[None, :, 2]).min() >= clearance - _TOL)
+                assert _keeps_clearance(points, obstacles, clearance, WORLD) is expected
+                outcomes.add(expected)
+    assert outcomes == {True, False}
+
+
 def test_row_norms_are_numpys_norms_bit_for_bit():
     v = np.random.default_rng(2).normal(scale=30.0, size=(5000, 2))
     assert np.array_equal(_row_norms(v), np.linalg.norm(v, axis=1))

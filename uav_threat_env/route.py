@@ -29,6 +29,7 @@ _ARC_STEP = 0.05  # rad, largest turn between consecutive vertices of a rounded 
 _DENSIFY = (2, 4, 8)  # spline fallbacks: each shortcut segment split into this many equal pieces
 _ARC_FRACTIONS = (1.0, 0.25)  # arc fallbacks: tangent length as a fraction of half the shorter segment
 _TINY = np.finfo(float).tiny
+_FAR = (1.0 + 1e-9) ** 2  # squared-distance margin of _keeps_clearance, far above rounding (~1e-16)
 _RASTER_CHUNK = 1 << 20  # cells tested at once by occupancy_grid (bounds its memory)
 
 
@@ -504,8 +505,12 @@ def _keeps_clearance(points: np.ndarray, obstacles: np.ndarray, clearance: float
         return False
     if not len(obstacles):
         return True
-    d = np.hypot(points[:, None, 0] - obstacles[None, :, 0], points[:, None, 1] - obstacles[None, :, 1])
-    return bool((d - obstacles[None, :, 2]).min() >= clearance - _TOL)
+    dx = points[:, None, 0] - obstacles[None, :, 0]
+    dy = points[:, None, 1] - obstacles[None, :, 1]
+    # np.hypot costs ~4x the squares: a pair whose squared distance exceeds (r + clearance)^2 by the factor
+    # _FAR passes whatever the rounding, so only the other pairs are measured, as all of them were before.
+    i, k = np.nonzero(dx * dx + dy * dy < _FAR * (obstacles[:, 2] + clearance) ** 2)
+    return not len(i) or bool((np.hypot(dx[i, k], dy[i, k]) - obstacles[k, 2]).min() >= clearance - _TOL)
 
 
 def _cell_of(point: np.ndarray, resolution: float, n: int) -> tuple[int, int]:
