@@ -49,12 +49,13 @@ def step_only_rate(env: gym.Env, seconds: float, seed: int) -> float:
     return steps / spent
 
 
-def reset_ms(env: gym.Env, n: int = 100) -> float:
+def reset_ms(env: gym.Env, n: int = 100, clock=time.perf_counter) -> float:
+    """Median ms of ``reset(seed=s)`` over seeds 0..n-1, by ``clock`` (wall time by default)."""
     times = []
     for seed in range(n):
-        t0 = time.perf_counter()
+        t0 = clock()
         env.reset(seed=seed)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return 1e3 * statistics.median(times)
 
 

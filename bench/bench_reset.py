@@ -6,7 +6,9 @@ Measures the ``uav_threat_env`` that Python imports (printed first: run it with 
 worktree to measure; without, the venv's installed package). The figures of one repeat are taken one after
 the other, the repeats interleaved, and each figure is the median over repeats:
 
-* ``reset()``: the median over ``--resets`` seeds of one ``reset(seed=s)`` through ``gym.make`` (ms);
+* ``reset()``: the median over ``--resets`` seeds of one ``reset(seed=s)`` through ``gym.make`` (ms), in
+  wall time and in the process's CPU time (less inflated when other processes share the cores), and in
+  CartPole-v1 ``benchmark_step`` steps (the same machine's speed in the same repeat);
 * ``env.step`` alone: µs per step, actions drawn beforehand, resets excluded;
 * ``benchmark_step``: gymnasium's steps/s (``action_space.sample()`` each step, resets included) of ours and
   of CartPole-v1, and their ratio;
@@ -57,6 +59,7 @@ def repeat(env: gym.Env, reference: gym.Env, args: argparse.Namespace) -> dict[s
     """One repeat of every figure."""
     return {
         "reset_ms": reset_ms(env, args.resets),
+        "reset_cpu_ms": reset_ms(env, args.resets, clock=time.process_time),
         "step_us": 1e6 / step_only_rate(env, args.duration, seed=0),
         "sample_us": sample_us(env),
         "ours": benchmark_step(env, target_duration=args.duration, seed=0),
@@ -82,11 +85,13 @@ def main() -> None:
     reference.close()
     med = {key: statistics.median(run[key] for run in runs) for key in runs[0]}
     ratio = statistics.median(run["ours"] / run["reference"] for run in runs)
+    reset_steps = statistics.median(run["reset_ms"] * run["reference"] / 1e3 for run in runs)
 
     print(f"medians of {args.repeats} repeats ({args.resets} seeds per reset median, {args.duration:g} s per rate)")
     print("| figure | value |")
     print("|---|---|")
-    print(f"| reset() median | {med['reset_ms']:.3f} ms |")
+    print(f"| reset() median, wall / CPU time | {med['reset_ms']:.3f} ms / {med['reset_cpu_ms']:.3f} ms |")
+    print(f"| reset() median in {REFERENCE} benchmark steps | {reset_steps:.0f} |")
     print(f"| env.step alone (gym.make wrappers, resets excluded) | {med['step_us']:.1f} us |")
     print(f"| benchmark_step {ENV_ID} | {med['ours']:,.0f} steps/s |")
     print(f"| benchmark_step {REFERENCE} | {med['reference']:,.0f} steps/s |")
