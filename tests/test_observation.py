@@ -97,3 +97,20 @@ def test_observation_matches_the_documented_table(overrides):
             if terminated or truncated:
                 break
     assert with_threats >= 20 and checked >= 4 * 20  # the threat rows were exercised, not only empty ones
+
+
+def test_build_takes_the_position_and_goal_as_arrays_or_tuples_alike():
+    """The env passes a float64 array and a list; callers of the old signature pass a tuple and an array."""
+    env = gym.make(ENV_ID, num_dynamic_threats=1).unwrapped
+    env.reset(seed=4)
+    for _ in range(30):
+        env.step(np.array([0.2, -0.1]))
+    sensed = env._sense()
+    route, physics = env.world.route, env.physics
+    rest = (physics.heading, physics.speed, float(route.headings[env._route_index]), env.cross_track,
+            env.route_s / route.length)
+    tail = (env._ahead[env._route_index], sensed, env._threat_velocity)
+    builder = env._observations
+    as_env = builder.build(np.array(physics.position), *rest, env.world.goal.tolist(), *tail)
+    as_before = builder.build(tuple(physics.position), *rest, env.world.goal, *tail)
+    assert as_env.tobytes() == as_before.tobytes() == env._observation(sensed).tobytes()

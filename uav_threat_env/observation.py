@@ -128,13 +128,16 @@ class ObservationBuilder:
         self._threats[:] = 0.0
         self._threats_shown = 0
 
-    def build(self, position: np.ndarray, heading: float, speed: float, route_heading: float,
+    def build(self, position, heading: float, speed: float, route_heading: float,
               cross_track: float, progress: float, goal, route_ahead: np.ndarray, sensed: Sensed,
               threat_velocity: np.ndarray) -> np.ndarray:
-        """The observation for one state. ``position`` (2,) float64 array and ``goal`` (x, y), m;
-        ``route_ahead`` (K, 2) world points; ``sensed`` from the env's one pass over the episode's obstacles
-        then its appeared threats (whose velocities, m/s, are the first rows of ``threat_velocity``)."""
+        """The observation for one state. ``position`` and ``goal`` (x, y), m (the env passes ``position`` as a
+        (2,) float64 array, which numpy subtracts faster than a tuple); ``route_ahead`` (K, 2) world points;
+        ``sensed`` from the env's one pass over the episode's obstacles then its appeared threats (whose
+        velocities, m/s, are the first rows of ``threat_velocity``)."""
         layout = self.layout
+        if type(position) is not np.ndarray:
+            position = np.array(position, dtype=np.float64)
         x, y = position.tolist()
         c, s = math.cos(heading), math.sin(heading)
         inv = 1.0 / layout.position_scale
