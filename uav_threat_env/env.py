@@ -117,6 +117,7 @@ class UAVSuddenThreatEnv(gym.Env):
         self.observation_space = self._observations.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._no_ids = np.empty(0, dtype=np.int64)
+        self._position = np.empty(2)  # the UAV's position as _sense() last read it from the physics
         # a threat is visible when its boundary is within sensor_range of the UAV's centre: clearance (boundary
         # to boundary, m) at most this
         self._visible_clearance = self.config.sensor_range - self.config.uav_radius
@@ -162,16 +163,15 @@ class UAVSuddenThreatEnv(gym.Env):
         """Episode state for the drawn world and schedule: physics, clocks, per-episode tables."""
         cfg, world, schedule = self.config, self.world, self.schedule
         route = world.route
-        # Views of the episode's fixed arrays for planner_view(): stable identity, and no way back to writing.
-        self._views = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
-                       "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
-                       "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
+        self._views = None  # made by _episode_views() when first asked for
         # Obstacle centres then appeared threats' centres (moved each step), with their radius + UAV radius.
         self._n_obstacles = len(world.obstacles)
-        self._circles = np.vstack([world.obstacles[:, :2], np.zeros((len(schedule), 2))])
+        self._circles = np.zeros((self._n_obstacles + len(schedule), 2))
+        self._circles[: self._n_obstacles] = world.obstacles[:, :2]
         self._reach = np.concatenate([world.obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         self._threat_velocity = schedule.velocity.copy()
         self._observations.start_episode(world.obstacles[:, 2], schedule.radius, schedule.dynamic)
+        self._route_headings = route.headings.tolist()  # Python floats: cheaper to index and compute with
         spacing = route.length / (len(route.points) - 1)
         # The projection moves at most max_speed * dt per step: search that many segments, plus two.
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -184,7 +184,10 @@ class UAVSuddenThreatEnv(gym.Env):
                                float(route.headings[0]), cfg.cruise_speed)
         self.time = 0.0
         self.steps = 0
-        self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=None)
+        # The route begins at world.start (plan_route keeps its endpoints), so its nearest point is on
+        # segment 0 at distance 0: the windowed search from there finds what the full one would, cheaper.
+        self.route_s, self.cross_track, self._route_index = route.project(world.start, hint=0,
+                                                                          window=self._project_window)
         self.appear_time = np.full(len(schedule), np.nan)
         self._next_threat = 0
         self._next_trigger = float(schedule.trigger[0]) if len(schedule) else math.inf
@@ -195,6 +198,18 @@ class UAVSuddenThreatEnv(gym.Env):
         self.cumulative_reward = 0.0
         self.overlay = None
         self.event: str | None = None
+
+    def _episode_views(self) -> dict[str, np.ndarray]:
+        """Read-only views of the episode's fixed arrays for planner_view() and episode_log(), made on first
+        use: stable identity within the episode, and no way back to writing."""
+        if self._views is None:
+            world, route = self.world, self.world.route
+            self._views = {"route": readonly(route.points, copy=False),
+                           "route_arc": readonly(arc_lengths(route.points)),
+                           "obstacles": readonly(world.obstacles, copy=False),
+                           "goal": readonly(world.goal, copy=False), "start": readonly(world.start, copy=False),
+                           "raw_route": readonly(route.raw, copy=False)}
+        return self._views
 
     def _first_observation(self) -> tuple[np.ndarray, dict]:
         threat_appeared = self._trigger_threats()
@@ -227,7 +242,7 @@ class UAVSuddenThreatEnv(gym.Env):
             position, hint=self._route_index, window=self._project_window)
         threat_appeared = self._trigger_threats()
         self.collision = physics.contact
-        goal = self.world.goal
+        goal = self.world.goal.tolist()  # Python floats: cheaper to compute with than numpy scalars
         reached = math.hypot(position[0] - goal[0], position[1] - goal[1]) <= cfg.goal_radius
         success = reached and self.collision is None
         rewards = self._rewards(self.route_s - previous_s, success, accel, yaw)
@@ -302,7 +317,9 @@ class UAVSuddenThreatEnv(gym.Env):
         """Every known obstacle and appeared threat relative to the UAV, in one pass, and which threats are
         visible: appeared, boundary within ``sensor_range``."""
         n = self._n_obstacles + self._next_threat
-        offset = self._circles[:n] - self.physics.position
+        position = self._position
+        position[0], position[1] = self.physics.position  # numpy converts a tuple operand more slowly
+        offset = self._circles[:n] - position
         clearance = np.hypot(offset[:, 0], offset[:, 1])
         clearance -= self._reach[:n]
         if self._next_threat == 0:
@@ -323,9 +340,9 @@ class UAVSuddenThreatEnv(gym.Env):
     def _observation(self, sensed: Sensed) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        return self._observations.build(physics.position, physics.heading, physics.speed,
-                                        float(route.headings[self._route_index]), self.cross_track,
-                                        self.route_s / route.length, self.world.goal,
+        return self._observations.build(self._position, physics.heading, physics.speed,
+                                        self._route_headings[self._route_index], self.cross_track,
+                                        self.route_s / route.length, self.world.goal.tolist(),
                                         self._ahead[self._route_index], sensed, self._threat_velocity)
 
     def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:
@@ -385,15 +402,16 @@ class UAVSuddenThreatEnv(gym.Env):
         physics = self.physics
         ids = self._sense().visible.copy()
         ids.flags.writeable = False
+        views = self._episode_views()
         c, s = math.cos(physics.heading), math.sin(physics.heading)
         return PlannerView(
             time=self.time,
             uav_position=readonly(physics.position),
             uav_velocity=readonly((physics.speed * c, physics.speed * s)),
             uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
-            route=self._views["route"], route_arc=self._views["route_arc"], route_s=float(self.route_s),
-            obstacles=self._views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
-            threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=self._views["goal"], dt=cfg.dt,
+            route=views["route"], route_arc=views["route_arc"], route_s=float(self.route_s),
+            obstacles=views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
+            threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=views["goal"], dt=cfg.dt,
             cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
             max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)
 
@@ -402,8 +420,9 @@ class UAVSuddenThreatEnv(gym.Env):
         """An immutable record of the episode so far, for rendering and analysis."""
         self._require_reset()
         n = self._next_threat
+        views = self._episode_views()
         return EpisodeLog(
-            start=self._views["start"], raw_route=self._views["raw_route"], trail=readonly(self.trail),
+            start=views["start"], raw_route=views["raw_route"], trail=readonly(self.trail),
             steps=self.steps, time=self.time, episode_return=self.cumulative_reward, event=self.event,
             collision=self.collision, min_clearance=self.min_clearance(),
             appear_times=readonly(self.appear_time[:n]), threats=readonly(self.threat_states()),

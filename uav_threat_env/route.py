@@ -12,6 +12,7 @@ array of circles (x, y, r) in metres. Grid cells are indexed [ix, iy] with centr
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from dataclasses import dataclass, field
@@ -27,6 +28,9 @@ _DENSE_STEP = 0.05  # m of spline parameter between the samples used to integrat
 _ARC_STEP = 0.05  # rad, largest turn between consecutive vertices of a rounded corner
 _DENSIFY = (2, 4, 8)  # spline fallbacks: each shortcut segment split into this many equal pieces
 _ARC_FRACTIONS = (1.0, 0.25)  # arc fallbacks: tangent length as a fraction of half the shorter segment
+_TINY = np.finfo(float).tiny
+_FAR = (1.0 + 1e-9) ** 2  # squared-distance margin of _keeps_clearance, far above rounding (~1e-16)
+_RASTER_CHUNK = 1 << 20  # cells tested at once by occupancy_grid (bounds its memory)
 
 
 def occupancy_grid(obstacles, world_size: float, resolution: float, inflation: float) -> np.ndarray:
@@ -43,14 +47,23 @@ def occupancy_grid(obstacles, world_size: float, resolution: float, inflation: f
     centres = (np.arange(n) + 0.5) * resolution
     near_edge = np.minimum(centres, world_size - centres) < inflation
     blocked = near_edge[:, None] | near_edge[None, :]
-    # One obstacle at a time, over the cells within reach plus one (memory and work ~ the circle, not K n^2).
-    for x, y, r in obstacles.tolist():
-        reach = r + inflation
-        ix = slice(*np.searchsorted(centres, (x - reach - resolution, x + reach + resolution)))
-        iy = slice(*np.searchsorted(centres, (y - reach - resolution, y + reach + resolution)))
-        dx = centres[ix, None] - x
-        dy = centres[None, iy] - y
-        blocked[ix, iy] |= dx * dx + dy * dy <= reach * reach
+    if not len(obstacles):
+        return blocked
+    # Each circle over a window of cells around it holding every cell within reach, all circles of a chunk
+    # at once (work and memory ~ the circles, not K n^2); cells outside a window fail the test anyway.
+    reach = obstacles[:, 2] + inflation
+    reach2 = reach * reach
+    span = min(math.ceil(2.0 * float(reach.max()) / resolution) + 3, n)
+    first = np.floor((obstacles[:, :2] - reach[:, None]) / resolution - 0.5).astype(np.int64) - 1
+    first = np.zeros_like(first) if span == n else first
+    window = np.arange(span)
+    chunk = max(1, _RASTER_CHUNK // (span * span))
+    for k0 in range(0, len(obstacles), chunk):
+        cells = np.clip(first[k0 : k0 + chunk, :, None] + window, 0, n - 1)  # (k, 2, span) cell indices
+        dx = centres[cells[:, 0]] - obstacles[k0 : k0 + chunk, 0, None]
+        dy = centres[cells[:, 1]] - obstacles[k0 : k0 + chunk, 1, None]
+        k, i, j = np.nonzero((dx * dx)[:, :, None] + (dy * dy)[:, None, :] <= reach2[k0 : k0 + chunk, None, None])
+        blocked[cells[k, 0, i], cells[k, 1, j]] = True
     return blocked
 
 
@@ -74,36 +87,38 @@ def astar(occupancy, start_cell, goal_cell) -> tuple[list[tuple[int, int]] | Non
     w = ny + 2
     padded = np.ones((nx + 2, w), dtype=bool)
     padded[1:-1, 1:-1] = occupancy
-    blocked = padded.ravel().tolist()
+    blocked = padded.tobytes()  # 1 = blocked; bytes index faster than a list and cost nothing to make
     start = (int(start_cell[0]) + 1) * w + int(start_cell[1]) + 1
     goal = (int(goal_cell[0]) + 1) * w + int(goal_cell[1]) + 1
     if blocked[start] or blocked[goal]:
         return None, math.inf
-
-    dx = (np.arange(-1, nx + 1) - int(goal_cell[0]))[:, None]
-    dy = (np.arange(-1, ny + 1) - int(goal_cell[1]))[None, :]
-    h = octile_distance(dx, dy).ravel().tolist()
-
+    x0, y0 = nx - 1 - int(goal_cell[0]), ny - 1 - int(goal_cell[1])  # the goal's window of the H table
+    h = []
+    for row in _octile_rows(nx, ny)[x0 : x0 + nx + 2]:
+        h += row[y0 : y0 + w]
+    # g is -inf for closed and blocked cells, so one comparison `ng < g[j]` both skips them and relaxes.
+    closed = -math.inf
+    g = [math.inf] * len(blocked)
+    for j in np.flatnonzero(padded).tolist():
+        g[j] = closed
     orthogonal = (w, -w, 1, -1)
     diagonal = ((w + 1, w, 1), (w - 1, w, -1), (-w + 1, -w, 1), (-w - 1, -w, -1))  # (step, orth a, orth b)
-    g = [math.inf] * len(blocked)
     g[start] = 0.0
     parent = [-1] * len(blocked)
-    closed = blocked[:]  # blocked cells are never opened
     heap = [(h[start], h[start], start)]
     pop, push = heapq.heappop, heapq.heappush
     while heap:
         i = pop(heap)[2]
-        if closed[i]:
+        gi = g[i]
+        if gi == closed:
             continue
         if i == goal:
             break
-        closed[i] = True
-        gi = g[i]
+        g[i] = closed
         ng = gi + 1.0
         for d in orthogonal:
             j = i + d
-            if not closed[j] and ng < g[j]:
+            if ng < g[j]:
                 g[j] = ng
                 parent[j] = i
                 hj = h[j]
@@ -111,7 +126,7 @@ def astar(occupancy, start_cell, goal_cell) -> tuple[list[tuple[int, int]] | Non
         ng = gi + _SQRT2
         for d, a, b in diagonal:
             j = i + d
-            if not closed[j] and ng < g[j] and not (blocked[i + a] and blocked[i + b]):
+            if ng < g[j] and not (blocked[i + a] and blocked[i + b]):
                 g[j] = ng
                 parent[j] = i
                 hj = h[j]
@@ -127,6 +142,16 @@ def astar(occupancy, start_cell, goal_cell) -> tuple[list[tuple[int, int]] | Non
         i = parent[i]
     path.reverse()
     return path, g[goal]
+
+
+@functools.lru_cache(maxsize=8)
+def _octile_rows(nx: int, ny: int) -> tuple[list[float], ...]:
+    """`octile_distance` of every cell offset (dx, dy), |dx| <= nx, |dy| <= ny, as rows of Python floats at
+    [nx + dx][ny + dy]: A*'s H over the padded grid for a goal cell (gx, gy) is the window starting at
+    [nx - 1 - gx][ny - 1 - gy], made once per grid size; a window of list rows is copied without
+    converting a float (an array's ``tolist`` converts every one, each search)."""
+    table = octile_distance(np.arange(-nx, nx + 1)[:, None], np.arange(-ny, ny + 1)[None, :])
+    return tuple(table.tolist())
 
 
 def octile_distance(dx, dy) -> np.ndarray:
@@ -177,8 +202,8 @@ class Route:
     raw: np.ndarray
     smoothing: str
     length: float = field(init=False)
-    # Per segment (x0, y0, dx, dy, 1/length^2, s0, ds) as tuples of floats, for the windowed `project`.
-    _segments: tuple = field(init=False, repr=False)
+    # Per segment [x0, y0, dx, dy, 1/length^2, s0, ds] as Python floats, for the windowed `project`.
+    _segments: list = field(init=False, repr=False)
 
     def __post_init__(self):
         for name in ("points", "s", "tangents", "headings", "curvature", "raw"):
@@ -194,9 +219,9 @@ class Route:
                              f"{self.headings.shape}, {self.curvature.shape}")
         object.__setattr__(self, "length", float(self.s[-1]))
         d = np.diff(self.points, axis=0)
-        inv_len2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
+        inv_len2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), _TINY)
         seg = np.column_stack([self.points[:-1], d, inv_len2, self.s[:-1], np.diff(self.s)])
-        object.__setattr__(self, "_segments", tuple(map(tuple, seg.tolist())))
+        object.__setattr__(self, "_segments", seg.tolist())
 
     @classmethod
     def from_spline(cls, waypoints, spacing: float = 0.5, *, raw=None, smoothing: str = "spline") -> Route:
@@ -210,22 +235,26 @@ class Route:
         """
         waypoints = _as_polyline("waypoints", waypoints)
         _require_positive(spacing=spacing)
-        u = _cumulative(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))
-        spline = make_interp_spline(u, waypoints, k=3, bc_type="natural", axis=0)
+        return cls._from_spline(waypoints, spacing, waypoints if raw is None else raw, smoothing)
+
+    @classmethod
+    def _from_spline(cls, waypoints: np.ndarray, spacing: float, raw: np.ndarray, smoothing: str) -> Route:
+        """`from_spline` for checked arguments (the candidates of `plan_route`)."""
+        u = _cumulative(_row_norms(np.diff(waypoints, axis=0)))
+        spline = make_interp_spline(u, waypoints, k=3, bc_type="natural", axis=0, check_finite=False)
         u_dense = np.linspace(0.0, u[-1], math.ceil(u[-1] / _DENSE_STEP) + 1)
-        speed = np.linalg.norm(spline(u_dense, 1), axis=1)
+        speed = _row_norms(spline(u_dense, 1))
         if speed.min() < 1e-6:
             raise ValueError(f"the spline has a cusp at u = {u_dense[np.argmin(speed)]:.3f} m")
         s_dense = _cumulative(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_dense))
         s = np.linspace(0.0, s_dense[-1], math.ceil(s_dense[-1] / spacing) + 1)
         us = np.interp(s, s_dense, u_dense)
         points, d1, d2 = spline(us), spline(us, 1), spline(us, 2)
-        points[[0, -1]] = waypoints[[0, -1]]
-        norm = np.linalg.norm(d1, axis=1)
+        points[0], points[-1] = waypoints[0], waypoints[-1]
+        norm = _row_norms(d1)
         tangents = d1 / norm[:, None]
         curvature = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / norm**3
-        return cls(points, s, tangents, np.arctan2(tangents[:, 1], tangents[:, 0]), curvature,
-                   waypoints if raw is None else raw, smoothing)
+        return cls(points, s, tangents, np.arctan2(tangents[:, 1], tangents[:, 0]), curvature, raw, smoothing)
 
     @classmethod
     def from_polyline(cls, vertices, spacing: float = 0.5, *, raw=None, smoothing: str = "polyline") -> Route:
@@ -251,15 +280,19 @@ class Route:
 
     def point_at(self, s) -> np.ndarray:
         """Point(s) (..., 2) m at arc length s m, linear between samples; s is clipped to [0, length]."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        return np.stack([np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1])], -1)
+        s = self._clip(s)
+        return _pair(np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1]))
 
     def tangent_at(self, s) -> np.ndarray:
         """Unit tangent(s) (..., 2) at arc length s m, normalised linear blend of the sample tangents;
         s is clipped to [0, length]."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        t = np.stack([np.interp(s, self.s, self.tangents[:, 0]), np.interp(s, self.s, self.tangents[:, 1])], -1)
-        return t / np.linalg.norm(t, axis=-1, keepdims=True)
+        s = self._clip(s)
+        t = _pair(np.interp(s, self.s, self.tangents[:, 0]), np.interp(s, self.s, self.tangents[:, 1]))
+        return t / np.sqrt(np.add.reduce(t * t, axis=-1, keepdims=True))  # np.linalg.norm's sum, undispatched
+
+    def _clip(self, s) -> np.ndarray:
+        """s clipped to [0, length], as float64 (two ufuncs: `np.clip`'s wrapper costs more than the work)."""
+        return np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length)
 
     def project(self, p, hint: int | None = None, window: int = 8) -> tuple[float, float, int]:
         """Nearest point on the route polyline to p (x, y) m: returns (s m, lateral m, segment index i).
@@ -329,7 +362,7 @@ def plan_route(obstacles, start, goal, world_size: float, *, clearance: float, r
     if not clearance >= 0.0:
         raise ValueError(f"clearance must be >= 0 m, got {clearance!r}")
     start, goal = _as_point("start", start, world_size), _as_point("goal", goal, world_size)
-    if np.array_equal(start, goal):
+    if (start == goal).all():
         raise ValueError(f"start and goal must differ, both are {start.tolist()}")
 
     occupancy = occupancy_grid(obstacles, world_size, resolution, clearance + resolution * _SQRT2 / 2)
@@ -350,10 +383,15 @@ def _attach_endpoints(centres: np.ndarray, start: np.ndarray, goal: np.ndarray, 
                       clearance: float) -> np.ndarray:
     """The A* polyline in m: start replaces the first cell centre when its segment to the second keeps
     `clearance`, else it is joined to its own cell centre (clear by the inflation); likewise for goal."""
-    if len(centres) > 1 and _segment_clearance(start[None], centres[1:2], obstacles)[0] >= clearance:
-        centres = centres[1:]
-    if len(centres) > 1 and _segment_clearance(centres[-2:-1], goal[None], obstacles)[0] >= clearance:
-        centres = centres[:-1]
+    n = len(centres)
+    if n > 2:  # the two tests do not depend on each other: one call
+        clear = _segment_clearance(np.array((start, centres[-2])), np.array((centres[1], goal)), obstacles)
+        centres = centres[int(clear[0] >= clearance) : n - int(clear[1] >= clearance)]
+    else:
+        if n > 1 and _segment_clearance(start[None], centres[1:2], obstacles)[0] >= clearance:
+            centres = centres[1:]
+        if len(centres) > 1 and _segment_clearance(centres[-2:-1], goal[None], obstacles)[0] >= clearance:
+            centres = centres[:-1]
     return _drop_repeats(np.vstack([start, centres, goal]))
 
 
@@ -361,8 +399,7 @@ def _smoothing_candidates(waypoints: np.ndarray, raw: np.ndarray, spacing: float
     """Routes from the smoothest to the guaranteed one, in the order documented in `plan_route`."""
     for k in (1, *_DENSIFY):
         try:
-            yield Route.from_spline(_densify(waypoints, k), spacing, raw=raw,
-                                    smoothing="spline" if k == 1 else f"spline/{k}")
+            yield Route._from_spline(_densify(waypoints, k), spacing, raw, "spline" if k == 1 else f"spline/{k}")
         except ValueError:  # the spline has a cusp: a corner, not a smooth candidate
             continue
     for f in _ARC_FRACTIONS:
@@ -415,6 +452,21 @@ def arc_lengths(points) -> np.ndarray:
     return _cumulative(np.linalg.norm(np.diff(points, axis=0), axis=1))
 
 
+def _row_norms(v: np.ndarray) -> np.ndarray:
+    """(N,) Euclidean norms of the rows of (N, 2) v: ``np.linalg.norm(v, axis=1)``'s own computation
+    (sqrt of the summed squares), without its per-call dispatch, since the spline calls it on every candidate."""
+    return np.sqrt(np.add.reduce(v * v, axis=1))
+
+
+def _pair(x, y) -> np.ndarray:
+    """(..., 2) array of x and y ((...) each): ``np.stack([x, y], -1)`` without its per-call checks."""
+    x = np.asarray(x)
+    out = np.empty(x.shape + (2,))
+    out[..., 0] = x
+    out[..., 1] = y
+    return out
+
+
 def _cumulative(lengths: np.ndarray) -> np.ndarray:
     """Running sum starting at 0: (N,) lengths -> (N + 1,)."""
     return np.concatenate(([0.0], np.cumsum(lengths)))
@@ -453,8 +505,12 @@ def _keeps_clearance(points: np.ndarray, obstacles: np.ndarray, clearance: float
         return False
     if not len(obstacles):
         return True
-    d = np.hypot(points[:, None, 0] - obstacles[None, :, 0], points[:, None, 1] - obstacles[None, :, 1])
-    return bool((d - obstacles[None, :, 2]).min() >= clearance - _TOL)
+    dx = points[:, None, 0] - obstacles[None, :, 0]
+    dy = points[:, None, 1] - obstacles[None, :, 1]
+    # np.hypot costs ~4x the squares: a pair whose squared distance exceeds (r + clearance)^2 by the factor
+    # _FAR passes whatever the rounding, so only the other pairs are measured, as all of them were before.
+    i, k = np.nonzero(dx * dx + dy * dy < _FAR * (obstacles[:, 2] + clearance) ** 2)
+    return not len(i) or bool((np.hypot(dx[i, k], dy[i, k]) - obstacles[k, 2]).min() >= clearance - _TOL)
 
 
 def _cell_of(point: np.ndarray, resolution: float, n: int) -> tuple[int, int]:
@@ -469,7 +525,7 @@ def _as_obstacles(obstacles) -> np.ndarray:
         obstacles = obstacles.reshape(0, 3)
     if obstacles.ndim != 2 or obstacles.shape[1] != 3:
         raise ValueError(f"obstacles must be an (K, 3) array of circles (x, y, r) m, got shape {obstacles.shape}")
-    if not np.all(np.isfinite(obstacles)) or np.any(obstacles[:, 2] < 0.0):
+    if not np.isfinite(obstacles).all() or (obstacles[:, 2] < 0.0).any():
         raise ValueError(f"obstacles must be finite with radius r >= 0 m, got {obstacles.tolist()}")
     return obstacles
 
@@ -478,14 +534,14 @@ def _as_polyline(name: str, vertices) -> np.ndarray:
     vertices = np.asarray(vertices, dtype=float)
     if vertices.ndim != 2 or vertices.shape[1] != 2 or len(vertices) < 2:
         raise ValueError(f"{name} must be an (N, 2) array with N >= 2, got shape {vertices.shape}")
-    if not np.all(np.isfinite(vertices)) or np.any(np.all(np.diff(vertices, axis=0) == 0.0, axis=1)):
+    if not np.isfinite(vertices).all() or (np.diff(vertices, axis=0) == 0.0).all(axis=1).any():
         raise ValueError(f"{name} must be finite without consecutive repeats, got {vertices.tolist()}")
     return vertices
 
 
 def _as_point(name: str, point, world_size: float) -> np.ndarray:
     point = np.asarray(point, dtype=float)
-    if point.shape != (2,) or not np.all((point >= 0.0) & (point <= world_size)):
+    if point.shape != (2,) or not ((point >= 0.0) & (point <= world_size)).all():
         raise ValueError(f"{name} must be (x, y) m in [0, {world_size}]^2, got {point.tolist()}")
     return point
 
