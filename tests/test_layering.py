@@ -20,7 +20,7 @@ LAYERS = (
     ("view",),  # the public snapshots PlannerView and EpisodeLog
     ("render",),  # draws (view, log, overlay)
     ("env",),
-    ("record",),
+    ("record", "vector"),  # vector: the batched env, pinned to env by tests/test_vector.py
     ("__init__",),
 )
 #: Packages each package must never import.

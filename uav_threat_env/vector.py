@@ -1,0 +1,728 @@
+"""UAVSuddenThreatVectorEnv: N copies of ``UAVSuddenThreat-v0`` stepped in one batched call, the env's
+``vector_entry_point`` (``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")``).
+
+Why a second implementation of ``env.step``: stepping N single envs costs N pymunk spaces and N Python
+passes per step; here physics, projection, sensing, rewards and observations are array operations over
+the batch. The step is re-implemented (not shared) because the single env works on Python floats and one
+pymunk space; ``tests/test_vector.py`` pins it to the single env: same seeds give the same episodes as
+``vectorization_mode="sync"`` (terminations, truncations, collisions, rewards and observations).
+
+How the pieces match the single env:
+
+* Resets are the single env's own: each copy keeps a ``UAVSuddenThreatEnv`` that draws its map, route
+  and threats with its own ``np_random`` (``reset(seed=s)`` seeds copy i with ``s + i``, as gymnasium's
+  sync vector env does) and returns the first observation and info; the batch reads the episode from it.
+* Physics is pymunk's integration replayed in numpy: per sub-step the UAV's velocity is set from speed
+  and heading and positions advance ``p += v * h`` (threats too), then chipmunk's narrow-phase tests run
+  on the new positions (circle-circle ``distsq < (r1 + r2)^2``; circle-segment against the closest point
+  of each boundary segment). Sub-step counts differ per copy (masked). When contacts of two kinds begin
+  in the same sub-step, the kind pymunk reports depends on its bounding-box tree; that copy's episode is
+  then replayed on its single env to ask pymunk (rare: an episode ends at its first contact).
+* Scalar functions whose numpy versions round differently from ``math`` (``atan2``, ``hypot``) are
+  evaluated with ``math`` per copy, so states stay bit-identical.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from uav_threat_env.arrays import readonly
+from uav_threat_env.config import EnvConfig
+from uav_threat_env.env import MAX_EPISODE_STEPS, REWARD_TERMS, UAVSuddenThreatEnv
+from uav_threat_env.physics import BOUNDARY, CONTACT_KIND, OBSTACLE, THREAT
+from uav_threat_env.route import arc_lengths
+from uav_threat_env.threats import place
+from uav_threat_env.view import EpisodeLog, PlannerView
+
+#: Collision codes of the batch (0: none) and their ``info["collision"]`` names.
+_KINDS = (None, CONTACT_KIND[OBSTACLE], CONTACT_KIND[THREAT], CONTACT_KIND[BOUNDARY])
+_NONE, _OBSTACLE, _THREAT, _BOUNDARY = range(4)
+#: Events of ``EpisodeLog.event`` other than collisions.
+_GOAL, _APPEARED = 1, 2
+#: Calls ``call(name)`` answers per copy.
+CALLS = ("planner_view", "episode_log", "min_clearance")
+
+
+class UAVSuddenThreatVectorEnv(VectorEnv):
+    """``num_envs`` copies of ``UAVSuddenThreatEnv`` (see its docstring for spaces, rewards, info and
+    episode end) as a gymnasium ``VectorEnv``.
+
+    ``UAVSuddenThreatVectorEnv(num_envs=1, render_mode=None, config=None, max_episode_steps=400,
+    autoreset_mode=AutoresetMode.NEXT_STEP, **overrides)``: config keywords as for ``gym.make``; the time
+    limit counts steps per copy (None: none). ``autoreset_mode`` is any of gymnasium's three: NEXT_STEP
+    (the default: a copy that ended is reset by the next ``step``, whose reward is 0 and whose action is
+    ignored), SAME_STEP (reset within the step; ``info["final_obs"]`` and ``info["final_info"]`` hold the
+    ended episode's last observation and info) or DISABLED (``reset(options={"reset_mask": mask})``
+    resets the chosen copies; stepping a copy that ended raises). ``reset_mask`` works in every mode.
+
+    Actions are ``(num_envs, 2)``, validated per copy as ``env.step`` validates (no clipping; the error
+    names the copy). ``info`` is a dict of arrays with ``_key`` masks, as gymnasium's sync vector env
+    builds it. ``render()`` draws copy 0 (``render_mode="rgb_array"``); ``planner_views()`` (or
+    ``call("planner_view")``) returns a ``PlannerView`` per copy.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None, config: EnvConfig | None = None,
+                 max_episode_steps: int | None = MAX_EPISODE_STEPS,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **overrides: Any):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
+                max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
+            raise ValueError(f"max_episode_steps must be None or an integer >= 1, got {max_episode_steps!r}")
+        modes = {m.value: m for m in AutoresetMode}
+        if not (isinstance(autoreset_mode, AutoresetMode) or autoreset_mode in modes):
+            raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {sorted(modes)}, got "
+                             f"{autoreset_mode!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not supported by the vector env; valid: None, "
+                             f"{', '.join(map(repr, self.metadata['render_modes']))} (it draws copy 0)")
+        first = UAVSuddenThreatEnv(config=config, **overrides)  # validates config and overrides
+        self.config = cfg = first.config
+        self.envs = [first] + [UAVSuddenThreatEnv(config=cfg) for _ in range(int(num_envs) - 1)]
+        """The single envs whose resets draw each copy's episodes (never stepped, but to replay a contact)."""
+        self.num_envs = n = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.autoreset_mode = modes.get(autoreset_mode, autoreset_mode)
+        self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / cfg.dt, "autoreset_mode": self.autoreset_mode}
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
+        self._layout = first._observations.layout
+        self._renderer = None
+        self._worlds: list = [None] * n
+        self._schedules: list = [None] * n
+        self._views: list = [None] * n
+        self._ready = False
+
+    # --- episodes ------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+        """Reset every copy (or those of ``options["reset_mask"]``): copy i with ``seed + i`` for an int
+        seed, ``seed[i]`` for a list, unseeded for None. Returns the batch's observations and info."""
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        elif isinstance(seed, (list, tuple)) and len(seed) == n:
+            seeds = list(seed)
+        else:
+            raise ValueError(f"seed must be None, an int or a list of {n} ints or None, got {seed!r}")
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if options:
+            raise ValueError(f"reset options {sorted(options)} are not supported; pass None, {{}} or "
+                             "{'reset_mask': (num_envs,) bool array}")
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,) and mask.any()):
+            raise ValueError(f"options['reset_mask'] must be a ({n},) bool numpy array with a True value, got "
+                             f"{mask!r}")
+        elif not self._ready:
+            raise gym.error.ResetNeeded("call reset() without reset_mask first")
+        if isinstance(seed, (int, np.integer)):
+            super().reset(seed=seed)
+        infos = _Infos(n)
+        for i in np.flatnonzero(mask).tolist():
+            self._obs[i], info = self._reset_copy(i, seeds[i]) if self._ready else self._first_reset(seeds[i])
+            infos.put(i, info)
+        self._done[mask] = False
+        return self._obs.copy(), infos.result()
+
+    def _first_reset(self, seed: int | None) -> tuple[np.ndarray, dict]:
+        """Copy 0's first reset, which sizes the batch's arrays."""
+        obs, info = self.envs[0].reset(seed=seed)
+        self._allocate(len(self.envs[0].world.obstacles), len(self.envs[0].schedule))
+        return self._load(0, obs, info)
+
+    def _allocate(self, k: int, t: int) -> None:
+        """The batch's arrays for ``k`` obstacles and ``t`` threats per copy (fixed by the config); route
+        arrays grow with the longest route seen."""
+        n, cfg = self.num_envs, self.config
+        self._k, self._t = k, t
+        z = np.zeros
+        self._obs = z((n, self._layout.size), dtype=np.float32)
+        self._pos, self._heading, self._speed = z((n, 2)), z(n), z(n)
+        self._time, self._steps = z(n), z(n, dtype=np.int64)
+        self._route_s, self._cross, self._index = z(n), z(n), z(n, dtype=np.int64)
+        self._next_threat, self._next_trigger, self._fastest = z(n, dtype=np.int64), z(n), z(n)
+        self._return, self._done = z(n), z(n, dtype=bool)
+        self._collision, self._event = z(n, dtype=np.int64), z(n, dtype=np.int64)
+        self._goal = z((n, 2))
+        self._obstacles, self._obstacle_reach = z((n, k, 3)), z((n, k))
+        self._obstacle_mind2 = z((n, k))
+        self._threat_radius, self._threat_reach, self._threat_mind2 = z((n, t)), z((n, t)), z((n, t))
+        self._dynamic, self._trigger = z((n, t)), z((n, t))
+        self._spawn, self._threat_velocity = z((n, t, 2)), z((n, t, 2))
+        self._threat_seen, self._threat_body = z((n, t, 2)), z((n, t, 2))  # env's circles / pymunk's bodies
+        self._appear_time = np.full((n, t), np.nan)
+        self._window, self._stride, self._last = z(n, dtype=np.int64), z(n, dtype=np.int64), z(n, dtype=np.int64)
+        self._length = np.ones(n)
+        self._route_cap = 0
+        self._grow_route(2)
+        self._trail_cap = 0
+        self._grow_trail(64)
+        self._progress_triggers = cfg.trigger_mode == "progress"
+        self._visible_clearance = cfg.sensor_range - cfg.uav_radius
+        self._lookahead = np.arange(1, cfg.route_lookahead_points + 1)
+        w = cfg.world_size
+        corners = np.array([(0.0, 0.0), (w, 0.0), (w, w), (0.0, w)])
+        self._seg_a, self._seg_d = corners, np.roll(corners, -1, axis=0) - corners
+        self._seg_l2 = np.einsum("ij,ij->i", self._seg_d, self._seg_d)
+        self._ready = True
+
+    def _grow_route(self, m: int) -> None:
+        """Room for routes of ``m`` points (padded arrays keep their contents)."""
+        if m <= self._route_cap:
+            return
+        cap = max(m, 2 * self._route_cap)
+        n = self.num_envs
+
+        def grown(name, shape, fill=0.0):
+            new = np.full((n, *shape), fill)
+            if self._route_cap:
+                old = getattr(self, name)
+                new[:, : old.shape[1]] = old
+            setattr(self, name, new)
+
+        grown("_points", (cap, 2))
+        grown("_headings", (cap,))
+        for name in ("_ax", "_ay", "_dx", "_dy", "_inv_l2", "_s0", "_ds"):
+            grown(name, (cap - 1,))
+        self._route_cap = cap
+
+    def _grow_trail(self, steps: int) -> None:
+        """Room for ``steps`` + 1 trail points and ``steps`` actions per copy."""
+        if steps < self._trail_cap:
+            return
+        cap = max(steps + 1, 2 * self._trail_cap)
+        trail, actions = np.zeros((self.num_envs, cap, 2)), np.zeros((self.num_envs, cap, 2))
+        if self._trail_cap:
+            trail[:, : self._trail_cap], actions[:, : self._trail_cap] = self._trail, self._actions
+        self._trail, self._actions, self._trail_cap = trail, actions, cap
+
+    def _reset_copy(self, i: int, seed: int | None) -> tuple[np.ndarray, dict]:
+        """Reset copy i through its single env and load its episode into the batch."""
+        obs, info = self.envs[i].reset(seed=seed)
+        return self._load(i, obs, info)
+
+    def _load(self, i: int, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
+        """Copy i's episode, just reset by its single env, into the batch."""
+        env, cfg = self.envs[i], self.config
+        world, schedule = env.world, env.schedule
+        if len(world.obstacles) != self._k or len(schedule) != self._t:
+            raise RuntimeError(f"copy {i} drew {len(world.obstacles)} obstacles and {len(schedule)} threats; the "
+                               f"batch holds {self._k} and {self._t} (fixed by the config)")
+        self._worlds[i], self._schedules[i] = world, schedule
+        route = world.route
+        self._views[i] = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
+                          "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
+                          "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
+        m = len(route.points)
+        self._grow_route(m)
+        pts = route.points
+        d = np.diff(pts, axis=0)
+        self._points[i, :m], self._points[i, m:] = pts, pts[-1]
+        self._headings[i, :m] = route.headings
+        self._ax[i, : m - 1], self._ay[i, : m - 1] = pts[:-1, 0], pts[:-1, 1]
+        self._dx[i, : m - 1], self._dy[i, : m - 1] = d[:, 0], d[:, 1]
+        self._inv_l2[i, : m - 1] = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
+        self._s0[i, : m - 1], self._ds[i, : m - 1] = route.s[:-1], np.diff(route.s)
+        self._length[i] = route.length
+        spacing = route.length / (m - 1)
+        self._window[i] = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
+        self._stride[i] = max(1, round(cfg.route_lookahead_spacing / spacing))
+        self._last[i] = m - 1
+        obstacles = world.obstacles
+        self._obstacles[i] = obstacles
+        self._obstacle_reach[i] = obstacles[:, 2] + cfg.uav_radius
+        self._obstacle_mind2[i] = (cfg.uav_radius + obstacles[:, 2]) * (cfg.uav_radius + obstacles[:, 2])
+        self._threat_radius[i] = schedule.radius
+        self._threat_reach[i] = schedule.radius + cfg.uav_radius
+        self._threat_mind2[i] = (cfg.uav_radius + schedule.radius) * (cfg.uav_radius + schedule.radius)
+        self._dynamic[i] = schedule.dynamic
+        self._trigger[i] = schedule.trigger
+        self._spawn[i], self._threat_velocity[i] = schedule.spawn, schedule.velocity
+        self._goal[i] = world.goal
+        self._pos[i] = world.start
+        self._heading[i], self._speed[i] = float(route.headings[0]), cfg.cruise_speed
+        self._time[i] = self._steps[i] = 0
+        self._route_s[i], self._cross[i], self._index[i] = route.project(world.start, hint=None)
+        self._return[i] = 0.0
+        self._collision[i] = self._event[i] = 0
+        self._trail[i, 0] = world.start
+        self._appear_time[i] = np.nan
+        self._next_threat[i] = 0
+        self._next_trigger[i] = float(schedule.trigger[0]) if len(schedule) else math.inf
+        self._fastest[i] = 0.0
+        self._trigger_copy(i)  # threats due at the start, as the env triggers them in reset
+        return obs, info
+
+    def _trigger_copy(self, i: int) -> bool:
+        """``env._trigger_threats`` for copy i: every threat whose trigger has fired appears."""
+        clock = self._route_s[i] if self._progress_triggers else self._time[i]
+        schedule, j, appeared = self._schedules[i], int(self._next_threat[i]), False
+        while j < len(schedule) and clock >= schedule.trigger[j]:
+            spawn, velocity = schedule.spawn[j], schedule.velocity[j]
+            if schedule.trigger_mode == "time":  # placed from where the UAV really is
+                spec = dataclasses.replace(schedule.specs[j], s_trigger=float(self._route_s[i]))
+                spawn, velocity = place(spec, self._worlds[i].route, self.config.cruise_speed)
+            self._threat_seen[i, j] = spawn
+            self._threat_body[i, j] = (float(spawn[0]), float(spawn[1]))
+            self._threat_velocity[i, j] = velocity
+            self._appear_time[i, j] = self._time[i]
+            self._fastest[i] = max(self._fastest[i], math.hypot(*velocity))
+            j += 1
+            appeared = True
+        self._next_threat[i] = j
+        self._next_trigger[i] = float(schedule.trigger[j]) if j < len(schedule) else math.inf
+        return appeared
+
+    # --- step ----------------------------------------------------------------------------------------
+    def step(self, actions):
+        if not self._ready:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        n, cfg = self.num_envs, self.config
+        mode = self.autoreset_mode
+        resetting = self._done.copy() if mode == AutoresetMode.NEXT_STEP else np.zeros(n, dtype=bool)
+        if mode == AutoresetMode.DISABLED and self._done.any():
+            raise gym.error.ResetNeeded(f"copies {np.flatnonzero(self._done).tolist()} have ended; reset them "
+                                        "with reset(options={'reset_mask': mask}) (autoreset_mode=DISABLED)")
+        accel, yaw = self._validate(actions, ~resetting)
+        stepped = ~resetting
+        steps = self._steps
+        self._grow_trail(int(steps.max()) + 1)
+        self._actions[np.arange(n), steps, 0], self._actions[np.arange(n), steps, 1] = accel, yaw
+
+        # physics: env.step's sub-step count, then pymunk's integration and narrow phase per sub-step
+        acceleration = accel * cfg.max_acceleration
+        speed = self._speed
+        fastest = np.minimum(np.maximum(speed, speed + acceleration * cfg.dt), cfg.max_speed) + self._fastest
+        substeps = np.maximum(1, np.ceil(fastest * cfg.dt / cfg.uav_radius)).astype(np.int64)
+        h = cfg.dt / substeps
+        contact, taken = self._integrate(acceleration, yaw * cfg.max_yaw_rate, h, substeps, stepped)
+        elapsed = np.where(taken == substeps, cfg.dt, taken * h)
+        self._time += elapsed
+        self._threat_seen += self._threat_velocity * elapsed[:, None, None]
+        self._steps += 1
+        rows = np.arange(n)
+        self._trail[rows, self._steps] = self._pos
+        previous_s = self._route_s.copy()
+        self._project()
+        clock = self._route_s if self._progress_triggers else self._time
+        appeared = np.zeros(n, dtype=bool)
+        for i in np.flatnonzero(stepped & (clock >= self._next_trigger)).tolist():
+            appeared[i] = self._trigger_copy(i)
+        self._collision[:] = contact
+        gx, gy = self._goal[:, 0] - self._pos[:, 0], self._goal[:, 1] - self._pos[:, 1]
+        goal_distance = np.array(list(map(math.hypot, gx.tolist(), gy.tolist())))
+        reached = goal_distance <= cfg.goal_radius
+        collided = contact != _NONE
+        success = reached & ~collided
+        rewards = {"progress": cfg.reward_progress * (self._route_s - previous_s),
+                   "goal": np.where(success, cfg.reward_goal, 0.0),
+                   "collision": np.where(collided, cfg.reward_collision, 0.0),
+                   "control": cfg.reward_control * (accel * accel + yaw * yaw),
+                   "deviation": cfg.reward_deviation * np.abs(self._cross)}
+        reward = rewards["progress"] + rewards["goal"] + rewards["collision"] + rewards["control"] \
+            + rewards["deviation"]
+        self._return += reward
+        self._event = np.where(collided, -contact, np.where(success, _GOAL, np.where(appeared, _APPEARED, 0)))
+        terminated = reached | collided
+        truncated = (self._steps >= self.max_episode_steps if self.max_episode_steps is not None
+                     else np.zeros(n, dtype=bool))
+        sensed = self._sense()
+        obs = self._observe(sensed, goal_distance, gx, gy)
+        infos = self._info(sensed, rewards, success, appeared)
+
+        if resetting.any():  # NEXT_STEP: the copies that ended last step start again, reward 0
+            reward[resetting], terminated[resetting], truncated[resetting] = 0.0, False, False
+            for i in np.flatnonzero(resetting).tolist():
+                obs[i], info = self._reset_copy(i, None)
+                infos.put(i, info)
+        done = terminated | truncated
+        if mode == AutoresetMode.SAME_STEP and done.any():
+            final = infos.result()
+            final_obs = np.full(n, None, dtype=object)
+            final_info = _Infos(n)
+            ended = np.flatnonzero(done).tolist()
+            for i in ended:
+                final_obs[i] = obs[i].copy()
+                final_info.put(i, _row(final, i))
+            for i in ended:
+                obs[i], info = self._reset_copy(i, None)
+                infos.put(i, info)
+            infos.extra(final_obs=(final_obs, done.copy()), final_info=(final_info.result(), done.copy()))
+            self._done[:] = False
+        else:
+            self._done = done
+        self._obs = obs
+        return obs.copy(), reward, terminated, truncated, infos.result()
+
+    def _validate(self, actions, checked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(accel, yaw) float64 arrays of a (num_envs, 2) batch, checked as ``env.step`` checks an action;
+        copies not ``checked`` (resetting: their action is ignored) get zeros."""
+        a = actions if type(actions) is np.ndarray else np.asarray(actions)
+        if a.dtype.kind not in "iuf":
+            raise TypeError(f"actions must hold real numbers (an integer or floating dtype), got dtype {a.dtype}: "
+                            f"{actions!r}")
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got shape {a.shape}")
+        a = a.astype(np.float64)
+        bad = checked & ~((a >= -1.0) & (a <= 1.0)).all(axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            what = "be finite" if not np.isfinite(a[i]).all() else \
+                "lie in [-1, 1] per component (acceleration, yaw rate)"
+            raise ValueError(f"action of env {i} must {what}, got {actions[i]!r}"
+                             f"{f' (also envs {np.flatnonzero(bad)[1:].tolist()})' if bad.sum() > 1 else ''}")
+        a[~checked] = 0.0
+        return a[:, 0].copy(), a[:, 1].copy()
+
+    def _integrate(self, acceleration, yaw_rate, h, substeps, stepped) -> tuple[np.ndarray, np.ndarray]:
+        """``Physics.step`` for every stepped copy: per sub-step speed, heading, the velocity pymunk is given
+        and ``p += v * h``, then the first contact. Returns (contact code, sub-steps taken) per copy."""
+        n = self.num_envs
+        contact, taken = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        speed, heading, pos = self._speed, self._heading.copy(), self._pos
+        max_speed = self.config.max_speed
+        bodies, body_velocity = self._threat_body, self._threat_velocity
+        appeared = np.arange(self._t)[None, :] < self._next_threat[:, None]
+        r2 = self.config.uav_radius * self.config.uav_radius
+        for j in range(int(substeps[stepped].max()) if stepped.any() else 0):
+            active = stepped & (j < substeps) & (contact == _NONE)
+            if not active.any():
+                break
+            on = active.astype(np.float64)
+            speed = np.where(active, np.minimum(np.maximum(speed + acceleration * h, 0.0), max_speed), speed)
+            heading = np.where(active, heading + yaw_rate * h, heading)
+            vx, vy = speed * np.cos(heading), speed * np.sin(heading)
+            pos[:, 0] += vx * h * on
+            pos[:, 1] += vy * h * on
+            bodies += body_velocity * (h * on)[:, None, None]
+            taken += active
+            x, y = pos[:, 0:1], pos[:, 1:2]
+            ox, oy = self._obstacles[:, :, 0] - x, self._obstacles[:, :, 1] - y
+            hit_o = (ox * ox + oy * oy < self._obstacle_mind2).any(axis=1)
+            tx, ty = bodies[:, :, 0] - x, bodies[:, :, 1] - y
+            hit_t = ((tx * tx + ty * ty < self._threat_mind2) & appeared).any(axis=1)
+            # chipmunk's CircleToSegment against the four boundary segments
+            sa, sd = self._seg_a, self._seg_d
+            rx, ry = x - sa[None, :, 0], y - sa[None, :, 1]
+            t = np.maximum(0.0, np.minimum((sd[None, :, 0] * rx + sd[None, :, 1] * ry) / self._seg_l2, 1.0))
+            ex = sa[None, :, 0] + sd[None, :, 0] * t - x
+            ey = sa[None, :, 1] + sd[None, :, 1] * t - y
+            hit_b = (ex * ex + ey * ey < r2).any(axis=1)
+            kinds = hit_o.astype(np.int64) + hit_t + hit_b
+            found = active & (kinds > 0)
+            if found.any():
+                code = np.where(hit_t, _THREAT, np.where(hit_o, _OBSTACLE, _BOUNDARY))
+                contact[found] = code[found]
+                for i in np.flatnonzero(found & (kinds > 1)).tolist():
+                    contact[i] = self._replayed_contact(i)
+        self._speed = speed
+        sines, cosines = np.sin(heading).tolist(), np.cos(heading).tolist()
+        self._heading = np.array(list(map(math.atan2, sines, cosines)))
+        return contact, taken
+
+    def _replayed_contact(self, i: int) -> int:
+        """The contact kind pymunk reports for copy i's current step, by replaying the episode on its single
+        env (only when contacts of several kinds begin in one sub-step: pymunk's order is its tree's)."""
+        env, steps = self.envs[i], int(self._steps[i])
+        if env.world is not self._worlds[i] or env.steps != 0:
+            raise RuntimeError(f"copy {i}'s single env has left its episode's start; cannot replay its contact")
+        for accel, yaw in self._actions[i, : steps + 1].tolist():
+            env.step(np.array((accel, yaw)))
+        return _KINDS.index(env.collision)
+
+    def _project(self) -> None:
+        """``Route.project`` with the env's hint and window, for every copy."""
+        w = int(self._window.max())
+        hint, window = self._index, self._window
+        lo = np.maximum(hint - window, 0)
+        j = np.arange(2 * w + 1)[None, :]
+        seg = lo[:, None] + j
+        valid = (seg <= (hint + window)[:, None]) & (seg <= (self._last - 1)[:, None])
+        seg = np.minimum(seg, (self._last - 1)[:, None])
+
+        def take(a):
+            return np.take_along_axis(a, seg, axis=1)
+
+        ax, ay, dx, dy = take(self._ax), take(self._ay), take(self._dx), take(self._dy)
+        x, y = self._pos[:, 0:1], self._pos[:, 1:2]
+        rx, ry = x - ax, y - ay
+        t = np.minimum(np.maximum((rx * dx + ry * dy) * take(self._inv_l2), 0.0), 1.0)
+        ex, ey = rx - t * dx, ry - t * dy
+        d2 = np.where(valid, ex * ex + ey * ey, np.inf)
+        best = d2.argmin(axis=1)[:, None]
+        pick = lambda a: np.take_along_axis(a, best, axis=1)[:, 0]  # noqa: E731
+        s = pick(take(self._s0)) + pick(t) * pick(take(self._ds))
+        cross = pick(dx) * pick(ry) - pick(dy) * pick(rx)
+        lateral = np.sqrt(pick(d2))
+        self._route_s, self._cross = s, np.where(cross >= 0.0, lateral, -lateral)
+        self._index = pick(seg)
+
+    # --- sensing, observation, info ------------------------------------------------------------------
+    def _sense(self) -> tuple:
+        """Offsets (world frame) and boundary clearances of the obstacles and threats of every copy, and
+        which threats are visible (appeared, within sensor range)."""
+        x, y = self._pos[:, 0:1], self._pos[:, 1:2]
+        ox, oy = self._obstacles[:, :, 0] - x, self._obstacles[:, :, 1] - y
+        obstacle_clearance = np.hypot(ox, oy)
+        obstacle_clearance -= self._obstacle_reach
+        tx, ty = self._threat_seen[:, :, 0] - x, self._threat_seen[:, :, 1] - y
+        threat_clearance = np.hypot(tx, ty)
+        threat_clearance -= self._threat_reach
+        appeared = np.arange(self._t)[None, :] < self._next_threat[:, None]
+        visible = appeared & (threat_clearance <= self._visible_clearance)
+        return ox, oy, obstacle_clearance, tx, ty, threat_clearance, visible
+
+    def _min_clearance(self, sensed) -> np.ndarray:
+        _, _, obstacle_clearance, _, _, threat_clearance, visible = sensed
+        nearest = obstacle_clearance.min(axis=1, initial=math.inf)
+        return np.minimum(nearest, np.where(visible, threat_clearance, math.inf).min(axis=1, initial=math.inf))
+
+    def _observe(self, sensed, goal_distance, gx, gy) -> np.ndarray:
+        """``ObservationBuilder.build`` for every copy, term by term in the same floating-point order."""
+        n, layout = self.num_envs, self._layout
+        ox, oy, obstacle_clearance, tx, ty, threat_clearance, visible = sensed
+        heading, speed = self._heading, self._speed
+        c, s = np.cos(heading), np.sin(heading)
+        inv = 1.0 / layout.position_scale
+        rows = np.arange(n)
+        error = heading - self._headings[rows, self._index]
+        far = goal_distance > 0
+        safe = np.where(far, goal_distance, 1.0)
+        gx, gy = np.where(far, gx / safe, gx), np.where(far, gy / safe, gy)
+        out = np.zeros((n, layout.size))
+        out[:, 0] = speed / layout.max_speed
+        out[:, 1], out[:, 2] = np.sin(error), np.cos(error)
+        out[:, 3] = self._cross * inv
+        out[:, 4] = self._route_s / self._length
+        out[:, 5], out[:, 6] = c * gx + s * gy, c * gy - s * gx
+        out[:, 7] = goal_distance / layout.world_diagonal
+        rot = np.empty((n, 2, 2))  # world offset . rot = body offset / scale
+        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c * inv, -s * inv, s * inv, c * inv
+        ahead = np.minimum(self._index[:, None] + self._stride[:, None] * self._lookahead[None, :],
+                           self._last[:, None])
+        route = self._points[rows[:, None], ahead] - self._pos[:, None, :]
+        out[:, layout.route_slice] = np.matmul(route, rot).reshape(n, -1)
+        k, shown_o = self._k, min(self._k, layout.observed_obstacles)
+        if shown_o:
+            body = np.matmul(np.stack([ox, oy], axis=-1), rot)
+            table = np.empty((n, k, 5))
+            table[:, :, 0:2] = body
+            table[:, :, 2] = obstacle_clearance * inv
+            table[:, :, 3] = np.minimum(self._obstacles[:, :, 2] / layout.position_scale, 1.0)
+            table[:, :, 4] = 1.0
+            order = obstacle_clearance.argsort(axis=1)[:, :shown_o]
+            block = out[:, layout.obstacle_slice].reshape(n, layout.observed_obstacles, 5)
+            block[:, :shown_o] = table[rows[:, None], order]
+            out[:, layout.obstacle_slice] = block.reshape(n, -1)
+        shown_t = min(self._t, layout.observed_threats)
+        if shown_t and visible.any():
+            body = np.matmul(np.stack([tx, ty], axis=-1), rot)
+            relative = np.matmul(self._threat_velocity, rot)
+            relative[:, :, 0] -= (speed * inv)[:, None]
+            table = np.empty((n, self._t, 8))
+            table[:, :, 0:2] = body
+            np.multiply(relative, layout.position_scale / layout.speed_scale, out=table[:, :, 2:4])
+            table[:, :, 4] = threat_clearance * inv
+            table[:, :, 5] = np.minimum(self._threat_radius / layout.position_scale, 1.0)
+            table[:, :, 6] = self._dynamic
+            table[:, :, 7] = 1.0
+            order = np.where(visible, threat_clearance, np.inf).argsort(axis=1)[:, :shown_t]
+            picked = table[rows[:, None], order]
+            picked[np.arange(shown_t)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
+            block = np.zeros((n, layout.observed_threats, 8))
+            block[:, :shown_t] = picked
+            out[:, layout.threat_slice] = block.reshape(n, -1)
+        return np.maximum(np.minimum(out, 1.0), -1.0).astype(np.float32)
+
+    def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> _Infos:
+        n = self.num_envs
+        clearance = self._min_clearance(sensed)
+        collision = np.empty(n, dtype=object)
+        collision[:] = [_KINDS[c] for c in self._collision.tolist()]
+        infos = _Infos(n)
+        infos.rows[:] = True
+        infos.arrays = {
+            "rewards": {term: rewards[term].astype(np.float64) for term in REWARD_TERMS},
+            "cost": np.where(clearance < self.config.safety_margin, 1.0, 0.0),
+            "is_success": success.copy(),
+            "collision": collision,
+            "min_clearance": clearance,
+            "route_progress": self._route_s / self._length,
+            "time": self._time.copy(),
+            "visible_threats": sensed[6].sum(axis=1).astype(np.int64),
+            "threat_appeared": appeared,
+        }
+        return infos
+
+    # --- per-copy snapshots --------------------------------------------------------------------------
+    def _visible_ids(self, i: int) -> np.ndarray:
+        n = int(self._next_threat[i])
+        offset = self._threat_seen[i, :n] - self._pos[i]
+        clearance = np.hypot(offset[:, 0], offset[:, 1])
+        clearance -= self._threat_reach[i, :n]
+        return (clearance <= self._visible_clearance).nonzero()[0]
+
+    def _threat_states(self, i: int) -> np.ndarray:
+        n = int(self._next_threat[i])
+        return np.column_stack([self._threat_seen[i, :n], self._threat_velocity[i, :n], self._threat_radius[i, :n]])
+
+    def _require(self, i: int) -> None:
+        if not self._ready:
+            raise gym.error.ResetNeeded("call reset() before planner_view(), episode_log() or render()")
+        if not (isinstance(i, (int, np.integer)) and 0 <= i < self.num_envs):
+            raise IndexError(f"env index must be in [0, {self.num_envs - 1}], got {i!r}")
+
+    def planner_view(self, i: int) -> PlannerView:
+        """Copy i's ``PlannerView``, as its single env's ``planner_view()`` would give it."""
+        self._require(i)
+        cfg, views = self.config, self._views[i]
+        ids = self._visible_ids(i)
+        ids.flags.writeable = False
+        heading, speed = float(self._heading[i]), float(self._speed[i])
+        c, s = math.cos(heading), math.sin(heading)
+        return PlannerView(
+            time=float(self._time[i]), uav_position=readonly(self._pos[i]),
+            uav_velocity=readonly((speed * c, speed * s)), uav_heading=heading, uav_speed=speed,
+            uav_radius=cfg.uav_radius, route=views["route"],
+            route_arc=views["route_arc"], route_s=float(self._route_s[i]), obstacles=views["obstacles"],
+            threats=readonly(self._threat_states(i)[ids]), threat_ids=ids,
+            threat_kinds=tuple(self._schedules[i].kind[j] for j in ids.tolist()), goal=views["goal"], dt=cfg.dt,
+            cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
+            max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)
+
+    def planner_views(self) -> tuple[PlannerView, ...]:
+        """Every copy's ``PlannerView``."""
+        return tuple(self.planner_view(i) for i in range(self.num_envs))
+
+    def min_clearance(self, i: int) -> float:
+        """Copy i's ``min_clearance()`` (m)."""
+        self._require(i)
+        return float(self._min_clearance(self._sense())[i])
+
+    def episode_log(self, i: int) -> EpisodeLog:
+        """Copy i's ``EpisodeLog``."""
+        self._require(i)
+        n, steps, views = int(self._next_threat[i]), int(self._steps[i]), self._views[i]
+        code = int(self._event[i])
+        event = ("collision: " + _KINDS[-code] if code < 0 else "goal reached" if code == _GOAL
+                 else "threat appeared" if code == _APPEARED else None)
+        return EpisodeLog(
+            start=views["start"], raw_route=views["raw_route"], trail=readonly(self._trail[i, : steps + 1]),
+            steps=steps, time=float(self._time[i]), episode_return=float(self._return[i]), event=event,
+            collision=_KINDS[int(self._collision[i])], min_clearance=self.min_clearance(i),
+            appear_times=readonly(self._appear_time[i, :n]), threats=readonly(self._threat_states(i)),
+            threat_kinds=self._schedules[i].kind[:n])
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple:
+        """``name`` of every copy, as ``SyncVectorEnv.call`` returns it: one of ``CALLS``."""
+        if name not in CALLS:
+            raise ValueError(f"call({name!r}) is not supported by the batched env; valid: {', '.join(CALLS)}")
+        return tuple(getattr(self, name)(i, *args, **kwargs) for i in range(self.num_envs))
+
+    # --- rendering -----------------------------------------------------------------------------------
+    def render(self):
+        """Copy 0's (H, W, 3) uint8 frame for ``render_mode='rgb_array'`` (drawn by the env's Renderer)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' to make_vec")
+            return None
+        self._require(0)
+        if self._renderer is None:
+            from uav_threat_env.render import Renderer
+
+            self._renderer = Renderer(self.config, self.render_mode)
+        return self._renderer.render(_Copy(self, 0))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # rebuilt on demand
+        return state
+
+
+class _Copy:
+    """One copy seen as the renderer sees an env: ``metadata``, ``planner_view()``, ``episode_log()``,
+    ``overlay``."""
+
+    overlay = None
+
+    def __init__(self, envs: UAVSuddenThreatVectorEnv, index: int) -> None:
+        self.metadata, self._envs, self._index = envs.metadata, envs, index
+
+    def planner_view(self) -> PlannerView:
+        return self._envs.planner_view(self._index)
+
+    def episode_log(self) -> EpisodeLog:
+        return self._envs.episode_log(self._index)
+
+
+class _Infos:
+    """A vector ``info``: per key an array over the copies and a ``_key`` mask, as gymnasium's
+    ``VectorEnv._add_info`` builds it from per-copy dicts (dtype from the first value's type, object for
+    anything else). Every info of the env has the same keys, so one mask of the rows written serves all."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.arrays: dict = {}
+        self.rows = np.zeros(n, dtype=bool)
+        self._extra: dict = {}
+
+    def put(self, i: int, info: dict) -> None:
+        """Write one copy's info dict into row i."""
+        _put(self.arrays, info, i, self.n)
+        self.rows[i] = True
+
+    def extra(self, **entries) -> None:
+        """Entries given with their own mask: ``key=(value, mask)``."""
+        self._extra.update(entries)
+
+    def result(self) -> dict:
+        out = _masked(self.arrays, self.rows)
+        for key, (value, mask) in self._extra.items():
+            out[key], out[f"_{key}"] = value, mask
+        return out
+
+
+def _put(arrays: dict, info: dict, i: int, n: int) -> None:
+    for key, value in info.items():
+        if isinstance(value, dict):
+            _put(arrays.setdefault(key, {}), value, i, n)
+            continue
+        if key not in arrays:
+            if type(value) in (int, float, bool) or isinstance(value, np.number):
+                arrays[key] = np.zeros(n, dtype=type(value))
+            else:
+                arrays[key] = np.full(n, None, dtype=object)
+        arrays[key][i] = value
+
+
+def _row(result: dict, i: int) -> dict:
+    """Row i of a vector info as the single env's info dict."""
+    return {key: _row(value, i) if isinstance(value, dict) else value[i].item() if value.dtype != object
+            else value[i] for key, value in result.items() if not key.startswith("_")}
+
+
+def _masked(arrays: dict, rows: np.ndarray) -> dict:
+    out = {}
+    for key, value in arrays.items():
+        out[key] = _masked(value, rows) if isinstance(value, dict) else value
+        out[f"_{key}"] = rows.copy()
+    return out
