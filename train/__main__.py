@@ -1,7 +1,8 @@
 """python -m train: train a Stable-Baselines3 agent on UAVSuddenThreat-v0.
 
     python -m train --algo {ppo,sac,td3,a2c,dqn} --action {continuous,candidate} --out runs/NAME
-                    [--timesteps N] [--n-envs K] [--seed S] [--config train/configs/FILE.yaml]
+                    [--timesteps N] [--n-envs K] [--vec {dummy,subproc,batched}] [--seed S]
+                    [--config train/configs/FILE.yaml]
                     [--set section.key=value ...] [--no-progress-bar] [--verbose 0|1]
     python -m train --resume --out runs/NAME [--timesteps N]
 
@@ -9,6 +10,7 @@
 ``baselines.wrappers.CandidateActionWrapper`` (Discrete: ppo, a2c, dqn). Hyperparameters come from
 ``train/configs/<algo>.yaml`` (section per action type; see ``train.config``). The final model is
 ``runs/NAME/model.zip`` (+ ``model.vecnormalize.pkl``), ready for ``uav-threat-bench --policies sb3:...``.
+``--vec batched`` steps the K envs in one batched call (``continuous`` only; ``train.batched_vec_env``).
 ``--resume`` continues a run from its newest intact checkpoint with its saved ``config.yaml``
 (``--timesteps`` may raise the total); a run already at its total is left as it is (status 0). Bad input
 exits with status 2 before anything starts.
@@ -20,7 +22,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from train.config import SUPPORTED, ConfigError, check_out, resolve, validate
+from train.config import SUPPORTED, VEC_ENVS, ConfigError, check_out, resolve, validate
 
 ACTION_CHOICES = ("continuous", "candidate")
 
@@ -32,6 +34,8 @@ def parse_args(argv: list[str] | None = None):
     parser.add_argument("--action", help="one of " + ", ".join(ACTION_CHOICES))
     parser.add_argument("--timesteps", type=int, help="total agent steps (decisions for candidate)")
     parser.add_argument("--n-envs", type=int, help="parallel training envs")
+    parser.add_argument("--vec", help="vectorisation: one of " + ", ".join(VEC_ENVS) + " (default: the config's "
+                        "vec_env, dummy)")
     parser.add_argument("--seed", type=int, help="seed of the model and of the training episode stream (default 0)")
     parser.add_argument("--out", type=Path, required=True, help="run folder, e.g. runs/NAME")
     parser.add_argument("--resume", action="store_true", help="continue --out from its newest checkpoint")
@@ -59,7 +63,8 @@ def _config(args) -> dict:
 
         config = read_config(out)
         given = {"--algo": (args.algo, config["algo"]), "--action": (args.action, config["action"]),
-                 "--n-envs": (args.n_envs, config["n_envs"]), "--seed": (args.seed, config["seed"])}
+                 "--n-envs": (args.n_envs, config["n_envs"]), "--seed": (args.seed, config["seed"]),
+                 "--vec": (args.vec, config["vec_env"])}
         for flag, (value, saved) in given.items():
             if value is not None and value != saved:
                 raise ConfigError(f"--resume: {flag} {value} differs from the run's {saved} ({out}/config.yaml)")
@@ -76,7 +81,7 @@ def _config(args) -> dict:
         raise ConfigError(f"--out {str(out)!r} already holds a run ({', '.join(used)}); pass --resume to continue "
                           "it or choose another --out")
     return resolve(args.algo, args.action, config_file=args.config, timesteps=args.timesteps, n_envs=args.n_envs,
-                   seed=0 if args.seed is None else args.seed, sets=args.set)
+                   seed=0 if args.seed is None else args.seed, sets=args.set, vec_env=args.vec)
 
 
 def main(argv: list[str] | None = None) -> None:

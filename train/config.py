@@ -8,7 +8,8 @@ A section (``continuous:`` or ``candidate:``) holds, all optional (defaults in `
 | key | meaning |
 |---|---|
 | n_timesteps | total agent steps (env steps; decisions for ``candidate``) |
-| n_envs, vec_env | parallel training envs; ``dummy`` (one process) or ``subproc`` |
+| n_envs, vec_env | parallel training envs; ``dummy`` (one process), ``subproc``, or ``batched`` (all copies in one
+batched call, ``train.batched_vec_env``; ``continuous`` only) |
 | normalize | false, or VecNormalize keywords (``norm_obs``, ``norm_reward``, ``clip_obs``, ...) |
 | env_suite, env | training env: a suite's overrides (default ``mixed``; null: none), then ``env`` on top |
 | wrapper | ``CandidateActionWrapper`` keywords (``candidate`` only) |
@@ -38,7 +39,7 @@ CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 SUPPORTED = {"ppo": ("continuous", "candidate"), "a2c": ("continuous", "candidate"), "dqn": ("candidate",),
              "sac": ("continuous",), "td3": ("continuous",)}
 ACTION_SPACES = {"continuous": "Box(-1, 1, (2,)) actions", "candidate": "Discrete(n_candidates) actions"}
-VEC_ENVS = ("dummy", "subproc")
+VEC_ENVS = ("dummy", "subproc", "batched")
 
 DEFAULTS: dict[str, Any] = {
     "n_timesteps": 100_000,
@@ -150,7 +151,8 @@ def apply_set(config: dict, assignment: str) -> None:
 
 
 def resolve(algo: str, action: str, *, config_file: str | Path | None = None, timesteps: int | None = None,
-            n_envs: int | None = None, seed: int = 0, sets: list[str] | tuple[str, ...] = ()) -> dict:
+            n_envs: int | None = None, seed: int = 0, sets: list[str] | tuple[str, ...] = (),
+            vec_env: str | None = None) -> dict:
     """The full configuration of a run: defaults < the YAML section < command-line flags < ``--set``."""
     check_combination(algo, action)
     path = Path(config_file) if config_file else CONFIG_DIR / f"{algo}.yaml"
@@ -170,6 +172,8 @@ def resolve(algo: str, action: str, *, config_file: str | Path | None = None, ti
         config["n_timesteps"] = timesteps
     if n_envs is not None:
         config["n_envs"] = n_envs
+    if vec_env is not None:
+        config["vec_env"] = vec_env
     for assignment in sets:
         apply_set(config, assignment)
     validate(config)
@@ -191,7 +195,10 @@ def validate(config: dict) -> None:
     _integer(config, "seed", 0, name="seed (--seed)")
     _integer(config, "torch_threads", 1)
     if config["vec_env"] not in VEC_ENVS:
-        raise ConfigError(f"vec_env must be one of {', '.join(VEC_ENVS)}, got {config['vec_env']!r}")
+        raise ConfigError(f"vec_env (--vec) must be one of {', '.join(VEC_ENVS)}, got {config['vec_env']!r}")
+    if config["vec_env"] == "batched" and config["action"] == "candidate":
+        raise ConfigError("vec_env (--vec) batched steps the raw env only: the candidate-action wrapper plans per "
+                          "env and cannot be batched; use --vec dummy or subproc with --action candidate")
     normalize = config["normalize"]
     if not (normalize is False or isinstance(normalize, dict)):
         raise ConfigError(f"normalize must be false or a mapping of VecNormalize keywords, got {normalize!r}")

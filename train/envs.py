@@ -71,9 +71,21 @@ def build_env(action: str, env_kwargs: dict, wrapper: dict, seeds: Sequence[int]
 
 def make_venv(action: str, env_kwargs: dict, wrapper: dict, n_envs: int, seed: int | None,
               vec_env: str = "dummy", seeds: Sequence[int] | None = None):
-    """``make_vec_env`` of ``build_env`` (Monitor inside SB3's wrapping): DummyVecEnv or SubprocVecEnv."""
+    """``make_vec_env`` of ``build_env`` (Monitor inside SB3's wrapping): DummyVecEnv or SubprocVecEnv; or
+    ``batched``: ``train.batched_vec_env.BatchedVecEnv``, the same episodes in one batched call (``continuous``
+    training only)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    if vec_env == "batched":
+        from train.batched_vec_env import BatchedVecEnv
+
+        if action != "continuous" or seeds is not None:
+            raise ValueError(f"vec_env='batched' trains the raw env on TRAIN_SEEDS only, got action={action!r}"
+                             f"{' and fixed seeds' if seeds is not None else ''}")
+        venv = BatchedVecEnv(n_envs, env_kwargs)
+        venv.seed(seed)
+        return venv
 
     cls = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}[vec_env]
     return make_vec_env(partial(build_env, action, dict(env_kwargs), dict(wrapper), seeds), n_envs=n_envs,

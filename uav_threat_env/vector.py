@@ -160,11 +160,12 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._collision, self._event = z(n, dtype=np.int64), z(n, dtype=np.int64)
         self._goal = z((n, 2))
         self._obstacles, self._obstacle_reach = z((n, k, 3)), z((n, k))
-        self._obstacle_mind2 = z((n, k))
         self._threat_radius, self._threat_reach, self._threat_mind2 = z((n, t)), z((n, t)), z((n, t))
+        # pymunk's circles: obstacles then threats (centres, velocities, (r_uav + r)^2; -1 until it appears)
+        self._bodies, self._body_velocity, self._mind2 = z((n, k + t, 2)), z((n, k + t, 2)), z((n, k + t))
         self._dynamic, self._trigger = z((n, t)), z((n, t))
         self._spawn, self._threat_velocity = z((n, t, 2)), z((n, t, 2))
-        self._threat_seen, self._threat_body = z((n, t, 2)), z((n, t, 2))  # env's circles / pymunk's bodies
+        self._threat_seen = z((n, t, 2))  # the env's threat circles (moved per step, as env.step moves them)
         self._appear_time = np.full((n, t), np.nan)
         self._window, self._stride, self._last = z(n, dtype=np.int64), z(n, dtype=np.int64), z(n, dtype=np.int64)
         self._length = np.ones(n)
@@ -197,8 +198,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
         grown("_points", (cap, 2))
         grown("_headings", (cap,))
-        for name in ("_ax", "_ay", "_dx", "_dy", "_inv_l2", "_s0", "_ds"):
-            grown(name, (cap - 1,))
+        grown("_segments", (cap - 1, 7))  # per segment x0, y0, dx, dy, 1/length^2, s0, ds, as Route keeps them
         self._route_cap = cap
 
     def _grow_trail(self, steps: int) -> None:
@@ -234,10 +234,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         d = np.diff(pts, axis=0)
         self._points[i, :m], self._points[i, m:] = pts, pts[-1]
         self._headings[i, :m] = route.headings
-        self._ax[i, : m - 1], self._ay[i, : m - 1] = pts[:-1, 0], pts[:-1, 1]
-        self._dx[i, : m - 1], self._dy[i, : m - 1] = d[:, 0], d[:, 1]
-        self._inv_l2[i, : m - 1] = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
-        self._s0[i, : m - 1], self._ds[i, : m - 1] = route.s[:-1], np.diff(route.s)
+        inv_l2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
+        self._segments[i, : m - 1] = np.column_stack([pts[:-1], d, inv_l2, route.s[:-1], np.diff(route.s)])
         self._length[i] = route.length
         spacing = route.length / (m - 1)
         self._window[i] = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -246,7 +244,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         obstacles = world.obstacles
         self._obstacles[i] = obstacles
         self._obstacle_reach[i] = obstacles[:, 2] + cfg.uav_radius
-        self._obstacle_mind2[i] = (cfg.uav_radius + obstacles[:, 2]) * (cfg.uav_radius + obstacles[:, 2])
+        self._bodies[i, : self._k], self._body_velocity[i] = obstacles[:, :2], 0.0
+        self._mind2[i, : self._k] = (cfg.uav_radius + obstacles[:, 2]) * (cfg.uav_radius + obstacles[:, 2])
+        self._mind2[i, self._k :] = -1.0
         self._threat_radius[i] = schedule.radius
         self._threat_reach[i] = schedule.radius + cfg.uav_radius
         self._threat_mind2[i] = (cfg.uav_radius + schedule.radius) * (cfg.uav_radius + schedule.radius)
@@ -278,8 +278,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
                 spec = dataclasses.replace(schedule.specs[j], s_trigger=float(self._route_s[i]))
                 spawn, velocity = place(spec, self._worlds[i].route, self.config.cruise_speed)
             self._threat_seen[i, j] = spawn
-            self._threat_body[i, j] = (float(spawn[0]), float(spawn[1]))
             self._threat_velocity[i, j] = velocity
+            c = self._k + j
+            self._bodies[i, c], self._body_velocity[i, c] = (float(spawn[0]), float(spawn[1])), velocity
+            self._mind2[i, c] = self._threat_mind2[i, j]
             self._appear_time[i, j] = self._time[i]
             self._fastest[i] = max(self._fastest[i], math.hypot(*velocity))
             j += 1
@@ -392,43 +394,43 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def _integrate(self, acceleration, yaw_rate, h, substeps, stepped) -> tuple[np.ndarray, np.ndarray]:
         """``Physics.step`` for every stepped copy: per sub-step speed, heading, the velocity pymunk is given
         and ``p += v * h``, then the first contact. Returns (contact code, sub-steps taken) per copy."""
-        n = self.num_envs
+        n, k, cfg = self.num_envs, self._k, self.config
         contact, taken = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
         speed, heading, pos = self._speed, self._heading.copy(), self._pos
-        max_speed = self.config.max_speed
-        bodies, body_velocity = self._threat_body, self._threat_velocity
-        appeared = np.arange(self._t)[None, :] < self._next_threat[:, None]
-        r2 = self.config.uav_radius * self.config.uav_radius
+        bodies, body_velocity, mind2 = self._bodies, self._body_velocity, self._mind2
+        r2, w = cfg.uav_radius * cfg.uav_radius, cfg.world_size
+        edge = cfg.uav_radius + 1e-6  # farther than this from every map edge, no boundary segment is touched
         for j in range(int(substeps[stepped].max()) if stepped.any() else 0):
             active = stepped & (j < substeps) & (contact == _NONE)
             if not active.any():
                 break
             on = active.astype(np.float64)
-            speed = np.where(active, np.minimum(np.maximum(speed + acceleration * h, 0.0), max_speed), speed)
+            speed = np.where(active, np.minimum(np.maximum(speed + acceleration * h, 0.0), cfg.max_speed), speed)
             heading = np.where(active, heading + yaw_rate * h, heading)
             vx, vy = speed * np.cos(heading), speed * np.sin(heading)
             pos[:, 0] += vx * h * on
             pos[:, 1] += vy * h * on
-            bodies += body_velocity * (h * on)[:, None, None]
+            bodies += body_velocity * (h * on)[:, None, None]  # obstacles have zero velocity: they stay put
             taken += active
-            x, y = pos[:, 0:1], pos[:, 1:2]
-            ox, oy = self._obstacles[:, :, 0] - x, self._obstacles[:, :, 1] - y
-            hit_o = (ox * ox + oy * oy < self._obstacle_mind2).any(axis=1)
-            tx, ty = bodies[:, :, 0] - x, bodies[:, :, 1] - y
-            hit_t = ((tx * tx + ty * ty < self._threat_mind2) & appeared).any(axis=1)
-            # chipmunk's CircleToSegment against the four boundary segments
-            sa, sd = self._seg_a, self._seg_d
-            rx, ry = x - sa[None, :, 0], y - sa[None, :, 1]
-            t = np.maximum(0.0, np.minimum((sd[None, :, 0] * rx + sd[None, :, 1] * ry) / self._seg_l2, 1.0))
-            ex = sa[None, :, 0] + sd[None, :, 0] * t - x
-            ey = sa[None, :, 1] + sd[None, :, 1] * t - y
-            hit_b = (ex * ex + ey * ey < r2).any(axis=1)
-            kinds = hit_o.astype(np.int64) + hit_t + hit_b
-            found = active & (kinds > 0)
+            d = bodies - pos[:, None, :]
+            d *= d
+            hit = d[:, :, 0] + d[:, :, 1] < mind2  # chipmunk's CircleToCircle; unappeared threats: -1
+            hit_c = hit.any(axis=1)
+            hit_b = np.zeros(n, dtype=bool)
+            if (np.minimum(pos, w - pos).min(axis=1) < edge).any():  # chipmunk's CircleToSegment, 4 segments
+                sa, sd = self._seg_a, self._seg_d
+                x, y = pos[:, 0:1], pos[:, 1:2]
+                rx, ry = x - sa[None, :, 0], y - sa[None, :, 1]
+                t = np.maximum(0.0, np.minimum((sd[None, :, 0] * rx + sd[None, :, 1] * ry) / self._seg_l2, 1.0))
+                ex = sa[None, :, 0] + sd[None, :, 0] * t - x
+                ey = sa[None, :, 1] + sd[None, :, 1] * t - y
+                hit_b = (ex * ex + ey * ey < r2).any(axis=1)
+            found = active & (hit_c | hit_b)
             if found.any():
-                code = np.where(hit_t, _THREAT, np.where(hit_o, _OBSTACLE, _BOUNDARY))
-                contact[found] = code[found]
-                for i in np.flatnonzero(found & (kinds > 1)).tolist():
+                hit_o, hit_t = hit[:, :k].any(axis=1), hit[:, k:].any(axis=1)
+                contact[found] = np.where(hit_t, _THREAT, np.where(hit_o, _OBSTACLE, _BOUNDARY))[found]
+                several = found & (hit_o.astype(np.int64) + hit_t + hit_b > 1)
+                for i in np.flatnonzero(several).tolist():
                     contact[i] = self._replayed_contact(i)
         self._speed = speed
         sines, cosines = np.sin(heading).tolist(), np.cos(heading).tolist()
@@ -448,29 +450,23 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def _project(self) -> None:
         """``Route.project`` with the env's hint and window, for every copy."""
         w = int(self._window.max())
-        hint, window = self._index, self._window
+        hint, window, last = self._index, self._window, self._last - 1
         lo = np.maximum(hint - window, 0)
-        j = np.arange(2 * w + 1)[None, :]
-        seg = lo[:, None] + j
-        valid = (seg <= (hint + window)[:, None]) & (seg <= (self._last - 1)[:, None])
-        seg = np.minimum(seg, (self._last - 1)[:, None])
-
-        def take(a):
-            return np.take_along_axis(a, seg, axis=1)
-
-        ax, ay, dx, dy = take(self._ax), take(self._ay), take(self._dx), take(self._dy)
-        x, y = self._pos[:, 0:1], self._pos[:, 1:2]
-        rx, ry = x - ax, y - ay
-        t = np.minimum(np.maximum((rx * dx + ry * dy) * take(self._inv_l2), 0.0), 1.0)
+        seg = lo[:, None] + np.arange(2 * w + 1)[None, :]
+        valid = (seg <= (hint + window)[:, None]) & (seg <= last[:, None])
+        seg = np.minimum(seg, last[:, None])
+        rows = np.arange(self.num_envs)
+        ax, ay, dx, dy, inv_l2, s0, ds = np.moveaxis(self._segments[rows[:, None], seg], 2, 0)
+        rx, ry = self._pos[:, 0:1] - ax, self._pos[:, 1:2] - ay
+        t = np.minimum(np.maximum((rx * dx + ry * dy) * inv_l2, 0.0), 1.0)
         ex, ey = rx - t * dx, ry - t * dy
         d2 = np.where(valid, ex * ex + ey * ey, np.inf)
-        best = d2.argmin(axis=1)[:, None]
-        pick = lambda a: np.take_along_axis(a, best, axis=1)[:, 0]  # noqa: E731
-        s = pick(take(self._s0)) + pick(t) * pick(take(self._ds))
-        cross = pick(dx) * pick(ry) - pick(dy) * pick(rx)
-        lateral = np.sqrt(pick(d2))
+        best = d2.argmin(axis=1)
+        s = s0[rows, best] + t[rows, best] * ds[rows, best]
+        cross = dx[rows, best] * ry[rows, best] - dy[rows, best] * rx[rows, best]
+        lateral = np.sqrt(d2[rows, best])
         self._route_s, self._cross = s, np.where(cross >= 0.0, lateral, -lateral)
-        self._index = pick(seg)
+        self._index = seg[rows, best]
 
     # --- sensing, observation, info ------------------------------------------------------------------
     def _sense(self) -> tuple:
