@@ -431,19 +431,20 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
                 contact[found] = np.where(hit_t, _THREAT, np.where(hit_o, _OBSTACLE, _BOUNDARY))[found]
                 several = found & (hit_o.astype(np.int64) + hit_t + hit_b > 1)
                 for i in np.flatnonzero(several).tolist():
-                    contact[i] = self._replayed_contact(i)
+                    contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)
         self._speed = speed
         sines, cosines = np.sin(heading).tolist(), np.cos(heading).tolist()
         self._heading = np.array(list(map(math.atan2, sines, cosines)))
         return contact, taken
 
-    def _replayed_contact(self, i: int) -> int:
-        """The contact kind pymunk reports for copy i's current step, by replaying the episode on its single
-        env (only when contacts of several kinds begin in one sub-step: pymunk's order is its tree's)."""
-        env, steps = self.envs[i], int(self._steps[i])
+    def _replayed_contact(self, i: int, steps: int) -> int:
+        """The contact code pymunk reports after copy i's first ``steps`` steps, by replaying them on its
+        single env, still at the episode's start (used when contacts of several kinds begin in one sub-step:
+        pymunk reports them in the order of its bounding-box tree)."""
+        env = self.envs[i]
         if env.world is not self._worlds[i] or env.steps != 0:
             raise RuntimeError(f"copy {i}'s single env has left its episode's start; cannot replay its contact")
-        for accel, yaw in self._actions[i, : steps + 1].tolist():
+        for accel, yaw in self._actions[i, :steps].tolist():
             env.step(np.array((accel, yaw)))
         return _KINDS.index(env.collision)
 
