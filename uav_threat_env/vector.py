@@ -36,6 +36,7 @@ from gymnasium.vector.utils import batch_space
 from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.env import MAX_EPISODE_STEPS, REWARD_TERMS, UAVSuddenThreatEnv
+from uav_threat_env.observation import EGO_SIZE
 from uav_threat_env.physics import BOUNDARY, CONTACT_KIND, OBSTACLE, THREAT
 from uav_threat_env.route import arc_lengths
 from uav_threat_env.threats import place
@@ -169,6 +170,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._appear_time = np.full((n, t), np.nan)
         self._window, self._stride, self._last = z(n, dtype=np.int64), z(n, dtype=np.int64), z(n, dtype=np.int64)
         self._length = np.ones(n)
+        self._rows = np.arange(n)
         self._route_cap = 0
         self._grow_route(2)
         self._trail_cap = 0
@@ -300,11 +302,12 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         if mode == AutoresetMode.DISABLED and self._done.any():
             raise gym.error.ResetNeeded(f"copies {np.flatnonzero(self._done).tolist()} have ended; reset them "
                                         "with reset(options={'reset_mask': mask}) (autoreset_mode=DISABLED)")
-        accel, yaw = self._validate(actions, ~resetting)
         stepped = ~resetting
-        steps = self._steps
-        self._grow_trail(int(steps.max()) + 1)
-        self._actions[np.arange(n), steps, 0], self._actions[np.arange(n), steps, 1] = accel, yaw
+        a = self._validate(actions, stepped)
+        accel, yaw = a[:, 0], a[:, 1]
+        self._grow_trail(int(self._steps.max()) + 1)
+        rows = self._rows
+        self._actions[rows, self._steps] = a
 
         # physics: env.step's sub-step count, then pymunk's integration and narrow phase per sub-step
         acceleration = accel * cfg.max_acceleration
@@ -317,7 +320,6 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._time += elapsed
         self._threat_seen += self._threat_velocity * elapsed[:, None, None]
         self._steps += 1
-        rows = np.arange(n)
         self._trail[rows, self._steps] = self._pos
         previous_s = self._route_s.copy()
         self._project()
@@ -371,9 +373,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._obs = obs
         return obs.copy(), reward, terminated, truncated, infos.result()
 
-    def _validate(self, actions, checked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(accel, yaw) float64 arrays of a (num_envs, 2) batch, checked as ``env.step`` checks an action;
-        copies not ``checked`` (resetting: their action is ignored) get zeros."""
+    def _validate(self, actions, checked: np.ndarray) -> np.ndarray:
+        """The (num_envs, 2) float64 (accel, yaw) batch, checked as ``env.step`` checks an action; copies not
+        ``checked`` (resetting: their action is ignored) get zeros."""
         a = actions if type(actions) is np.ndarray else np.asarray(actions)
         if a.dtype.kind not in "iuf":
             raise TypeError(f"actions must hold real numbers (an integer or floating dtype), got dtype {a.dtype}: "
@@ -381,6 +383,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got shape {a.shape}")
         a = a.astype(np.float64)
+        if -1.0 <= a.min() and a.max() <= 1.0:  # the common case (NaN fails it too)
+            return a
         bad = checked & ~((a >= -1.0) & (a <= 1.0)).all(axis=1)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
@@ -389,7 +393,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             raise ValueError(f"action of env {i} must {what}, got {actions[i]!r}"
                              f"{f' (also envs {np.flatnonzero(bad)[1:].tolist()})' if bad.sum() > 1 else ''}")
         a[~checked] = 0.0
-        return a[:, 0].copy(), a[:, 1].copy()
+        return a
 
     def _integrate(self, acceleration, yaw_rate, h, substeps, stepped) -> tuple[np.ndarray, np.ndarray]:
         """``Physics.step`` for every stepped copy: per sub-step speed, heading, the velocity pymunk is given
@@ -502,12 +506,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         safe = np.where(far, goal_distance, 1.0)
         gx, gy = np.where(far, gx / safe, gx), np.where(far, gy / safe, gy)
         out = np.zeros((n, layout.size))
-        out[:, 0] = speed / layout.max_speed
-        out[:, 1], out[:, 2] = np.sin(error), np.cos(error)
-        out[:, 3] = self._cross * inv
-        out[:, 4] = self._route_s / self._length
-        out[:, 5], out[:, 6] = c * gx + s * gy, c * gy - s * gx
-        out[:, 7] = goal_distance / layout.world_diagonal
+        out[:, :EGO_SIZE] = np.column_stack([speed / layout.max_speed, np.sin(error), np.cos(error), self._cross * inv,
+                                             self._route_s / self._length, c * gx + s * gy, c * gy - s * gx,
+                                             goal_distance / layout.world_diagonal])
         rot = np.empty((n, 2, 2))  # world offset . rot = body offset / scale
         rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c * inv, -s * inv, s * inv, c * inv
         ahead = np.minimum(self._index[:, None] + self._stride[:, None] * self._lookahead[None, :],

@@ -1,0 +1,136 @@
+"""The batched vector env against gymnasium's sync vector env, and PPO on BatchedVecEnv against DummyVecEnv,
+each beside its reference in the same run (medians over repeats; the machine is shared: read ratios).
+
+    python bench/bench_vector.py [--envs 1,8,32,128] [--duration 1.5] [--repeats 3]
+                                 [--ppo-envs 8] [--ppo-timesteps 8192] [--no-ppo]
+
+Env table: copy-steps/s of ``gym.make_vec(ENV_ID, num_envs=N)`` with ``vectorization_mode="sync"`` and
+``"vector_entry_point"`` (the batched env), default config, NEXT_STEP autoreset (resets included), for
+random actions (pre-drawn; episodes end within ~80 steps, so resets weigh) and for route-following
+actions (computed from the observation as array operations; longer episodes). Each cell steps for
+``--duration`` seconds after a seeded reset.
+
+PPO table: ``train/configs/ppo.yaml``'s continuous PPO (VecNormalize, 128x128 nets, n_steps 512) for
+``--ppo-timesteps`` with ``--ppo-envs`` envs on ``train.envs.make_venv``'s DummyVecEnv and on
+``BatchedVecEnv`` (the same episodes): timesteps/s and the share of wall time spent in the VecEnv's
+``step_wait`` (env steps, autoresets, info conversion).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
+
+import uav_threat_env  # noqa: F401  (registers the env)
+from uav_threat_env import ENV_ID
+
+MODES = {"sync": "sync", "batched": "vector_entry_point"}
+
+
+def follow(obs: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """Steer back onto the route from the heading error and cross-track slots (obs 1 and 3), with noise."""
+    yaw = np.clip(-2.0 * obs[:, 1] - 6.0 * obs[:, 3] + 0.2 * noise[:, 1], -1.0, 1.0)
+    return np.column_stack([0.2 * noise[:, 0], yaw]).astype(np.float32)
+
+
+def env_rate(mode: str, n: int, policy: str, seconds: float, seed: int) -> float:
+    """Copy-steps/s of one vector env for ``seconds``."""
+    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode=MODES[mode])
+    obs, _ = envs.reset(seed=seed)
+    noise = np.random.default_rng(seed).uniform(-1, 1, (512, n, 2)).astype(np.float32)
+    steps, start = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < seconds:
+        draw = noise[steps % len(noise)]
+        obs = envs.step(draw if policy == "random" else follow(obs, draw))[0]
+        steps += 1
+    envs.close()
+    return steps * n / elapsed
+
+
+class StepWaitTimer(VecEnvWrapper):
+    """Accumulates the wall time of the wrapped VecEnv's ``step_wait``."""
+
+    def __init__(self, venv) -> None:
+        super().__init__(venv)
+        self.step_seconds = 0.0
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        t0 = time.perf_counter()
+        result = self.venv.step_wait()
+        self.step_seconds += time.perf_counter() - t0
+        return result
+
+
+def ppo_rate(vec_env: str, n_envs: int, timesteps: int, seed: int) -> tuple[float, float]:
+    """(timesteps/s, step_wait share of wall time) of one PPO run on ``make_venv(..., vec_env)``."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from train.config import env_kwargs, resolve
+    from train.envs import make_venv
+    from train.model import build_model  # sets torch threads (1)
+
+    config = resolve("ppo", "continuous", n_envs=n_envs, seed=seed, vec_env=vec_env)
+    timer = StepWaitTimer(make_venv("continuous", env_kwargs(config), {}, n_envs, seed, vec_env))
+    venv = VecNormalize(timer, gamma=config["hyperparams"]["gamma"], **config["normalize"])
+    model = build_model(config, venv, seed=seed)
+    rollout = config["hyperparams"]["n_steps"] * n_envs
+    total = max(rollout, timesteps // rollout * rollout)
+    t0 = time.perf_counter()
+    model.learn(total)
+    wall = time.perf_counter() - t0
+    venv.close()
+    return model.num_timesteps / wall, timer.step_seconds / wall
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--envs", default="1,8,32,128")
+    parser.add_argument("--duration", type=float, default=1.5)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--ppo-envs", type=int, default=8)
+    parser.add_argument("--ppo-timesteps", type=int, default=8192)
+    parser.add_argument("--no-ppo", action="store_true")
+    args = parser.parse_args(argv)
+    counts = [int(n) for n in args.envs.split(",")]
+    if not counts or min(counts) < 1 or args.repeats < 1 or args.duration <= 0:
+        parser.error(f"--envs must be integers >= 1, --repeats >= 1, --duration > 0; got {args.envs!r}, "
+                     f"{args.repeats}, {args.duration}")
+    rows = []
+    for policy in ("random", "follow"):
+        for n in counts:
+            sync, batched = [], []
+            for r in range(args.repeats):  # interleaved, so load changes hit both alike
+                sync.append(env_rate("sync", n, policy, args.duration, seed=r))
+                batched.append(env_rate("batched", n, policy, args.duration, seed=r))
+            ratio = statistics.median(b / s for b, s in zip(batched, sync))
+            rows.append((policy, n, statistics.median(sync), statistics.median(batched), ratio))
+            print(f"  {policy:6s} N={n:4d}: sync {rows[-1][2]:8.0f}  batched {rows[-1][3]:8.0f}  x{ratio:.2f}",
+                  flush=True)
+    print(f"\nCopy-steps/s, default config, NEXT_STEP autoreset, median of {args.repeats} x {args.duration:g} s")
+    print("| actions | N | sync | batched | batched / sync |")
+    print("|---|---|---|---|---|")
+    for policy, n, s, b, ratio in rows:
+        print(f"| {policy} | {n} | {s:.0f} | {b:.0f} | {ratio:.2f} |")
+    if args.no_ppo:
+        return
+    results = {kind: [ppo_rate(kind, args.ppo_envs, args.ppo_timesteps, seed) for seed in range(args.repeats)]
+               for kind in ("dummy", "batched")}
+    print(f"\nPPO (train/configs/ppo.yaml continuous), n_envs={args.ppo_envs}, ~{args.ppo_timesteps} timesteps per "
+          f"run, median of {args.repeats}")
+    print("| vec env | timesteps/s | step_wait share of wall |")
+    print("|---|---|---|")
+    for kind, runs in results.items():
+        print(f"| {kind} | {statistics.median(r[0] for r in runs):.0f} | "
+              f"{100 * statistics.median(r[1] for r in runs):.1f}% |")
+
+
+if __name__ == "__main__":
+    main()
