@@ -8,7 +8,9 @@ Env table: copy-steps/s of ``gym.make_vec(ENV_ID, num_envs=N)`` with ``vectoriza
 ``"vector_entry_point"`` (the batched env), default config, NEXT_STEP autoreset (resets included), for
 random actions (pre-drawn; episodes end within ~80 steps, so resets weigh) and for route-following
 actions (computed from the observation as array operations; longer episodes). Each cell steps for
-``--duration`` seconds after a seeded reset.
+``--duration`` seconds after a seeded reset. Both draw the same maps at reset (the same functions);
+the columns "w/o resets" take out the reset time (sync: the single envs' ``reset``; batched: the map
+draws), for the cost of stepping alone.
 
 PPO table: ``train/configs/ppo.yaml``'s continuous PPO (VecNormalize, 128x128 nets, n_steps 512) for
 ``--ppo-timesteps`` with ``--ppo-envs`` envs on ``train.envs.make_venv``'s DummyVecEnv and on
@@ -38,10 +40,29 @@ def follow(obs: np.ndarray, noise: np.ndarray) -> np.ndarray:
     return np.column_stack([0.2 * noise[:, 0], yaw]).astype(np.float32)
 
 
-def env_rate(mode: str, n: int, policy: str, seconds: float, seed: int) -> float:
-    """Copy-steps/s of one vector env for ``seconds``."""
+class ResetTimer:
+    """Times resets: the single envs' ``reset`` (sync) or the batched env's per-copy ``_draw``."""
+
+    def __init__(self, owners, name: str) -> None:
+        self.seconds = 0.0
+        for owner in owners:
+            setattr(owner, name, self._timed(getattr(owner, name)))
+
+    def _timed(self, reset):
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            result = reset(*args, **kwargs)
+            self.seconds += time.perf_counter() - t0
+            return result
+        return timed
+
+
+def env_rate(mode: str, n: int, policy: str, seconds: float, seed: int) -> tuple[float, float]:
+    """(copy-steps/s, copy-steps/s with the single envs' reset time taken out) of one vector env."""
     envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode=MODES[mode])
     obs, _ = envs.reset(seed=seed)
+    resets = (ResetTimer([envs.unwrapped], "_draw") if mode == "batched" else
+              ResetTimer([env.unwrapped for env in envs.envs], "reset"))
     noise = np.random.default_rng(seed).uniform(-1, 1, (512, n, 2)).astype(np.float32)
     steps, start = 0, time.perf_counter()
     while (elapsed := time.perf_counter() - start) < seconds:
@@ -49,7 +70,7 @@ def env_rate(mode: str, n: int, policy: str, seconds: float, seed: int) -> float
         obs = envs.step(draw if policy == "random" else follow(obs, draw))[0]
         steps += 1
     envs.close()
-    return steps * n / elapsed
+    return steps * n / elapsed, steps * n / (elapsed - resets.seconds)
 
 
 class StepWaitTimer(VecEnvWrapper):
@@ -110,15 +131,19 @@ def main(argv: list[str] | None = None) -> None:
             for r in range(args.repeats):  # interleaved, so load changes hit both alike
                 sync.append(env_rate("sync", n, policy, args.duration, seed=r))
                 batched.append(env_rate("batched", n, policy, args.duration, seed=r))
-            ratio = statistics.median(b / s for b, s in zip(batched, sync))
-            rows.append((policy, n, statistics.median(sync), statistics.median(batched), ratio))
-            print(f"  {policy:6s} N={n:4d}: sync {rows[-1][2]:8.0f}  batched {rows[-1][3]:8.0f}  x{ratio:.2f}",
-                  flush=True)
-    print(f"\nCopy-steps/s, default config, NEXT_STEP autoreset, median of {args.repeats} x {args.duration:g} s")
-    print("| actions | N | sync | batched | batched / sync |")
-    print("|---|---|---|---|---|")
-    for policy, n, s, b, ratio in rows:
-        print(f"| {policy} | {n} | {s:.0f} | {b:.0f} | {ratio:.2f} |")
+            row = [policy, n]
+            for k in (0, 1):  # with resets, without
+                row += [statistics.median(s[k] for s in sync), statistics.median(b[k] for b in batched),
+                        statistics.median(b[k] / s[k] for b, s in zip(batched, sync))]
+            rows.append(row)
+            print(f"  {policy:6s} N={n:4d}: sync {row[2]:8.0f}  batched {row[3]:8.0f}  x{row[4]:.2f}   without "
+                  f"resets: {row[5]:8.0f} {row[6]:8.0f} x{row[7]:.2f}", flush=True)
+    print(f"\nCopy-steps/s, default config, NEXT_STEP autoreset, median of {args.repeats} x {args.duration:g} s; "
+          "'without resets': the single envs' reset time (the map draws both pay alike) taken out")
+    print("| actions | N | sync | batched | batched / sync | sync w/o resets | batched w/o resets | ratio w/o resets |")
+    print("|---|---|---|---|---|---|---|---|")
+    for policy, n, s, b, ratio, s0, b0, ratio0 in rows:
+        print(f"| {policy} | {n} | {s:.0f} | {b:.0f} | {ratio:.2f} | {s0:.0f} | {b0:.0f} | {ratio0:.2f} |")
     if args.no_ppo:
         return
     results = {kind: [ppo_rate(kind, args.ppo_envs, args.ppo_timesteps, seed) for seed in range(args.repeats)]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-import uav_threat_env  # noqa: F401  (registers the env)
+import uav_threat_env  # registers the env
 from uav_threat_env import ENV_ID
 from uav_threat_env.vector import UAVSuddenThreatVectorEnv
 
@@ -265,6 +265,16 @@ def test_a_replayed_contact_is_the_one_pymunk_reports():
             break
     i = int(collided[0])
     code = envs._replayed_contact(i, int(envs._steps[i]))
-    assert info["collision"][i] == ("obstacle", "threat", "boundary")[code - 1]
-    assert envs.envs[i].steps == envs._steps[i]
-    assert envs.envs[i].physics.position == tuple(envs._pos[i])
+    assert info["collision"][i] == ("obstacle", "threat", "boundary")[code - 1] and envs.replays == 1
+    single = envs._replayed
+    assert single.steps == envs._steps[i] and single.physics.position == tuple(envs._pos[i])
+    assert single.world.obstacles.tobytes() == envs.planner_view(i).obstacles.tobytes()
+
+
+def test_a_map_that_cannot_be_drawn_raises_the_single_envs_error():
+    kwargs = dict(trigger_progress_range=(0.85, 0.9), max_map_attempts=2)
+    with pytest.raises(uav_threat_env.ScenarioError) as single:
+        gym.make(ENV_ID, **kwargs).reset(seed=1)
+    with pytest.raises(uav_threat_env.ScenarioError) as batched:
+        UAVSuddenThreatVectorEnv(num_envs=2, **kwargs).reset(seed=1)
+    assert str(batched.value) == str(single.value) and "max_map_attempts=2" in str(single.value)

@@ -9,15 +9,17 @@ pymunk space; ``tests/test_vector.py`` pins it to the single env: same seeds giv
 
 How the pieces match the single env:
 
-* Resets are the single env's own: each copy keeps a ``UAVSuddenThreatEnv`` that draws its map, route
-  and threats with its own ``np_random`` (``reset(seed=s)`` seeds copy i with ``s + i``, as gymnasium's
-  sync vector env does) and returns the first observation and info; the batch reads the episode from it.
+* Resets call the functions ``env.reset`` draws with (``draw_world``, ``draw_schedule``, or a preset's
+  ``scenario_world``), in its order, with each copy's own ``np_random`` seeded as ``env.reset(seed=...)``
+  seeds it (``reset(seed=s)`` seeds copy i with ``s + i``, as gymnasium's sync vector env does); a failed
+  draw raises the single env's own ``ScenarioError``. The first observation and info are the step's
+  batched code. A preset's fixed map is planned once.
 * Physics is pymunk's integration replayed in numpy: per sub-step the UAV's velocity is set from speed
   and heading and positions advance ``p += v * h`` (threats too), then chipmunk's narrow-phase tests run
   on the new positions (circle-circle ``distsq < (r1 + r2)^2``; circle-segment against the closest point
   of each boundary segment). Sub-step counts differ per copy (masked). When contacts of two kinds begin
   in the same sub-step, the kind pymunk reports depends on its bounding-box tree; that copy's episode is
-  then replayed on its single env to ask pymunk (rare: an episode ends at its first contact).
+  then replayed on a single env to ask pymunk (rare: an episode ends at its first contact).
 * Scalar functions whose numpy versions round differently from ``math`` (``atan2``, ``hypot``) are
   evaluated with ``math`` per copy, so states stay bit-identical.
 """
@@ -30,17 +32,19 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.env import MAX_EPISODE_STEPS, REWARD_TERMS, UAVSuddenThreatEnv
-from uav_threat_env.observation import EGO_SIZE
+from uav_threat_env.observation import EGO_SIZE, ObservationLayout
 from uav_threat_env.physics import BOUNDARY, CONTACT_KIND, OBSTACLE, THREAT
 from uav_threat_env.route import arc_lengths
-from uav_threat_env.threats import place
+from uav_threat_env.threats import draw_schedule, place, preset_specs, schedule_from_specs
 from uav_threat_env.view import EpisodeLog, PlannerView
+from uav_threat_env.world import ScenarioError, draw_world, scenario_for, scenario_world
 
 #: Collision codes of the batch (0: none) and their ``info["collision"]`` names.
 _KINDS = (None, CONTACT_KIND[OBSTACLE], CONTACT_KIND[THREAT], CONTACT_KIND[BOUNDARY])
@@ -86,11 +90,14 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not supported by the vector env; valid: None, "
                              f"{', '.join(map(repr, self.metadata['render_modes']))} (it draws copy 0)")
-        first = UAVSuddenThreatEnv(config=config, **overrides)  # validates config and overrides
+        first = UAVSuddenThreatEnv(config=config, **overrides)  # validates config and overrides, as gym.make
         self.config = cfg = first.config
-        self.envs = [first] + [UAVSuddenThreatEnv(config=cfg) for _ in range(int(num_envs) - 1)]
-        """The single envs whose resets draw each copy's episodes (never stepped, but to replay a contact)."""
+        self._scenario = scenario_for(cfg)
+        self._scenario_world = None  # a preset's map and route, planned once (env.reset plans it every time)
         self.num_envs = n = int(num_envs)
+        self.np_randoms: list[np.random.Generator | None] = [None] * n
+        """Each copy's ``np_random``, seeded as a single env's ``reset(seed=...)`` seeds its own."""
+        self._draw_states: list[dict | None] = [None] * n
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.autoreset_mode = modes.get(autoreset_mode, autoreset_mode)
         self.render_mode = render_mode
@@ -99,12 +106,14 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self.single_action_space = first.action_space
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self._layout = first._observations.layout
+        self._layout = ObservationLayout.from_config(cfg)
         self._renderer = None
         self._worlds: list = [None] * n
         self._schedules: list = [None] * n
         self._views: list = [None] * n
         self._ready = False
+        self.replays = 0
+        """How many contacts were asked of pymunk by replaying an episode (see ``_replayed_contact``)."""
 
     # --- episodes ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
@@ -133,18 +142,64 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             raise gym.error.ResetNeeded("call reset() without reset_mask first")
         if isinstance(seed, (int, np.integer)):
             super().reset(seed=seed)
-        infos = _Infos(n)
-        for i in np.flatnonzero(mask).tolist():
-            self._obs[i], info = self._reset_copy(i, seeds[i]) if self._ready else self._first_reset(seeds[i])
-            infos.put(i, info)
+        obs, info = self._reset_copies(np.flatnonzero(mask).tolist(), seeds)
+        self._obs[mask] = obs[mask]
         self._done[mask] = False
-        return self._obs.copy(), infos.result()
+        return self._obs.copy(), _masked(_select(info, mask), mask)
 
-    def _first_reset(self, seed: int | None) -> tuple[np.ndarray, dict]:
-        """Copy 0's first reset, which sizes the batch's arrays."""
-        obs, info = self.envs[0].reset(seed=seed)
-        self._allocate(len(self.envs[0].world.obstacles), len(self.envs[0].schedule))
-        return self._load(0, obs, info)
+    def _reset_copies(self, indices: list[int], seeds: list[int | None]) -> tuple[np.ndarray, dict]:
+        """Draw and load a new episode for each copy of ``indices`` (``seeds`` by copy index); returns the
+        observations and info arrays of all copies, valid at ``indices``: what ``env.reset`` returns."""
+        for i in indices:
+            world, schedule = self._draw(i, seeds[i])
+            if not self._ready:
+                self._allocate(len(world.obstacles), len(schedule))
+            self._load(i, world, schedule)
+        appeared = np.zeros(self.num_envs, dtype=bool)
+        for i in indices:
+            appeared[i] = self._trigger_copy(i)  # threats due at the start, as env.reset triggers them
+        gx, gy, goal_distance = self._goal_offsets()
+        sensed = self._sense()
+        zeros = np.zeros(self.num_envs)
+        rewards = dict.fromkeys(REWARD_TERMS, zeros)
+        return (self._observe(sensed, goal_distance, gx, gy),
+                self._info(sensed, rewards, np.zeros(self.num_envs, dtype=bool), appeared))
+
+    def _draw(self, i: int, seed: int | None) -> tuple:
+        """Copy i's map, route and threat schedule, drawn with its ``np_random`` by the functions
+        ``UAVSuddenThreatEnv.reset`` draws with, in the same order (so the same seed gives the same episode)."""
+        cfg = self.config
+        if seed is not None or self.np_randoms[i] is None:
+            self.np_randoms[i] = seeding.np_random(seed)[0]
+        rng = self.np_randoms[i]
+        self._draw_states[i] = rng.bit_generator.state
+        if self._scenario is not None:
+            if self._scenario_world is None:
+                self._scenario_world = scenario_world(cfg, self._scenario)
+            world = self._scenario_world
+            return world, schedule_from_specs(cfg, world.route, preset_specs(self._scenario.threats,
+                                                                             world.route.length))
+        for _ in range(cfg.max_map_attempts):
+            world = draw_world(cfg, rng)
+            if isinstance(world, str):
+                continue
+            schedule = draw_schedule(cfg, rng, world.route, world.obstacles, world.goal)
+            if schedule is not None:
+                return world, schedule
+        raise self._single_env(i).reset_error  # the single env's own ScenarioError naming the fields
+
+    def _single_env(self, i: int) -> UAVSuddenThreatEnv:
+        """A single env reset to copy i's current episode: its ``np_random`` restored to the state before the
+        episode's draw. ``reset_error`` holds the ScenarioError when that draw fails."""
+        env = UAVSuddenThreatEnv(config=self.config)
+        env.np_random = np.random.Generator(np.random.PCG64())
+        env.np_random.bit_generator.state = self._draw_states[i]
+        env.reset_error = None
+        try:
+            env.reset()
+        except ScenarioError as error:
+            env.reset_error = error
+        return env
 
     def _allocate(self, k: int, t: int) -> None:
         """The batch's arrays for ``k`` obstacles and ``t`` threats per copy (fixed by the config); route
@@ -213,15 +268,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             trail[:, : self._trail_cap], actions[:, : self._trail_cap] = self._trail, self._actions
         self._trail, self._actions, self._trail_cap = trail, actions, cap
 
-    def _reset_copy(self, i: int, seed: int | None) -> tuple[np.ndarray, dict]:
-        """Reset copy i through its single env and load its episode into the batch."""
-        obs, info = self.envs[i].reset(seed=seed)
-        return self._load(i, obs, info)
-
-    def _load(self, i: int, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
-        """Copy i's episode, just reset by its single env, into the batch."""
-        env, cfg = self.envs[i], self.config
-        world, schedule = env.world, env.schedule
+    def _load(self, i: int, world, schedule) -> None:
+        """Copy i's new episode into the batch, in ``env.reset``'s starting state (before its triggers)."""
+        cfg = self.config
         if len(world.obstacles) != self._k or len(schedule) != self._t:
             raise RuntimeError(f"copy {i} drew {len(world.obstacles)} obstacles and {len(schedule)} threats; the "
                                f"batch holds {self._k} and {self._t} (fixed by the config)")
@@ -267,8 +316,6 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._next_threat[i] = 0
         self._next_trigger[i] = float(schedule.trigger[0]) if len(schedule) else math.inf
         self._fastest[i] = 0.0
-        self._trigger_copy(i)  # threats due at the start, as the env triggers them in reset
-        return obs, info
 
     def _trigger_copy(self, i: int) -> bool:
         """``env._trigger_threats`` for copy i: every threat whose trigger has fired appears."""
@@ -328,8 +375,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         for i in np.flatnonzero(stepped & (clock >= self._next_trigger)).tolist():
             appeared[i] = self._trigger_copy(i)
         self._collision[:] = contact
-        gx, gy = self._goal[:, 0] - self._pos[:, 0], self._goal[:, 1] - self._pos[:, 1]
-        goal_distance = np.array(list(map(math.hypot, gx.tolist(), gy.tolist())))
+        gx, gy, goal_distance = self._goal_offsets()
         reached = goal_distance <= cfg.goal_radius
         collided = contact != _NONE
         success = reached & ~collided
@@ -351,27 +397,34 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
         if resetting.any():  # NEXT_STEP: the copies that ended last step start again, reward 0
             reward[resetting], terminated[resetting], truncated[resetting] = 0.0, False, False
-            for i in np.flatnonzero(resetting).tolist():
-                obs[i], info = self._reset_copy(i, None)
-                infos.put(i, info)
+            self._overwrite(obs, infos, resetting)
         done = terminated | truncated
+        extra = {}
         if mode == AutoresetMode.SAME_STEP and done.any():
-            final = infos.result()
             final_obs = np.full(n, None, dtype=object)
-            final_info = _Infos(n)
-            ended = np.flatnonzero(done).tolist()
-            for i in ended:
+            for i in np.flatnonzero(done).tolist():
                 final_obs[i] = obs[i].copy()
-                final_info.put(i, _row(final, i))
-            for i in ended:
-                obs[i], info = self._reset_copy(i, None)
-                infos.put(i, info)
-            infos.extra(final_obs=(final_obs, done.copy()), final_info=(final_info.result(), done.copy()))
+            extra = {"final_obs": final_obs, "_final_obs": done.copy(),
+                     "final_info": _masked(_select(infos, done), done), "_final_info": done.copy()}
+            infos = _copy_info(infos)
+            self._overwrite(obs, infos, done)
             self._done[:] = False
         else:
             self._done = done
         self._obs = obs
-        return obs.copy(), reward, terminated, truncated, infos.result()
+        return obs.copy(), reward, terminated, truncated, {**extra, **_masked(infos, np.ones(n, dtype=bool))}
+
+    def _overwrite(self, obs: np.ndarray, infos: dict, mask: np.ndarray) -> None:
+        """Reset the copies of ``mask`` (unseeded), writing their first observation and info into the
+        step's ``obs`` and ``infos`` rows."""
+        fresh_obs, fresh = self._reset_copies(np.flatnonzero(mask).tolist(), [None] * self.num_envs)
+        obs[mask] = fresh_obs[mask]
+        _assign(infos, fresh, mask)
+
+    def _goal_offsets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Goal minus UAV position (x, y) and their ``math.hypot`` (numpy's rounds differently), per copy."""
+        gx, gy = self._goal[:, 0] - self._pos[:, 0], self._goal[:, 1] - self._pos[:, 1]
+        return gx, gy, np.array(list(map(math.hypot, gx.tolist(), gy.tolist())))
 
     def _validate(self, actions, checked: np.ndarray) -> np.ndarray:
         """The (num_envs, 2) float64 (accel, yaw) batch, checked as ``env.step`` checks an action; copies not
@@ -443,13 +496,13 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
     def _replayed_contact(self, i: int, steps: int) -> int:
         """The contact code pymunk reports after copy i's first ``steps`` steps, by replaying them on its
-        single env, still at the episode's start (used when contacts of several kinds begin in one sub-step:
+        single env reset to the episode's start (used when contacts of several kinds begin in one sub-step:
         pymunk reports them in the order of its bounding-box tree)."""
-        env = self.envs[i]
-        if env.world is not self._worlds[i] or env.steps != 0:
-            raise RuntimeError(f"copy {i}'s single env has left its episode's start; cannot replay its contact")
+        env = self._single_env(i)
+        self.replays += 1
         for accel, yaw in self._actions[i, :steps].tolist():
             env.step(np.array((accel, yaw)))
+        self._replayed = env  # for tests
         return _KINDS.index(env.collision)
 
     def _project(self) -> None:
@@ -547,14 +600,13 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             out[:, layout.threat_slice] = block.reshape(n, -1)
         return np.maximum(np.minimum(out, 1.0), -1.0).astype(np.float32)
 
-    def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> _Infos:
+    def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> dict:
+        """The info arrays of every copy (``env._info`` over the batch), without masks."""
         n = self.num_envs
         clearance = self._min_clearance(sensed)
         collision = np.empty(n, dtype=object)
         collision[:] = [_KINDS[c] for c in self._collision.tolist()]
-        infos = _Infos(n)
-        infos.rows[:] = True
-        infos.arrays = {
+        return {
             "rewards": {term: rewards[term].astype(np.float64) for term in REWARD_TERMS},
             "cost": np.where(clearance < self.config.safety_margin, 1.0, 0.0),
             "is_success": success.copy(),
@@ -563,9 +615,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             "route_progress": self._route_s / self._length,
             "time": self._time.copy(),
             "visible_threats": sensed[6].sum(axis=1).astype(np.int64),
-            "threat_appeared": appeared,
+            "threat_appeared": appeared.copy(),
         }
-        return infos
 
     # --- per-copy snapshots --------------------------------------------------------------------------
     def _visible_ids(self, i: int) -> np.ndarray:
@@ -672,55 +723,35 @@ class _Copy:
         return self._envs.episode_log(self._index)
 
 
-class _Infos:
-    """A vector ``info``: per key an array over the copies and a ``_key`` mask, as gymnasium's
-    ``VectorEnv._add_info`` builds it from per-copy dicts (dtype from the first value's type, object for
-    anything else). Every info of the env has the same keys, so one mask of the rows written serves all."""
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.arrays: dict = {}
-        self.rows = np.zeros(n, dtype=bool)
-        self._extra: dict = {}
-
-    def put(self, i: int, info: dict) -> None:
-        """Write one copy's info dict into row i."""
-        _put(self.arrays, info, i, self.n)
-        self.rows[i] = True
-
-    def extra(self, **entries) -> None:
-        """Entries given with their own mask: ``key=(value, mask)``."""
-        self._extra.update(entries)
-
-    def result(self) -> dict:
-        out = _masked(self.arrays, self.rows)
-        for key, (value, mask) in self._extra.items():
-            out[key], out[f"_{key}"] = value, mask
-        return out
-
-
-def _put(arrays: dict, info: dict, i: int, n: int) -> None:
+def _select(info: dict, mask: np.ndarray) -> dict:
+    """The info arrays with the rows outside ``mask`` zeroed (None in object arrays), as gymnasium's vector
+    info leaves the copies that did not report."""
+    out = {}
     for key, value in info.items():
         if isinstance(value, dict):
-            _put(arrays.setdefault(key, {}), value, i, n)
-            continue
-        if key not in arrays:
-            if type(value) in (int, float, bool) or isinstance(value, np.number):
-                arrays[key] = np.zeros(n, dtype=type(value))
-            else:
-                arrays[key] = np.full(n, None, dtype=object)
-        arrays[key][i] = value
+            out[key] = _select(value, mask)
+        else:
+            out[key] = np.where(mask, value, None if value.dtype == object else 0).astype(value.dtype)
+    return out
 
 
-def _row(result: dict, i: int) -> dict:
-    """Row i of a vector info as the single env's info dict."""
-    return {key: _row(value, i) if isinstance(value, dict) else value[i].item() if value.dtype != object
-            else value[i] for key, value in result.items() if not key.startswith("_")}
+def _copy_info(info: dict) -> dict:
+    return {key: _copy_info(value) if isinstance(value, dict) else value.copy() for key, value in info.items()}
 
 
-def _masked(arrays: dict, rows: np.ndarray) -> dict:
+def _assign(info: dict, fresh: dict, mask: np.ndarray) -> None:
+    """Rows ``mask`` of ``fresh`` into ``info``, in place."""
+    for key, value in fresh.items():
+        if isinstance(value, dict):
+            _assign(info[key], value, mask)
+        else:
+            info[key][mask] = value[mask]
+
+
+def _masked(info: dict, rows: np.ndarray) -> dict:
+    """The info arrays with a ``_key`` mask after each key, as gymnasium's ``VectorEnv._add_info`` builds them."""
     out = {}
-    for key, value in arrays.items():
+    for key, value in info.items():
         out[key] = _masked(value, rows) if isinstance(value, dict) else value
         out[f"_{key}"] = rows.copy()
     return out
