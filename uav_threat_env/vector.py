@@ -106,7 +106,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self.single_action_space = first.action_space
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self._layout = ObservationLayout.from_config(cfg)
+        self._layout = layout = ObservationLayout.from_config(cfg)
+        self._route_slice, self._obstacle_slice = layout.route_slice, layout.obstacle_slice
+        self._threat_slice = layout.threat_slice
         self._renderer = None
         self._worlds: list = [None] * n
         self._schedules: list = [None] * n
@@ -186,20 +188,19 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             schedule = draw_schedule(cfg, rng, world.route, world.obstacles, world.goal)
             if schedule is not None:
                 return world, schedule
-        raise self._single_env(i).reset_error  # the single env's own ScenarioError naming the fields
+        raise self._single_env(i)[1]  # the single env's own ScenarioError, naming the fields to change
 
-    def _single_env(self, i: int) -> UAVSuddenThreatEnv:
-        """A single env reset to copy i's current episode: its ``np_random`` restored to the state before the
-        episode's draw. ``reset_error`` holds the ScenarioError when that draw fails."""
+    def _single_env(self, i: int) -> tuple[UAVSuddenThreatEnv, ScenarioError | None]:
+        """A single env reset to copy i's current episode (its ``np_random`` restored to the state before the
+        episode's draw), and the ScenarioError of that reset when the draw fails."""
         env = UAVSuddenThreatEnv(config=self.config)
         env.np_random = np.random.Generator(np.random.PCG64())
         env.np_random.bit_generator.state = self._draw_states[i]
-        env.reset_error = None
         try:
             env.reset()
         except ScenarioError as error:
-            env.reset_error = error
-        return env
+            return env, error
+        return env, None
 
     def _allocate(self, k: int, t: int) -> None:
         """The batch's arrays for ``k`` obstacles and ``t`` threats per copy (fixed by the config); route
@@ -215,13 +216,15 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._return, self._done = z(n), z(n, dtype=bool)
         self._collision, self._event = z(n, dtype=np.int64), z(n, dtype=np.int64)
         self._goal = z((n, 2))
-        self._obstacles, self._obstacle_reach = z((n, k, 3)), z((n, k))
-        self._threat_radius, self._threat_reach, self._threat_mind2 = z((n, t)), z((n, t)), z((n, t))
+        self._threat_radius, self._threat_mind2 = z((n, t)), z((n, t))
+        # the env's circles: obstacles then threats (moved per step, as env.step moves them), radius + r_uav,
+        # and the observation's fixed columns (radius, present; radius, dynamic, present)
+        self._circles, self._reach = z((n, k + t, 2)), z((n, k + t))
+        self._obstacle_columns, self._threat_columns = z((n, k, 2)), z((n, t, 3))
         # pymunk's circles: obstacles then threats (centres, velocities, (r_uav + r)^2; -1 until it appears)
         self._bodies, self._body_velocity, self._mind2 = z((n, k + t, 2)), z((n, k + t, 2)), z((n, k + t))
-        self._dynamic, self._trigger = z((n, t)), z((n, t))
+        self._trigger = z((n, t))
         self._spawn, self._threat_velocity = z((n, t, 2)), z((n, t, 2))
-        self._threat_seen = z((n, t, 2))  # the env's threat circles (moved per step, as env.step moves them)
         self._appear_time = np.full((n, t), np.nan)
         self._window, self._stride, self._last = z(n, dtype=np.int64), z(n, dtype=np.int64), z(n, dtype=np.int64)
         self._length = np.ones(n)
@@ -238,6 +241,15 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._seg_a, self._seg_d = corners, np.roll(corners, -1, axis=0) - corners
         self._seg_l2 = np.einsum("ij,ij->i", self._seg_d, self._seg_d)
         self._ready = True
+
+    @property
+    def _threat_seen(self) -> np.ndarray:
+        """(n, T, 2) the threats' circles, as the env moves them (a view: pickling keeps no views)."""
+        return self._circles[:, self._k :]
+
+    @property
+    def _threat_reach(self) -> np.ndarray:
+        return self._reach[:, self._k :]
 
     def _grow_route(self, m: int) -> None:
         """Room for routes of ``m`` points (padded arrays keep their contents)."""
@@ -293,15 +305,17 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._stride[i] = max(1, round(cfg.route_lookahead_spacing / spacing))
         self._last[i] = m - 1
         obstacles = world.obstacles
-        self._obstacles[i] = obstacles
-        self._obstacle_reach[i] = obstacles[:, 2] + cfg.uav_radius
+        self._circles[i, : self._k] = obstacles[:, :2]
+        self._reach[i] = np.concatenate([obstacles[:, 2], schedule.radius]) + cfg.uav_radius
+        scale = self._layout.position_scale
+        self._obstacle_columns[i] = np.column_stack([np.minimum(obstacles[:, 2] / scale, 1.0), np.ones(self._k)])
+        self._threat_columns[i] = np.column_stack([np.minimum(schedule.radius / scale, 1.0), schedule.dynamic,
+                                                   np.ones(self._t)])
         self._bodies[i, : self._k], self._body_velocity[i] = obstacles[:, :2], 0.0
         self._mind2[i, : self._k] = (cfg.uav_radius + obstacles[:, 2]) * (cfg.uav_radius + obstacles[:, 2])
         self._mind2[i, self._k :] = -1.0
         self._threat_radius[i] = schedule.radius
-        self._threat_reach[i] = schedule.radius + cfg.uav_radius
         self._threat_mind2[i] = (cfg.uav_radius + schedule.radius) * (cfg.uav_radius + schedule.radius)
-        self._dynamic[i] = schedule.dynamic
         self._trigger[i] = schedule.trigger
         self._spawn[i], self._threat_velocity[i] = schedule.spawn, schedule.velocity
         self._goal[i] = world.goal
@@ -365,7 +379,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         contact, taken = self._integrate(acceleration, yaw * cfg.max_yaw_rate, h, substeps, stepped)
         elapsed = np.where(taken == substeps, cfg.dt, taken * h)
         self._time += elapsed
-        self._threat_seen += self._threat_velocity * elapsed[:, None, None]
+        self._circles[:, self._k :] += self._threat_velocity * elapsed[:, None, None]
         self._steps += 1
         self._trail[rows, self._steps] = self._pos
         previous_s = self._route_s.copy()
@@ -450,55 +464,69 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
     def _integrate(self, acceleration, yaw_rate, h, substeps, stepped) -> tuple[np.ndarray, np.ndarray]:
         """``Physics.step`` for every stepped copy: per sub-step speed, heading, the velocity pymunk is given
-        and ``p += v * h``, then the first contact. Returns (contact code, sub-steps taken) per copy."""
+        and ``p += v * h``, then chipmunk's narrow phase on the new positions; the copy stops at its first
+        contact. All sub-steps are computed at once (positions as running sums, which numpy accumulates in
+        order, as pymunk adds); those after a copy's last sub-step or first contact are dropped. Returns
+        (contact code, sub-steps taken) per copy."""
         n, k, cfg = self.num_envs, self._k, self.config
-        contact, taken = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        speed, heading, pos = self._speed, self._heading.copy(), self._pos
-        bodies, body_velocity, mind2 = self._bodies, self._body_velocity, self._mind2
-        r2, w = cfg.uav_radius * cfg.uav_radius, cfg.world_size
-        edge = cfg.uav_radius + 1e-6  # farther than this from every map edge, no boundary segment is touched
-        for j in range(int(substeps[stepped].max()) if stepped.any() else 0):
-            active = stepped & (j < substeps) & (contact == _NONE)
-            if not active.any():
-                break
-            on = active.astype(np.float64)
-            speed = np.where(active, np.minimum(np.maximum(speed + acceleration * h, 0.0), cfg.max_speed), speed)
-            heading = np.where(active, heading + yaw_rate * h, heading)
-            vx, vy = speed * np.cos(heading), speed * np.sin(heading)
-            pos[:, 0] += vx * h * on
-            pos[:, 1] += vy * h * on
-            bodies += body_velocity * (h * on)[:, None, None]  # obstacles have zero velocity: they stay put
-            taken += active
-            d = bodies - pos[:, None, :]
-            d *= d
-            hit = d[:, :, 0] + d[:, :, 1] < mind2  # chipmunk's CircleToCircle; unappeared threats: -1
-            hit_c = hit.any(axis=1)
-            hit_b = np.zeros(n, dtype=bool)
-            if (np.minimum(pos, w - pos).min(axis=1) < edge).any():  # chipmunk's CircleToSegment, 4 segments
-                sa, sd = self._seg_a, self._seg_d
-                x, y = pos[:, 0:1], pos[:, 1:2]
-                rx, ry = x - sa[None, :, 0], y - sa[None, :, 1]
-                t = np.maximum(0.0, np.minimum((sd[None, :, 0] * rx + sd[None, :, 1] * ry) / self._seg_l2, 1.0))
-                ex = sa[None, :, 0] + sd[None, :, 0] * t - x
-                ey = sa[None, :, 1] + sd[None, :, 1] * t - y
-                hit_b = (ex * ex + ey * ey < r2).any(axis=1)
-            found = active & (hit_c | hit_b)
-            if found.any():
-                hit_o, hit_t = hit[:, :k].any(axis=1), hit[:, k:].any(axis=1)
-                contact[found] = np.where(hit_t, _THREAT, np.where(hit_o, _OBSTACLE, _BOUNDARY))[found]
-                several = found & (hit_o.astype(np.int64) + hit_t + hit_b > 1)
-                for i in np.flatnonzero(several).tolist():
-                    contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)
-        self._speed = speed
-        sines, cosines = np.sin(heading).tolist(), np.cos(heading).tolist()
-        self._heading = np.array(list(map(math.atan2, sines, cosines)))
+        rows = self._rows
+        depth = int(substeps[stepped].max()) if stepped.any() else 0
+        if depth == 0:
+            return np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        speeds, headings = np.empty((n, depth + 1)), np.empty((n, depth + 1))
+        speeds[:, 0], headings[:, 0] = self._speed, self._heading
+        dv, dh = acceleration * h, yaw_rate * h
+        for j in range(depth):
+            speeds[:, j + 1] = np.minimum(np.maximum(speeds[:, j] + dv, 0.0), cfg.max_speed)
+            headings[:, j + 1] = headings[:, j] + dh
+        moves = np.empty((n, depth + 1, 2))
+        moves[:, 0] = self._pos
+        moves[:, 1:, 0] = speeds[:, 1:] * np.cos(headings[:, 1:]) * h[:, None]
+        moves[:, 1:, 1] = speeds[:, 1:] * np.sin(headings[:, 1:]) * h[:, None]
+        path = np.cumsum(moves, axis=1)  # (n, depth + 1, 2): p after 0..depth sub-steps
+        threats = np.empty((n, depth + 1, self._t, 2))
+        threats[:, 0] = self._bodies[:, k:]
+        threats[:, 1:] = (self._body_velocity[:, k:] * h[:, None, None])[:, None]
+        threat_path = np.cumsum(threats, axis=1)
+        at = path[:, 1:, None, :]
+        d = self._bodies[:, None, :k] - at
+        d *= d
+        hit_o = (d[..., 0] + d[..., 1] < self._mind2[:, None, :k]).any(axis=2)  # chipmunk's CircleToCircle
+        d = threat_path[:, 1:] - at
+        d *= d
+        hit_t = (d[..., 0] + d[..., 1] < self._mind2[:, None, k:]).any(axis=2)  # unappeared threats: -1
+        hit_b = np.zeros((n, depth), dtype=bool)
+        w = cfg.world_size
+        if (np.minimum(path, w - path).min() < cfg.uav_radius + 1e-6):  # near an edge: CircleToSegment
+            sa, sd = self._seg_a, self._seg_d
+            x, y = path[:, 1:, 0, None], path[:, 1:, 1, None]
+            rx, ry = x - sa[:, 0], y - sa[:, 1]
+            t = np.maximum(0.0, np.minimum((sd[:, 0] * rx + sd[:, 1] * ry) / self._seg_l2, 1.0))
+            ex, ey = sa[:, 0] + sd[:, 0] * t - x, sa[:, 1] + sd[:, 1] * t - y
+            hit_b = (ex * ex + ey * ey < cfg.uav_radius * cfg.uav_radius).any(axis=2)
+        live = (np.arange(depth)[None, :] < substeps[:, None]) & stepped[:, None]
+        hit = (hit_o | hit_t | hit_b) & live
+        first = hit.argmax(axis=1)
+        touched = hit[rows, first]
+        taken = np.where(touched, first + 1, np.where(stepped, substeps, 0))
+        contact = np.where(touched, np.where(hit_t[rows, first], _THREAT,
+                                             np.where(hit_o[rows, first], _OBSTACLE, _BOUNDARY)), _NONE)
+        if touched.any():
+            kinds = hit_o[rows, first].astype(np.int64) + hit_t[rows, first] + hit_b[rows, first]
+            for i in np.flatnonzero(touched & (kinds > 1)).tolist():
+                contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)
+        self._pos = path[rows, taken]
+        self._bodies[:, k:] = threat_path[rows, taken]
+        self._speed = speeds[rows, taken]
+        heading = headings[rows, taken]
+        self._heading = np.array(list(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist())))
         return contact, taken
 
     def _replayed_contact(self, i: int, steps: int) -> int:
         """The contact code pymunk reports after copy i's first ``steps`` steps, by replaying them on its
         single env reset to the episode's start (used when contacts of several kinds begin in one sub-step:
         pymunk reports them in the order of its bounding-box tree)."""
-        env = self._single_env(i)
+        env = self._single_env(i)[0]
         self.replays += 1
         for accel, yaw in self._actions[i, :steps].tolist():
             env.step(np.array((accel, yaw)))
@@ -514,7 +542,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         valid = (seg <= (hint + window)[:, None]) & (seg <= last[:, None])
         seg = np.minimum(seg, last[:, None])
         rows = np.arange(self.num_envs)
-        ax, ay, dx, dy, inv_l2, s0, ds = np.moveaxis(self._segments[rows[:, None], seg], 2, 0)
+        g = self._segments[rows[:, None], seg]
+        ax, ay, dx, dy, inv_l2, s0, ds = (g[:, :, c] for c in range(7))
         rx, ry = self._pos[:, 0:1] - ax, self._pos[:, 1:2] - ay
         t = np.minimum(np.maximum((rx * dx + ry * dy) * inv_l2, 0.0), 1.0)
         ex, ey = rx - t * dx, ry - t * dy
@@ -528,32 +557,29 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
     # --- sensing, observation, info ------------------------------------------------------------------
     def _sense(self) -> tuple:
-        """Offsets (world frame) and boundary clearances of the obstacles and threats of every copy, and
-        which threats are visible (appeared, within sensor range)."""
-        x, y = self._pos[:, 0:1], self._pos[:, 1:2]
-        ox, oy = self._obstacles[:, :, 0] - x, self._obstacles[:, :, 1] - y
-        obstacle_clearance = np.hypot(ox, oy)
-        obstacle_clearance -= self._obstacle_reach
-        tx, ty = self._threat_seen[:, :, 0] - x, self._threat_seen[:, :, 1] - y
-        threat_clearance = np.hypot(tx, ty)
-        threat_clearance -= self._threat_reach
+        """``env._sense`` for every copy: offsets (world frame) of the obstacles then the threats, their
+        boundary clearances, and which threats are visible (appeared, within sensor range)."""
+        offset = self._circles - self._pos[:, None, :]
+        clearance = np.hypot(offset[:, :, 0], offset[:, :, 1])
+        clearance -= self._reach
         appeared = np.arange(self._t)[None, :] < self._next_threat[:, None]
-        visible = appeared & (threat_clearance <= self._visible_clearance)
-        return ox, oy, obstacle_clearance, tx, ty, threat_clearance, visible
+        visible = appeared & (clearance[:, self._k :] <= self._visible_clearance)
+        return offset, clearance, visible
 
     def _min_clearance(self, sensed) -> np.ndarray:
-        _, _, obstacle_clearance, _, _, threat_clearance, visible = sensed
-        nearest = obstacle_clearance.min(axis=1, initial=math.inf)
-        return np.minimum(nearest, np.where(visible, threat_clearance, math.inf).min(axis=1, initial=math.inf))
+        _, clearance, visible = sensed
+        nearest = clearance[:, : self._k].min(axis=1, initial=math.inf)
+        threats = np.where(visible, clearance[:, self._k :], math.inf).min(axis=1, initial=math.inf)
+        return np.minimum(nearest, threats)
 
     def _observe(self, sensed, goal_distance, gx, gy) -> np.ndarray:
         """``ObservationBuilder.build`` for every copy, term by term in the same floating-point order."""
-        n, layout = self.num_envs, self._layout
-        ox, oy, obstacle_clearance, tx, ty, threat_clearance, visible = sensed
+        n, k, layout = self.num_envs, self._k, self._layout
+        offset, clearance, visible = sensed
         heading, speed = self._heading, self._speed
         c, s = np.cos(heading), np.sin(heading)
         inv = 1.0 / layout.position_scale
-        rows = np.arange(n)
+        rows = self._rows
         error = heading - self._headings[rows, self._index]
         far = goal_distance > 0
         safe = np.where(far, goal_distance, 1.0)
@@ -567,37 +593,29 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         ahead = np.minimum(self._index[:, None] + self._stride[:, None] * self._lookahead[None, :],
                            self._last[:, None])
         route = self._points[rows[:, None], ahead] - self._pos[:, None, :]
-        out[:, layout.route_slice] = np.matmul(route, rot).reshape(n, -1)
-        k, shown_o = self._k, min(self._k, layout.observed_obstacles)
-        if shown_o:
-            body = np.matmul(np.stack([ox, oy], axis=-1), rot)
-            table = np.empty((n, k, 5))
-            table[:, :, 0:2] = body
-            table[:, :, 2] = obstacle_clearance * inv
-            table[:, :, 3] = np.minimum(self._obstacles[:, :, 2] / layout.position_scale, 1.0)
-            table[:, :, 4] = 1.0
-            order = obstacle_clearance.argsort(axis=1)[:, :shown_o]
-            block = out[:, layout.obstacle_slice].reshape(n, layout.observed_obstacles, 5)
-            block[:, :shown_o] = table[rows[:, None], order]
-            out[:, layout.obstacle_slice] = block.reshape(n, -1)
-        shown_t = min(self._t, layout.observed_threats)
-        if shown_t and visible.any():
-            body = np.matmul(np.stack([tx, ty], axis=-1), rot)
-            relative = np.matmul(self._threat_velocity, rot)
-            relative[:, :, 0] -= (speed * inv)[:, None]
-            table = np.empty((n, self._t, 8))
-            table[:, :, 0:2] = body
-            np.multiply(relative, layout.position_scale / layout.speed_scale, out=table[:, :, 2:4])
-            table[:, :, 4] = threat_clearance * inv
-            table[:, :, 5] = np.minimum(self._threat_radius / layout.position_scale, 1.0)
-            table[:, :, 6] = self._dynamic
-            table[:, :, 7] = 1.0
-            order = np.where(visible, threat_clearance, np.inf).argsort(axis=1)[:, :shown_t]
-            picked = table[rows[:, None], order]
-            picked[np.arange(shown_t)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
-            block = np.zeros((n, layout.observed_threats, 8))
-            block[:, :shown_t] = picked
-            out[:, layout.threat_slice] = block.reshape(n, -1)
+        out[:, self._route_slice] = np.matmul(route, rot).reshape(n, -1)
+        body = np.matmul(offset, rot)  # every obstacle and threat at once
+        scaled = clearance * inv
+        picks = rows[:, None]
+        shown = min(k, layout.observed_obstacles)
+        if shown:
+            order = clearance[:, :k].argsort(axis=1)[:, :shown]
+            block = out[:, self._obstacle_slice].reshape(n, layout.observed_obstacles, 5)[:, :shown]
+            block[:, :, 0:2] = body[picks, order]
+            block[:, :, 2] = scaled[picks, order]
+            block[:, :, 3:5] = self._obstacle_columns[picks, order]
+        shown = min(self._t, layout.observed_threats)
+        if shown and visible.any():
+            relative = np.matmul(self._threat_velocity, rot)  # body frame, divided by position_scale
+            relative[:, :, 0] -= (speed * inv)[:, None]  # minus the UAV's own velocity
+            relative *= layout.position_scale / layout.speed_scale
+            order = np.where(visible, clearance[:, k:], np.inf).argsort(axis=1)[:, :shown] + k
+            block = out[:, self._threat_slice].reshape(n, layout.observed_threats, 8)[:, :shown]
+            block[:, :, 0:2] = body[picks, order]
+            block[:, :, 2:4] = relative[picks, order - k]
+            block[:, :, 4] = scaled[picks, order]
+            block[:, :, 5:8] = self._threat_columns[picks, order - k]
+            block[np.arange(shown)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
         return np.maximum(np.minimum(out, 1.0), -1.0).astype(np.float32)
 
     def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> dict:
@@ -614,7 +632,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             "min_clearance": clearance,
             "route_progress": self._route_s / self._length,
             "time": self._time.copy(),
-            "visible_threats": sensed[6].sum(axis=1).astype(np.int64),
+            "visible_threats": sensed[2].sum(axis=1).astype(np.int64),
             "threat_appeared": appeared.copy(),
         }
 
