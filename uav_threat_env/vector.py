@@ -5,7 +5,7 @@ Why a second implementation of ``env.step``: stepping N single envs costs N pymu
 passes per step; here physics, projection, sensing, rewards and observations are array operations over
 the batch. The step is re-implemented (not shared) because the single env works on Python floats and one
 pymunk space; ``tests/test_vector.py`` pins it to the single env: same seeds give the same episodes as
-``vectorization_mode="sync"`` (terminations, truncations, collisions, rewards and observations).
+``vectorization_mode="sync"`` (observations bit for bit, rewards, terminations, truncations, info).
 
 How the pieces match the single env:
 
@@ -17,9 +17,10 @@ How the pieces match the single env:
 * Physics is pymunk's integration replayed in numpy: per sub-step the UAV's velocity is set from speed
   and heading and positions advance ``p += v * h`` (threats too), then chipmunk's narrow-phase tests run
   on the new positions (circle-circle ``distsq < (r1 + r2)^2``; circle-segment against the closest point
-  of each boundary segment). Sub-step counts differ per copy (masked). When contacts of two kinds begin
-  in the same sub-step, the kind pymunk reports depends on its bounding-box tree; that copy's episode is
-  then replayed on a single env to ask pymunk (rare: an episode ends at its first contact).
+  of each boundary segment). All sub-steps of a step are computed at once; sub-step counts differ per
+  copy (masked). When contacts of several kinds begin in the same sub-step, the kind pymunk reports
+  depends on its bounding-box tree; that copy's episode is then replayed on a single env to ask pymunk
+  (rare: an episode ends at its first contact).
 * Scalar functions whose numpy versions round differently from ``math`` (``atan2``, ``hypot``) are
   evaluated with ``math`` per copy, so states stay bit-identical.
 """
