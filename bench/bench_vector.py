@@ -1,14 +1,15 @@
 """The batched vector env against gymnasium's sync vector env, and PPO on BatchedVecEnv against DummyVecEnv,
 each beside its reference in the same run (medians over repeats; the machine is shared: read ratios).
 
-    python bench/bench_vector.py [--envs 1,8,32,128] [--duration 1.5] [--repeats 3]
+    python bench/bench_vector.py [--envs 1,8,32,128] [--steps 200] [--repeats 3]
                                  [--ppo-envs 8] [--ppo-timesteps 8192] [--no-ppo]
 
 Env table: copy-steps/s of ``gym.make_vec(ENV_ID, num_envs=N)`` with ``vectorization_mode="sync"`` and
 ``"vector_entry_point"`` (the batched env), default config, NEXT_STEP autoreset (resets included), for
 random actions (pre-drawn; episodes end within ~80 steps, so resets weigh) and for route-following
-actions (computed from the observation as array operations; longer episodes). Each cell steps for
-``--duration`` seconds after a seeded reset. Both draw the same maps at reset (the same functions);
+actions (computed from the observation as array operations; longer episodes). Each cell takes ``--steps``
+batch steps after a seeded reset: both envs then play the very same episodes (they are bit-identical),
+resets included, whatever N. Both draw the same maps at reset (the same functions);
 the columns "w/o resets" take out the reset time (sync: the single envs' ``reset``; batched: the map
 draws), for the cost of stepping alone.
 
@@ -57,20 +58,19 @@ class ResetTimer:
         return timed
 
 
-def env_rate(mode: str, n: int, policy: str, seconds: float, seed: int) -> tuple[float, float]:
+def env_rate(mode: str, n: int, policy: str, batch_steps: int, seed: int) -> tuple[float, float]:
     """(copy-steps/s, copy-steps/s with the single envs' reset time taken out) of one vector env."""
     envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode=MODES[mode])
     obs, _ = envs.reset(seed=seed)
     resets = (ResetTimer([envs.unwrapped], "_draw") if mode == "batched" else
               ResetTimer([env.unwrapped for env in envs.envs], "reset"))
-    noise = np.random.default_rng(seed).uniform(-1, 1, (512, n, 2)).astype(np.float32)
-    steps, start = 0, time.perf_counter()
-    while (elapsed := time.perf_counter() - start) < seconds:
-        draw = noise[steps % len(noise)]
+    noise = np.random.default_rng(seed).uniform(-1, 1, (batch_steps, n, 2)).astype(np.float32)
+    start = time.perf_counter()
+    for draw in noise:
         obs = envs.step(draw if policy == "random" else follow(obs, draw))[0]
-        steps += 1
+    elapsed = time.perf_counter() - start
     envs.close()
-    return steps * n / elapsed, steps * n / (elapsed - resets.seconds)
+    return batch_steps * n / elapsed, batch_steps * n / (elapsed - resets.seconds)
 
 
 class StepWaitTimer(VecEnvWrapper):
@@ -114,23 +114,23 @@ def ppo_rate(vec_env: str, n_envs: int, timesteps: int, seed: int) -> tuple[floa
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--envs", default="1,8,32,128")
-    parser.add_argument("--duration", type=float, default=1.5)
+    parser.add_argument("--steps", type=int, default=200, help="batch steps per cell")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--ppo-envs", type=int, default=8)
     parser.add_argument("--ppo-timesteps", type=int, default=8192)
     parser.add_argument("--no-ppo", action="store_true")
     args = parser.parse_args(argv)
     counts = [int(n) for n in args.envs.split(",")]
-    if not counts or min(counts) < 1 or args.repeats < 1 or args.duration <= 0:
-        parser.error(f"--envs must be integers >= 1, --repeats >= 1, --duration > 0; got {args.envs!r}, "
-                     f"{args.repeats}, {args.duration}")
+    if not counts or min(counts) < 1 or args.repeats < 1 or args.steps < 1:
+        parser.error(f"--envs must be integers >= 1, --repeats and --steps >= 1; got {args.envs!r}, "
+                     f"{args.repeats}, {args.steps}")
     rows = []
     for policy in ("random", "follow"):
         for n in counts:
             sync, batched = [], []
             for r in range(args.repeats):  # interleaved, so load changes hit both alike
-                sync.append(env_rate("sync", n, policy, args.duration, seed=r))
-                batched.append(env_rate("batched", n, policy, args.duration, seed=r))
+                sync.append(env_rate("sync", n, policy, args.steps, seed=r))
+                batched.append(env_rate("batched", n, policy, args.steps, seed=r))
             row = [policy, n]
             for k in (0, 1):  # with resets, without
                 row += [statistics.median(s[k] for s in sync), statistics.median(b[k] for b in batched),
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
             rows.append(row)
             print(f"  {policy:6s} N={n:4d}: sync {row[2]:8.0f}  batched {row[3]:8.0f}  x{row[4]:.2f}   without "
                   f"resets: {row[5]:8.0f} {row[6]:8.0f} x{row[7]:.2f}", flush=True)
-    print(f"\nCopy-steps/s, default config, NEXT_STEP autoreset, median of {args.repeats} x {args.duration:g} s; "
+    print(f"\nCopy-steps/s, default config, NEXT_STEP autoreset, median of {args.repeats} x {args.steps} steps; "
           "'without resets': the single envs' reset time (the map draws both pay alike) taken out")
     print("| actions | N | sync | batched | batched / sync | sync w/o resets | batched w/o resets | ratio w/o resets |")
     print("|---|---|---|---|---|---|---|---|")
