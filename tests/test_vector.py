@@ -264,9 +264,8 @@ def test_a_replayed_contact_is_the_one_pymunk_reports():
         if len(collided):
             break
     i = int(collided[0])
-    code = envs._replayed_contact(i, int(envs._steps[i]))
+    code, single = envs._replayed_contact(i, int(envs._steps[i]))
     assert info["collision"][i] == ("obstacle", "threat", "boundary")[code - 1] and envs.replays == 1
-    single = envs._replayed
     assert single.steps == envs._steps[i] and single.physics.position == tuple(envs._pos[i])
     assert single.world.obstacles.tobytes() == envs.planner_view(i).obstacles.tobytes()
 

@@ -515,7 +515,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         if touched.any():
             kinds = hit_o[rows, first].astype(np.int64) + hit_t[rows, first] + hit_b[rows, first]
             for i in np.flatnonzero(touched & (kinds > 1)).tolist():
-                contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)
+                contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)[0]
         self._pos = path[rows, taken]
         self._bodies[:, k:] = threat_path[rows, taken]
         self._speed = speeds[rows, taken]
@@ -523,16 +523,15 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._heading = np.array(list(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist())))
         return contact, taken
 
-    def _replayed_contact(self, i: int, steps: int) -> int:
-        """The contact code pymunk reports after copy i's first ``steps`` steps, by replaying them on its
+    def _replayed_contact(self, i: int, steps: int) -> tuple[int, UAVSuddenThreatEnv]:
+        """The contact code pymunk reports after copy i's first ``steps`` steps, by replaying them on a
         single env reset to the episode's start (used when contacts of several kinds begin in one sub-step:
-        pymunk reports them in the order of its bounding-box tree)."""
+        pymunk reports them in the order of its bounding-box tree), and that single env."""
         env = self._single_env(i)[0]
         self.replays += 1
         for accel, yaw in self._actions[i, :steps].tolist():
             env.step(np.array((accel, yaw)))
-        self._replayed = env  # for tests
-        return _KINDS.index(env.collision)
+        return _KINDS.index(env.collision), env
 
     def _project(self) -> None:
         """``Route.project`` with the env's hint and window, for every copy."""
