@@ -153,6 +153,16 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def _reset_copies(self, indices: list[int], seeds: list[int | None]) -> tuple[np.ndarray, dict]:
         """Draw and load a new episode for each copy of ``indices`` (``seeds`` by copy index); returns the
         observations and info arrays of all copies, valid at ``indices``: what ``env.reset`` returns."""
+        appeared = self._start_copies(indices, seeds)
+        gx, gy, goal_distance = self._goal_offsets()
+        sensed = self._sense()
+        zeros = np.zeros(self.num_envs)
+        rewards = dict.fromkeys(REWARD_TERMS, zeros)
+        return (self._observe(sensed, goal_distance, gx, gy),
+                self._info(sensed, rewards, np.zeros(self.num_envs, dtype=bool), appeared))
+
+    def _start_copies(self, indices: list[int], seeds: list[int | None]) -> np.ndarray:
+        """Draw and load a new episode for each copy of ``indices``; True where a threat appeared at once."""
         for i in indices:
             world, schedule = self._draw(i, seeds[i])
             if not self._ready:
@@ -161,12 +171,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         appeared = np.zeros(self.num_envs, dtype=bool)
         for i in indices:
             appeared[i] = self._trigger_copy(i)  # threats due at the start, as env.reset triggers them
-        gx, gy, goal_distance = self._goal_offsets()
-        sensed = self._sense()
-        zeros = np.zeros(self.num_envs)
-        rewards = dict.fromkeys(REWARD_TERMS, zeros)
-        return (self._observe(sensed, goal_distance, gx, gy),
-                self._info(sensed, rewards, np.zeros(self.num_envs, dtype=bool), appeared))
+        return appeared
 
     def _draw(self, i: int, seed: int | None) -> tuple:
         """Copy i's map, route and threat schedule, drawn with its ``np_random`` by the functions
@@ -406,13 +411,16 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         terminated = reached | collided
         truncated = (self._steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else np.zeros(n, dtype=bool))
+        if resetting.any():  # NEXT_STEP: the copies that ended last step start again, reward 0
+            reward[resetting], terminated[resetting], truncated[resetting] = 0.0, False, False
+            success[resetting] = False
+            for term in rewards.values():
+                term[resetting] = 0.0
+            appeared[resetting] = self._start_copies(np.flatnonzero(resetting).tolist(), [None] * n)[resetting]
+            gx, gy, goal_distance = self._goal_offsets()  # their first observation is sensed with the rest
         sensed = self._sense()
         obs = self._observe(sensed, goal_distance, gx, gy)
         infos = self._info(sensed, rewards, success, appeared)
-
-        if resetting.any():  # NEXT_STEP: the copies that ended last step start again, reward 0
-            reward[resetting], terminated[resetting], truncated[resetting] = 0.0, False, False
-            self._overwrite(obs, infos, resetting)
         done = terminated | truncated
         extra = {}
         if mode == AutoresetMode.SAME_STEP and done.any():
