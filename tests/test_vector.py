@@ -192,6 +192,7 @@ def test_config_keywords_spaces_and_errors():
                         observed_threats=2)
     single = gym.make(ENV_ID, num_obstacles=5, observed_threats=2)
     assert isinstance(envs.unwrapped, UAVSuddenThreatVectorEnv)
+    assert isinstance(gym.make_vec(ENV_ID, num_envs=2), UAVSuddenThreatVectorEnv)  # gymnasium's default mode
     assert envs.single_observation_space == single.observation_space
     assert envs.single_action_space == single.action_space
     assert envs.observation_space.shape == (3, *single.observation_space.shape)
