@@ -13,7 +13,7 @@ from training import COMMON, TINY, Crash, tiny
 from baselines.paper import CostParameters
 from baselines.sb3_policy import check_model
 from train import __main__ as cli
-from train.config import SUPPORTED, ConfigError, check_combination
+from train.config import SUPPORTED, ConfigError, check_combination, parse_set
 from train.trainer import train
 
 PAIRS = [(algo, action) for algo, actions in SUPPORTED.items() for action in actions]
@@ -222,3 +222,10 @@ def test_export_and_learning_curve_of_a_run(tmp_path):
                                   SB3Policy(run / "model.zip", env).predict(obs)[0])
     plot([f"{run / 'eval' / 'evaluations.npz'}=tiny", "--baseline", "route-follow", "--out", str(tmp_path / "c.png")])
     assert (tmp_path / "c.png").stat().st_size > 5_000
+
+
+@pytest.mark.parametrize("text, value", [("3e-4", 3e-4), ("-1E3", -1000.0), (".5e1", 5.0), ("0.98", 0.98),
+                                         ("lin_1e-3", "lin_1e-3"), ("e5", "e5"), ("[16, 16]", [16, 16])])
+def test_set_reads_exponent_numbers_as_floats(text, value):
+    """YAML 1.1 reads 3e-4 as text, which the learning-rate check then refused; --set reads it as a float."""
+    assert parse_set(f"hyperparams.learning_rate={text}") == (["hyperparams", "learning_rate"], value)

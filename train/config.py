@@ -26,6 +26,7 @@ import copy
 import inspect
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -126,6 +127,11 @@ def _merge(base: dict, update: dict) -> dict:
     return out
 
 
+#: A number in exponent notation without a dot (``3e-4``), which YAML 1.1 reads as text; ``--set`` and
+#: ``train.sweep --grid`` read it as a float, as YAML 1.2 does.
+EXPONENT_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
 def parse_set(assignment: str) -> tuple[list[str], Any]:
     """``section.key=value`` → (["section", "key"], YAML-parsed value)."""
     key, sep, text = assignment.partition("=")
@@ -135,6 +141,8 @@ def parse_set(assignment: str) -> tuple[list[str], Any]:
         value = yaml.safe_load(text) if text.strip() else None
     except yaml.YAMLError as error:
         raise ConfigError(f"--set {assignment!r}: the value is not valid YAML: {error}") from error
+    if isinstance(value, str) and EXPONENT_FLOAT.fullmatch(value.strip()):
+        value = float(value)
     return key.strip().split("."), value
 
 

@@ -31,7 +31,6 @@ import argparse
 import copy
 import itertools
 import json
-import math
 import os
 import sys
 from pathlib import Path
@@ -82,17 +81,8 @@ def _split_values(text: str) -> list[str]:
 
 
 def grid_value(key: str, text: str):
-    """One ``--grid`` value: YAML, except that a number in exponent notation (``3e-4``, which YAML 1.1
-    reads as text) is a float."""
-    _, value = parse_set(f"{key}={text}")
-    if isinstance(value, str):
-        try:
-            number = float(value)
-        except ValueError:
-            return value
-        if math.isfinite(number):
-            return number
-    return value
+    """One ``--grid`` value, read as ``--set`` reads it (``train.config.parse_set``)."""
+    return parse_set(f"{key}={text}")[1]
 
 
 def parse_grid(items: list[str]) -> dict[str, list]:
