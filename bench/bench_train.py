@@ -47,20 +47,16 @@ def run_cell(n_envs: int, vec_env: str, timesteps: int, seed: int) -> tuple[floa
     """(timesteps/s, env.step share of wall time) of one PPO training run."""
     from functools import partial
 
-    import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    from train.trainer import _hyperparams, _policy_kwargs
+    from train.model import build_model
 
     config = resolve("ppo", "continuous", n_envs=n_envs, seed=seed)
-    torch.set_num_threads(config["torch_threads"])
     cls = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}[vec_env]
     venv = make_vec_env(partial(timed_env, env_kwargs(config)), n_envs=n_envs, seed=seed, vec_env_cls=cls)
     venv = VecNormalize(venv, gamma=config["hyperparams"]["gamma"], **config["normalize"])
-    model = PPO("MlpPolicy", venv, seed=seed, device="cpu", policy_kwargs=_policy_kwargs(config),
-                **_hyperparams(config, venv.action_space.shape))
+    model = build_model(config, venv, seed=seed)
     rollout = config["hyperparams"]["n_steps"] * n_envs
     total = max(rollout, timesteps // rollout * rollout)
     t0 = time.perf_counter()
