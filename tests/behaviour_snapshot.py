@@ -22,9 +22,11 @@ POLICIES = ("random", "route-follow", "paper", "paper-literal", "sb3:models/ppo_
 EPISODES = 20
 
 
-def _suites() -> list[str]:
-    from baselines.suites import SUITES
+#: The suites the snapshot was recorded on; suites added since are not part of it.
+SUITES = ("clear", "static", "dynamic", "mixed", "multi", "paper")
 
+
+def _suites() -> list[str]:
     return list(SUITES)
 
 

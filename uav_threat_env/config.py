@@ -108,6 +108,10 @@ class EnvConfig:
     """Speed range of moving threats (m/s), within (0, 50]."""
     dynamic_lead_range: tuple[float, float] = (12.0, 22.0)
     """Arc distance from the trigger point to the point where a moving threat would meet the UAV (m)."""
+    crossing_angle_range: tuple[float, float] = (math.pi / 2, math.pi / 2)
+    """Angle between a crossing threat's velocity and the route tangent at the meeting point (rad), drawn
+    uniformly per crossing threat, within (0, π): π/2 crosses perpendicularly (the default), below it the
+    threat moves the UAV's way, above it against it. A range with lo == hi is not drawn (no random number)."""
 
     scenario: str | None = None
     """A preset map and threats after the paper's figures (``uav_threat_env.scenarios.SCENARIOS``, e.g.
@@ -292,3 +296,16 @@ def _validate(cfg: EnvConfig) -> None:
                      f"uav_radius + threat_radius_range[1] = {cfg.uav_radius + r_hi} m <= lo <= hi <= "
                      f"(sensor_range - uav_radius) / (1 + dynamic_speed_range[1] / cruise_speed) = {lead_hi:.2f} m, "
                      "so a moving threat spawns inside the sensor range")
+    _check_range(cfg, "crossing_angle_range", 1e-9, math.pi - 1e-9, "0 < lo <= hi < π rad")
+    if cfg.num_dynamic_threats and cfg.dynamic_mode != "along" and cfg.crossing_angle_range[0] < math.pi / 2:
+        # at the trigger a crossing threat is lead × |t - (v / cruise_speed) u| from the UAV on a straight route
+        # (t the tangent, u its unit velocity); below π/2 that can be small, so the threat must not spawn on it
+        cos_lo = math.cos(cfg.crossing_angle_range[0])  # the smallest angle gives the smallest distance
+        v_lo, v_hi = cfg.dynamic_speed_range
+        ratio = min(max(cos_lo, v_lo / cfg.cruise_speed), v_hi / cfg.cruise_speed)
+        factor = math.sqrt(1.0 + ratio * ratio - 2.0 * ratio * cos_lo)
+        gap = cfg.dynamic_lead_range[0] * factor
+        check_field(gap >= cfg.uav_radius + r_hi, "crossing_angle_range", cfg.crossing_angle_range,
+                    f"lo large enough that a crossing threat spawns clear of the UAV: dynamic_lead_range[0] × "
+                    f"min |t - (v / cruise_speed) u| = {gap:.2f} m must be >= uav_radius + threat_radius_range[1] "
+                    f"= {cfg.uav_radius + r_hi} m; raise lo or dynamic_lead_range[0], or change the speeds")

@@ -9,12 +9,14 @@ flying its route at cruise speed would collide with it:
   ``static_lateral_fraction`` of its radius, and only where a gap for the UAV exists on at least one side;
 * dynamic, ``along`` (the paper's section 3.4): moving head-on along the route tangent at the meeting point,
   its centre offset to the UAV's left or right by less than the radius sum;
-* dynamic, ``crossing``: moving across the route, perpendicular to it at the meeting point, from the left or
-  the right; both reach the meeting point when a cruising route-follower does.
+* dynamic, ``crossing``: moving across the route from the left or the right, at ``crossing_angle_range`` to the
+  route tangent at the meeting point (perpendicular by default); both reach the meeting point when a cruising
+  route-follower does.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,6 +98,9 @@ class ThreatSpec:
     """Speed (m/s); 0 for static."""
     side: float = 0.0
     """Crossing threats: +1 comes from the route's left, -1 from its right."""
+    angle: float = math.pi / 2
+    """Crossing threats: angle between the velocity and the route tangent at the meeting point (rad); below
+    π/2 the threat moves the UAV's way, above it against it."""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -114,7 +119,12 @@ def place(spec: ThreatSpec, route: Route, cruise_speed: float) -> tuple[np.ndarr
     meet = point + normal * spec.lateral
     if spec.kind == "static":
         return meet, np.zeros(2)
-    velocity = -spec.speed * (tangent if spec.kind == "along" else spec.side * normal)
+    if spec.kind == "along":
+        velocity = -spec.speed * tangent
+    elif spec.angle == math.pi / 2:  # perpendicular, computed as it always was (bit for bit)
+        velocity = -spec.speed * (spec.side * normal)
+    else:
+        velocity = spec.speed * (math.cos(spec.angle) * tangent - math.sin(spec.angle) * spec.side * normal)
     return meet - velocity * (spec.distance / cruise_speed), velocity
 
 
@@ -141,7 +151,9 @@ def _draw_spec(cfg: EnvConfig, rng: np.random.Generator, route: Route, obstacles
     if kind == "along":
         lateral = side * rng.uniform(0.2, 0.6) * (radius + cfg.uav_radius)
         return ThreatSpec(kind, s_trigger, distance, radius, lateral=lateral, speed=speed)
-    return ThreatSpec(kind, s_trigger, distance, radius, speed=speed, side=side)
+    low, high = cfg.crossing_angle_range
+    angle = low if low == high else rng.uniform(low, high)  # no draw for a fixed angle: defaults draw as before
+    return ThreatSpec(kind, s_trigger, distance, radius, speed=speed, side=side, angle=angle)
 
 
 def _kinds(cfg: EnvConfig, rng: np.random.Generator) -> list[str]:
