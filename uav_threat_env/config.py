@@ -305,7 +305,7 @@ def _validate(cfg: EnvConfig) -> None:
         ratio = min(max(cos_lo, v_lo / cfg.cruise_speed), v_hi / cfg.cruise_speed)
         factor = math.sqrt(1.0 + ratio * ratio - 2.0 * ratio * cos_lo)
         gap = cfg.dynamic_lead_range[0] * factor
-        check_field(gap >= cfg.uav_radius + r_hi, "crossing_angle_range", cfg.crossing_angle_range,
+        check_field(gap >= cfg.uav_radius + r_hi - 1e-9, "crossing_angle_range", cfg.crossing_angle_range,
                     f"lo large enough that a crossing threat spawns clear of the UAV: dynamic_lead_range[0] × "
                     f"min |t - (v / cruise_speed) u| = {gap:.2f} m must be >= uav_radius + threat_radius_range[1] "
                     f"= {cfg.uav_radius + r_hi} m; raise lo or dynamic_lead_range[0], or change the speeds")
