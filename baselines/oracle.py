@@ -18,6 +18,11 @@ The search (rollout and repair, depth first):
   new nodes, from which every maneuver is rolled out again (depth first, the rollouts that got furthest
   along the route first); a node's rollouts are kept only if they fail further along the route than the
   rollout it was cut from (by ``SearchLimits.progress`` m), so the tree is finite;
+* a repair branches no earlier than the threat it dodges appeared (``SearchLimits.react_after_appearance``;
+  the first threat's appearance for a failure on an obstacle or the map edge), so the oracle reacts when a
+  planner could — it only flies better than one because it knows every threat's motion, and the threats
+  still to appear, exactly. Without this rule it would leave the route before a threat exists and solve
+  scenes no planner can (a threat crossing the UAV's way at 30° may appear 2 m from contact);
 * a solution is replayed from the episode's start before it counts.
 
 Each episode ends ``feasible`` (a flight reaches the goal; replayed), ``infeasible`` (the whole tree was
@@ -82,7 +87,7 @@ MANEUVERS = _maneuvers()
 class SearchLimits:
     """Bounds of the search tree and of its cost."""
 
-    max_rollouts: int = 400
+    max_rollouts: int = 1000
     """Rollouts allowed per episode; reaching it makes the episode ``unknown``."""
     backtrack: tuple[int, ...] = (5, 10, 15, 20, 30)
     """Branch points of a failed rollout: this many steps before its failure."""

@@ -10,10 +10,15 @@ Seed ranges are reserved so that no benchmark episode is ever a training or eval
 
 A suite's name carries its version (``static-v1``); changing a definition bumps the version, so results
 from different definitions are never mixed. The command line takes the base name (``static``).
+
+``crossing``, ``fast`` and ``dense`` exist to separate planners: each was tuned as hard as two checks allow,
+route-follow failing at least 95 % of its episodes and the feasibility oracle (``python -m baselines.oracle``)
+finding a flight in at least 95 %, so that a planner's failures there are the planner's.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 TRAIN_SEEDS = range(0, 1_000_000)
@@ -70,6 +75,19 @@ SUITES = {s.name: s for s in (
     Suite("paper", 1, 5, "the paper's presets (Figs. 23, 18): two fixed maps, a centred static threat, alone or "
                          "with a moving threat on the left or right; cycled episode by episode",
           scenarios=("paper-1", "paper-2", "paper-1-left", "paper-1-right", "paper-2-left", "paper-2-right")),
+    Suite("crossing", 1, 6, "four moving threats crossing the route from the side at 30-150 degrees to it, "
+                            "6-8 m/s, radius 3-5 m, triggers close together",
+          dict(num_static_threats=0, num_dynamic_threats=4, dynamic_mode="crossing",
+               crossing_angle_range=(math.radians(30), math.radians(150)), dynamic_speed_range=(6.0, 8.0),
+               dynamic_lead_range=(11.0, 15.0), threat_radius_range=(3.0, 5.0), trigger_progress_range=(0.15, 0.4))),
+    Suite("fast", 1, 7, "four moving threats faster than the UAV, 1.5-2x its cruise speed (12-16 m/s), along or "
+                        "crossing, radius 3-4.5 m",
+          dict(num_static_threats=0, num_dynamic_threats=4, dynamic_mode="mixed", dynamic_speed_range=(12.0, 16.0),
+               dynamic_lead_range=(8.0, 13.0), threat_radius_range=(3.0, 4.5), trigger_progress_range=(0.15, 0.45))),
+    Suite("dense", 1, 8, "eight threats over the route (four static, four moving along or crossing) and 25 known "
+                         "obstacles",
+          dict(num_obstacles=25, num_static_threats=4, num_dynamic_threats=4, dynamic_mode="mixed",
+               trigger_progress_range=(0.1, 0.6))),
 )}
 DEFAULT_SUITES = ("static", "dynamic", "mixed", "multi", "paper")
 
