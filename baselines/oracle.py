@@ -142,6 +142,8 @@ class _BudgetSpent(Exception):
 
 
 class _Search:
+    """One episode's search: rollouts and repairs from copies of the env at its start, counted against the cap."""
+
     def __init__(self, env, max_steps: int, limits: SearchLimits) -> None:
         self.env = env
         self.max_steps = max_steps
