@@ -248,28 +248,46 @@ class _Search:
         return None
 
 
-def search(env: gym.Env, limits: SearchLimits = SearchLimits()) -> Result:
-    """Whether the episode ``env`` was just reset to can reach the goal (the env itself is not stepped)."""
+def stages(max_rollouts: int = SearchLimits.max_rollouts) -> tuple[SearchLimits, ...]:
+    """The default search: the narrow tree with ``max_rollouts``, then, where it found no flight, a wider one
+    (6 rollouts repaired per node, branch points 2-30 steps back) with twice the rollouts. The wide tree holds
+    the narrow one but, searched depth first, can spend its rollouts before reaching a flight the narrow one
+    finds, so both run."""
+    return (SearchLimits(max_rollouts=max_rollouts),
+            SearchLimits(max_rollouts=2 * max_rollouts, top=6, backtrack=(2, 4, 6, 8, 10, 15, 20, 30)))
+
+
+def search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] | None = None) -> Result:
+    """Whether the episode ``env`` was just reset to can reach the goal (the env itself is not stepped).
+    ``limits``: one search, or several tried in turn until one finds a flight (the last one's status
+    otherwise; rollouts and steps summed); None is ``stages()``."""
     start = env.unwrapped
     if start.steps != 0:
         raise ValueError(f"search needs an env just reset, this one has taken {start.steps} steps")
     max_steps = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else math.inf
-    solver = _Search(start, max_steps, limits)
-    try:
-        found = solver.solve(start, -math.inf, 0)
-    except _BudgetSpent:
-        return Result("unknown", solver.rollouts, solver.steps, -1)
-    if found is None:
-        return Result("infeasible", solver.rollouts, solver.steps, -1)
-    actions, depth = found
-    final, info = solver.replay(start, actions)
-    if not (info and info["is_success"]):
-        raise RuntimeError("the oracle's solution does not reach the goal when replayed: the env is not "
-                           "deterministic under deepcopy")
-    return Result("feasible", solver.rollouts, solver.steps, depth, tuple(map(tuple, actions)))
+    rollouts = steps = 0
+    status = "unknown"
+    for stage in (stages() if limits is None else (limits,) if isinstance(limits, SearchLimits) else limits):
+        solver = _Search(start, max_steps, stage)
+        try:
+            found = solver.solve(start, -math.inf, 0)
+        except _BudgetSpent:
+            found, status = None, "unknown"
+        else:
+            status = "infeasible"
+        rollouts, steps = rollouts + solver.rollouts, steps + solver.steps
+        if found is not None:
+            actions, depth = found
+            _, info = solver.replay(start, actions)
+            if not (info and info["is_success"]):
+                raise RuntimeError("the oracle's solution does not reach the goal when replayed: the env is not "
+                                   "deterministic under deepcopy")
+            return Result("feasible", rollouts, steps + len(actions), depth,
+                          tuple(map(tuple, actions)))
+    return Result(status, rollouts, steps, -1)
 
 
-def run_episode(suite_name: str, episode: int, seed: int, limits: SearchLimits = SearchLimits()) -> dict:
+def run_episode(suite_name: str, episode: int, seed: int, limits=None) -> dict:
     """One suite episode through the oracle; its ``COLUMNS`` row."""
     suite = get_suite(suite_name)
     env = gym.make(ENV_ID, **suite.env_kwargs(episode))
@@ -282,7 +300,7 @@ def run_episode(suite_name: str, episode: int, seed: int, limits: SearchLimits =
             "rollouts": result.rollouts, "steps": result.steps, "depth": result.depth, "seconds": seconds}
 
 
-def _run_batch(batch: list[tuple[str, int, int]], limits: SearchLimits) -> list[dict]:
+def _run_batch(batch: list[tuple[str, int, int]], limits) -> list[dict]:
     return [run_episode(name, episode, seed, limits) for name, episode, seed in batch]
 
 
@@ -311,7 +329,7 @@ def markdown(results: list[dict]) -> str:
 
 
 def run_oracle(suites: list[str], episodes: int, workers: int = 1, seed_offset: int = 0,
-               limits: SearchLimits = SearchLimits(), rows: list[dict] | None = None) -> list[dict]:
+               limits=None, rows: list[dict] | None = None) -> list[dict]:
     """Every episode's row, sorted by (suite order, episode); on Ctrl-C or an exception the finished ones are in
     ``rows`` (when given) before it propagates."""
     rows = [] if rows is None else rows
@@ -349,7 +367,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--out", type=Path, default=Path("bench/out/oracle"), help="output folder")
     parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
     parser.add_argument("--max-rollouts", type=int, default=SearchLimits.max_rollouts,
-                        help="rollouts per episode before it is 'unknown' (>= 1)")
+                        help="rollouts of the narrow search (the wide one gets twice as many) before an episode "
+                             "is 'unknown' (>= 1)")
     args = parser.parse_args(argv)
     try:
         if args.episodes < 1:
@@ -381,7 +400,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     stopped: BaseException | None = None
     try:
         run_oracle(args.suites, args.episodes, args.workers, args.seed_offset,
-                   SearchLimits(max_rollouts=args.max_rollouts), rows)
+                   stages(args.max_rollouts), rows)
     except (KeyboardInterrupt, Exception) as error:
         stopped = error
     write_csv(args.out / "oracle.csv", rows, COLUMNS)

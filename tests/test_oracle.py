@@ -96,3 +96,11 @@ def test_bad_input_exits_2_before_work(argv, message, tmp_path, capsys):
         oracle.main([*argv, "--out", str(tmp_path / "out")])
     assert stop.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "out" / "oracle.csv").exists()
+
+
+def test_a_later_stage_searches_where_an_earlier_one_gave_up():
+    starved = search(_static_episode(), SearchLimits(max_rollouts=1))
+    staged = search(_static_episode(), (SearchLimits(max_rollouts=1), SearchLimits()))
+    alone = search(_static_episode(), SearchLimits())
+    assert starved.status == "unknown" and staged.status == alone.status == "feasible"
+    assert staged.rollouts == 1 + alone.rollouts and staged.actions == alone.actions
