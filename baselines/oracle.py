@@ -22,13 +22,14 @@ The search (rollout and repair, depth first):
   the first threat's appearance for a failure on an obstacle or the map edge), so the oracle reacts when a
   planner could — it only flies better than one because it knows every threat's motion, and the threats
   still to appear, exactly. Without this rule it would leave the route before a threat exists and solve
-  scenes no planner can (a threat crossing the UAV's way at 30° may appear 2 m from contact);
-* a solution is replayed from the episode's start before it counts.
+  scenes no planner can (a threat crossing the UAV's way at a low angle may appear close to contact);
+* a solution is replayed from the episode's start before it counts;
+* the search runs in two stages (``stages()``): the narrow tree, then, where it found no flight, a wider one.
 
 Each episode ends ``feasible`` (a flight reaches the goal; replayed), ``infeasible`` (the whole tree was
-searched without one) or ``unknown`` (``SearchLimits.max_rollouts`` reached first). The tree is finite —
-these maneuvers, these branch points — so ``infeasible`` means no flight of this family, not a proof:
-the feasible share is a lower bound on the share of solvable episodes.
+searched without one) or ``unknown`` (``SearchLimits.max_rollouts`` reached first), as the last stage left it.
+The tree is finite — these maneuvers, these branch points — so ``infeasible`` means no flight of this family,
+not a proof: the feasible share is a lower bound on the share of solvable episodes.
 
 Writes ``DIR/oracle.csv`` (one row per episode: status, rollouts, simulated steps, search depth, seconds)
 atomically and prints the feasible / infeasible / unknown share per suite. Bad input exits with status 2
