@@ -84,9 +84,9 @@ SUITES = {s.name: s for s in (
                         "crossing, radius 3-4.5 m",
           dict(num_static_threats=0, num_dynamic_threats=4, dynamic_mode="mixed", dynamic_speed_range=(12.0, 16.0),
                dynamic_lead_range=(8.0, 13.0), threat_radius_range=(3.0, 4.5), trigger_progress_range=(0.15, 0.45))),
-    Suite("dense", 1, 8, "eight threats over the route (four static, four moving along or crossing) and 25 known "
+    Suite("dense", 1, 8, "ten threats over the route (five static, five moving along or crossing) and 25 known "
                          "obstacles",
-          dict(num_obstacles=25, num_static_threats=4, num_dynamic_threats=4, dynamic_mode="mixed",
+          dict(num_obstacles=25, num_static_threats=5, num_dynamic_threats=5, dynamic_mode="mixed",
                trigger_progress_range=(0.1, 0.6))),
 )}
 DEFAULT_SUITES = ("static", "dynamic", "mixed", "multi", "paper")
