@@ -10,6 +10,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import uav_threat_env  # registers the env
+from baselines.suites import SUITES
 from uav_threat_env import ENV_ID
 from uav_threat_env.vector import UAVSuddenThreatVectorEnv
 
@@ -21,6 +22,9 @@ CONFIGS = {
                   trigger_progress_range=(0.15, 0.4)),
     "time-triggers": dict(num_static_threats=1, num_dynamic_threats=2, trigger_mode="time"),
     "preset": dict(scenario="paper-1-left"),
+    "crossing-v1": SUITES["crossing"].overrides,
+    "fast-v1": SUITES["fast"].overrides,
+    "dense-v1": SUITES["dense"].overrides,
 }
 
 
@@ -91,7 +95,7 @@ def test_same_episodes_as_the_sync_vector_env(name):
     sync, batched = _pair(3, 11, **CONFIGS[name])
     ends = _run(sync, batched, 1000 if name in ("static", "multi") else 250, seed=11)
     assert ends["terminated"] > 3, ends  # the comparison saw episodes end and restart
-    if name in ("multi", "crossing", "along"):
+    if name in ("multi", "crossing", "along", "crossing-v1", "fast-v1", "dense-v1"):
         assert ends["threat"], ends
 
 
