@@ -89,7 +89,7 @@ SUITES = {s.name: s for s in (
           dict(num_obstacles=25, num_static_threats=5, num_dynamic_threats=5, dynamic_mode="mixed",
                trigger_progress_range=(0.1, 0.6))),
 )}
-DEFAULT_SUITES = ("static", "dynamic", "mixed", "multi", "paper")
+DEFAULT_SUITES = ("static", "dynamic", "mixed", "multi", "paper", "crossing", "fast", "dense")
 
 
 def get_suite(name: str) -> Suite:
