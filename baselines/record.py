@@ -3,6 +3,10 @@
     python -m baselines.record --policy random --seed 3 --out docs/episode.gif
     python -m baselines.record --policy route-follow --seed 3 --threats dynamic --size 300 --out ep.gif
     python -m baselines.record --policy mypkg.planners:MyPolicy --set num_obstacles=20 --out ep.gif
+    python -m baselines.record --policy paper-multi --suite multi --episode 3 --out multi3.gif
+
+``--suite NAME --episode K`` flies the benchmark's K-th episode of that suite (its env settings and seed, as
+``uav-threat-bench`` runs it); ``--set`` still applies on top.
 
 ``--policy`` takes any spec of ``baselines.policies.make_policy`` (the benchmark's): ``random`` (seeded by
 ``--seed``), ``route-follow``, ``paper``, ``paper-literal``, trained models ``sb3:PATH.zip[:ALGO][:STATS.pkl]``
@@ -20,6 +24,7 @@ from typing import Any
 import gymnasium as gym
 
 from baselines.policies import make_policy, policy_names
+from baselines.suites import SEEDS_PER_SUITE, SUITES
 from uav_threat_env import ENV_ID
 from uav_threat_env.record import check_writable, record_episode
 from uav_threat_env.render import frame_size
@@ -56,11 +61,16 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="random",
                         help=f"{', '.join(policy_names())}, as in uav-threat-bench (default: random)")
-    parser.add_argument("--seed", type=int, default=0, help="reset seed, >= 0 (default: 0)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="reset seed, >= 0 (default: 0, or the suite episode's seed with --suite)")
     parser.add_argument("--out", default="episode.gif", help="GIF to write (default: episode.gif)")
     parser.add_argument("--steps", type=int, default=None, help="stop after N steps (default: episode end)")
     parser.add_argument("--threats", choices=sorted(THREAT_PRESETS),
                         help="static: 1 static; dynamic: 1 moving; mixed: 1 of each (default: the env's)")
+    parser.add_argument("--suite", choices=list(SUITES),
+                        help="fly a benchmark suite's episode (its settings and seed; see --episode)")
+    parser.add_argument("--episode", type=int, default=None,
+                        help="with --suite: which of its episodes, >= 0 (default: 0)")
     parser.add_argument("--size", type=_parse_size, default=None,
                         help="frame size N or WxH in pixels (default: 600)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -68,6 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
 
+    if args.suite is None and args.episode is not None:
+        parser.error("--episode needs --suite")
+    if args.suite is not None and args.threats is not None:
+        parser.error("--threats and --suite both choose the threats; give one")
+    episode = 0 if args.episode is None else args.episode
+    if not 0 <= episode < SEEDS_PER_SUITE:
+        parser.error(f"--episode {episode} must be in [0, {SEEDS_PER_SUITE})")
+    if args.seed is None:
+        args.seed = SUITES[args.suite].seeds(1, offset=episode)[0] if args.suite else 0
     if args.seed < 0:
         parser.error(f"--seed {args.seed} must be >= 0")
     if args.steps is not None and args.steps < 0:
@@ -84,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as e:
             parser.error(str(e))
     overrides = _parse_set(args.overrides, parser)
+    if args.suite is not None:
+        overrides = {**SUITES[args.suite].env_kwargs(episode), **overrides}
     if args.threats is not None:
         overrides.setdefault("num_static_threats", THREAT_PRESETS[args.threats][0])
         overrides.setdefault("num_dynamic_threats", THREAT_PRESETS[args.threats][1])

@@ -114,6 +114,10 @@ def test_cli_rejects_an_unknown_policy_with_exit_2_listing_the_choices(capsys, t
     (["--out", "/proc/no_such_dir/e.gif"], "'/proc/no_such_dir/e.gif' cannot be written"),
     (["--out", "{tmp}/file.txt/e.gif"], "file.txt/e.gif' cannot be written"),
     (["--out", "{tmp}/folder.gif"], "folder.gif' is a folder"),
+    (["--episode", "2"], "--episode needs --suite"),
+    (["--suite", "multi", "--threats", "static"], "--threats and --suite both choose the threats"),
+    (["--suite", "multi", "--episode", "-1"], "--episode -1 must be in [0, 100000)"),
+    (["--suite", "nope"], "invalid choice: 'nope'"),
 ])
 def test_cli_reports_bad_arguments_with_exit_2(argv, message, capsys, tmp_path, monkeypatch):
     (tmp_path / "file.txt").write_text("")
@@ -189,3 +193,25 @@ def test_the_old_recorder_command_hands_over_to_the_new_one(tmp_path):
                              "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert Image.open(out).n_frames == 4
+
+
+def test_cli_flies_a_suite_episode_as_the_benchmark_does(tmp_path, monkeypatch):
+    """--suite/--episode give the benchmark's env settings and seed: the same first observation."""
+    from baselines.suites import SUITES
+
+    seen = {}
+
+    def first_reset(env, policy, path, seed, **kwargs):
+        seen["obs"], _ = env.reset(seed=seed)
+        seen["config"] = env.unwrapped.config
+        raise SystemExit(0)
+
+    monkeypatch.setattr("baselines.record.record_episode", first_reset)
+    with pytest.raises(SystemExit):
+        main(["--policy", "route-follow", "--suite", "crossing", "--episode", "4", "--out", str(tmp_path / "c.gif")])
+    suite = SUITES["crossing"]
+    env = gym.make(ENV_ID, **suite.env_kwargs(4))
+    expected, _ = env.reset(seed=suite.seeds(5)[4])
+    np.testing.assert_array_equal(seen["obs"], expected)
+    assert seen["config"].num_dynamic_threats == suite.overrides["num_dynamic_threats"]
+    env.close()
