@@ -44,6 +44,12 @@ cost, R for moving threats tested where they will be, the map edge in R, the pla
    conflict with bare contact does - so a threat that appears mid-dodge, a prediction gone stale or a
    continuation that now meets a threat re-plans the dodge. The cluster surrounds the first conflict: a
    threat where it will be then, or a known obstacle.
+6. **A step guard (not in the paper).** Pure pursuit flies a re-planned dodge metres off the candidate, and a
+   moving threat can then meet the UAV where the plan is clear. So every step the command that follows the plan
+   is flown ahead (the UAV's unicycle, held for ``guard`` seconds, and braking on the same arc) against the
+   visible threats where they will be, the known obstacles and the map edge; when neither keeps the buffer
+   ``margin``, that step flies the Dynamic Window's command (``baselines.dwa``, its default settings)
+   instead, and the plan is taken up again from wherever the UAV then is. ``guard = 0`` turns it off.
 """
 
 from __future__ import annotations
@@ -54,17 +60,19 @@ from dataclasses import dataclass, replace
 import gymnasium as gym
 import numpy as np
 
+from baselines.dwa import DynamicWindowPolicy
 from baselines.paper.cluster import END_FACTOR, _curvature, _rotate, cluster_frame, cubic_local, paper_omegas
 from baselines.paper.evaluate import ClusterEvaluation
 from baselines.paper.pilot import PLAN_HORIZON, REJOIN_DISTANCE, REPLAN_VELOCITY_CHANGE, ClusterPilot, Decision
 from baselines.paper_policy import PaperSplinePolicy
+from baselines.reactive import clearance, discs, rollout
 from uav_threat_env.route import nearest_vertex
 
 __all__ = ["MultiThreatPilot", "MultiThreatSplinePolicy"]
 
 #: ``MultiThreatSplinePolicy`` keyword arguments that go to the pilot (the rest are ``CostParameters``).
 PILOT_OPTIONS = ("margin", "stretches", "route_ends", "lateral_offsets", "continuation", "screen_points", "clearance",
-                 "curvature_limit", "turn_limit", "lag")
+                 "curvature_limit", "turn_limit", "lag", "guard")
 #: Spacing of the plan's samples in the conflict test (m).
 PLAN_SPACING = 0.5
 #: Spacing of the continuation's samples in the screen (m).
@@ -95,7 +103,11 @@ def _still_gap(points: np.ndarray, circles: np.ndarray, side: float, reach: floa
     near = circles[((circles[:, :2] > lo - far) & (circles[:, :2] < hi + far)).all(axis=1)]
     if len(near):
         extra = (slice(None),) + (None,) * (points.ndim - 1)  # circles on a new first axis
-        d2 = (points[..., 0] - near[extra + (0,)]) ** 2 + (points[..., 1] - near[extra + (1,)]) ** 2
+        d2 = points[..., 0] - near[extra + (0,)]  # in place: the largest arrays of a decision
+        d2 *= d2
+        dy = points[..., 1] - near[extra + (1,)]
+        dy *= dy
+        d2 += dy
         np.minimum(gap, (np.sqrt(d2.min(axis=-1)) - near[extra[:-1] + (2,)]).min(axis=0), out=gap)
     return gap
 
@@ -145,6 +157,9 @@ class MultiThreatPilot(ClusterPilot):
     onto the rejoin leg and at the rejoin point onto the route (pure pursuit cuts corners)."""
     lag: float = 0.15
     """Timing error (s) the screen allows the UAV: a moving threat's clearance shrinks by its speed times it."""
+    guard: float = 1.5
+    """Horizon (s) of the step guard (module docstring, 6); 0 turns it off. ``guard_steps`` counts the steps it
+    flew the Dynamic Window's command."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -157,10 +172,12 @@ class MultiThreatPilot(ClusterPilot):
             raise ValueError(f"stretches must be > 0 and start with the paper's 1.0, got {self.stretches!r}")
         if not all(v > 0 for v in self.route_ends):
             raise ValueError(f"route_ends must be > 0 m, got {self.route_ends!r}")
-        for name in ("continuation", "clearance", "curvature_limit", "turn_limit", "lag"):
+        for name in ("continuation", "clearance", "curvature_limit", "turn_limit", "lag", "guard"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        self._dwa = DynamicWindowPolicy() if self.guard > 0 else None
+        self.guard_steps = 0
         if isinstance(self.screen_points, bool) or not isinstance(self.screen_points, int) or self.screen_points < 2:
             raise ValueError(f"screen_points must be an integer >= 2, got {self.screen_points!r}")
 
@@ -200,7 +217,8 @@ class MultiThreatPilot(ClusterPilot):
         threats = view.threats
         if len(threats):
             future = threats[:, None, :2] + threats[:, None, 2:4] * times[None, :, None]  # (T, K, 2)
-            hit = np.linalg.norm(future - points[None], axis=2) < threats[:, None, 4] + pad
+            d = future - points[None]
+            hit = np.einsum("tkj,tkj->tk", d, d) < (threats[:, None, 4] + pad) ** 2
             if hit.any():
                 k = np.where(hit.any(axis=1), hit.argmax(axis=1), len(points))
                 row = int(np.argmin(k))
@@ -208,7 +226,8 @@ class MultiThreatPilot(ClusterPilot):
                 found = int(view.threat_ids[row]), future[row, first], float(threats[row, 4])
         obstacles = view.obstacles
         if len(obstacles):
-            hit = np.linalg.norm(points[:, None] - obstacles[None, :, :2], axis=2) < obstacles[:, 2] + pad
+            d = points[:, None] - obstacles[None, :, :2]
+            hit = np.einsum("koj,koj->ko", d, d) < (obstacles[:, 2] + pad) ** 2
             if hit.any():
                 k = np.where(hit.any(axis=0), hit.argmax(axis=0), len(points))
                 row = int(np.argmin(k))
@@ -338,6 +357,30 @@ class MultiThreatPilot(ClusterPilot):
                                   _wrapped(route_heading - leg_heading)])
         return (gap, after, kappa, np.broadcast_to(turn[:, None], gap.shape),
                 arc[..., -1] + to_route[:, None] - route_arc[i][:, None])
+
+    # --- control -----------------------------------------------------------------------------------
+    def action(self, view) -> np.ndarray:
+        """Path-following command, unless flying it (held, or braking on its arc) comes closer than the buffer
+        to a threat, an obstacle or the edge within ``guard`` seconds: then the Dynamic Window's command."""
+        command = super().action(view)
+        if self._dwa is None:
+            return command
+        dt, v = view.dt, view.uav_speed
+        speed = min(max(v + command[0] * view.max_acceleration * dt, 0.0), view.max_speed)
+        yaw = command[1] * view.max_yaw_rate
+        steps = max(1, math.ceil(self.guard / dt - 1e-9))
+        rows = discs(view, 0.0, speed * self.guard + 5.0)
+        held, _ = rollout(view, np.full((1, steps), speed), np.full((1, steps), yaw))
+        if clearance(view, held, rows, 0.0).min() >= self.margin:
+            return command
+        stop = max(math.ceil(speed / (view.max_acceleration * dt)) + 1, steps)
+        vb = np.maximum(speed - view.max_acceleration * dt * np.arange(stop), 0.0)[None]
+        braking, _ = rollout(view, vb, (yaw / speed if speed > 0 else 0.0) * vb)
+        if clearance(view, braking, rows, 0.0).min() >= self.margin:
+            return command
+        self.guard_steps += 1
+        self._dwa.tracker.reset()  # called now and then: its windowed projection would be stale
+        return self._dwa.command(view)
 
     @staticmethod
     def _choose(evaluation: ClusterEvaluation, passing: np.ndarray) -> ClusterEvaluation:
