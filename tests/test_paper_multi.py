@@ -1,4 +1,4 @@
-"""paper-multi (``MultiThreatPilot``): free end points, space-time tests, re-plans mid-dodge, and an episode."""
+"""paper-multi (``MultiThreatPilot``): free end points, space-time tests, re-plans mid-dodge, the guard, episodes."""
 
 from dataclasses import replace
 
@@ -9,7 +9,9 @@ from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
 from baselines import MultiThreatSplinePolicy
+from baselines.dwa import DynamicWindowPolicy
 from baselines.paper import evaluate_cluster, paper_omegas
+from baselines.paper.pilot import ClusterPilot
 from baselines.paper_multi import MultiThreatPilot
 from baselines.paper_policy import PaperSplinePolicy
 from baselines.policies import make_policy
@@ -116,6 +118,31 @@ def test_paper_multi_succeeds_on_a_multi_training_seed_where_paper_collides():
     assert paper["collision"] is not None and multi["is_success"]
 
 
+def test_the_step_guard_flies_the_dynamic_window_only_when_the_plans_command_meets_a_threat():
+    # on the route at (10, 50), nothing planned yet: the plan's command flies straight on
+    head_on = [[30.0, 50.0, -8.0, 0.0, 1.5]]  # meets the UAV within 1.5 s, flying on or braking
+    far = [[80.0, 90.0, 0.0, 0.0, 1.5]]
+    for threats, guarded in ((far, False), (head_on, True)):
+        view = _view(threats)
+        pilot, unguarded = MultiThreatPilot(), MultiThreatPilot(guard=0.0)
+        pilot.sync(view), unguarded.sync(view)
+        plan = unguarded.action(view)
+        command = pilot.action(view)
+        assert pilot.guard_steps == int(guarded)
+        expected = DynamicWindowPolicy().command(view) if guarded else plan
+        assert np.array_equal(command, expected) and np.array_equal(plan, ClusterPilot.action(unguarded, view))
+    assert not np.array_equal(command, plan)
+
+
+def test_the_guard_saves_a_multi_training_seed_lost_to_tracking_error():
+    # seed 57: without the guard the UAV is about 3 m off a re-planned dodge when a crossing threat meets it
+    env = gym.make(ENV_ID, **SUITES["multi"].overrides)
+    unguarded = fly_episode(env, MultiThreatSplinePolicy(env, guard=0.0), 57)[0]
+    policy = MultiThreatSplinePolicy(env)
+    guarded = fly_episode(env, policy, 57)[0]
+    assert unguarded["collision"] == "threat" and guarded["is_success"] and policy.pilot.guard_steps > 0
+
+
 def test_paper_multi_is_a_built_in_policy_and_rejects_bad_settings():
     env = gym.make(ENV_ID)
     assert isinstance(make_policy("paper-multi", env), MultiThreatSplinePolicy)
@@ -125,5 +152,7 @@ def test_paper_multi_is_a_built_in_policy_and_rejects_bad_settings():
         MultiThreatPilot(route_ends=(0.0,))
     with pytest.raises(ValueError, match="clearance"):
         MultiThreatPilot(clearance=float("nan"))
+    with pytest.raises(ValueError, match="guard"):
+        MultiThreatPilot(guard=-1.0)
     with pytest.raises(ValueError, match="screen_points"):
         MultiThreatSplinePolicy(env, screen_points=1)
