@@ -4,7 +4,8 @@ Each policy flies the same N episodes of each suite (training seeds ``--seed-off
 settings and presets), the policies interleaved episode by episode so that a change in the machine's load hits
 them alike. A decision is timed with ``time.thread_time()`` (CPU time of this thread: other processes' load does
 not inflate it, as it does wall-clock time) and ``time.perf_counter()`` (wall); the figures are percentiles over
-all the decisions of a policy on a suite (every step is a decision), with the episodes' success count.
+all the decisions of a policy on a suite (every step is a decision), and, as ``baselines.benchmark`` reports
+it, the p99 over the episodes of each episode's p99; with the episodes' success count.
 Run: PYTHONPATH=$PWD .venv/bin/python bench/bench_decision_time.py [--policies paper,paper-multi,dwa,vo]
      [--suites multi] [--episodes 50] [--seed-offset 0]
 """
@@ -18,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import make_policy, policy_names
+from baselines.policies import make_policy
 from baselines.suites import SUITES, TRAIN_SEEDS, get_suite
 from uav_threat_env import ENV_ID
 
@@ -52,9 +53,13 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--seed-offset", type=int, default=0, help="first training seed (>= 0)")
     args = parser.parse_args(argv)
     args.policies, args.suites = args.policies.split(","), args.suites.split(",")
-    for name in args.policies:
-        if name not in policy_names():
-            parser.error(f"unknown policy {name!r}; valid: {', '.join(policy_names())}")
+    env = gym.make(ENV_ID)
+    for name in args.policies:  # built once here, so that a bad name fails before any episode
+        try:
+            make_policy(name, env)
+        except (ValueError, ImportError, TypeError) as error:
+            parser.error(f"--policies: {error}")
+    env.close()
     for name in args.suites:
         if name not in SUITES:
             parser.error(f"unknown suite {name!r}; valid: {', '.join(SUITES)}")
@@ -68,8 +73,9 @@ def main(argv=None) -> None:
     args = parse_args(argv)
     print(f"decision time per predict(), training seeds {args.seed_offset}..{args.seed_offset + args.episodes - 1}, "
           f"policies interleaved per episode; ms")
-    print("| policy | suite | success | CPU p50 | CPU p99 | CPU max | wall p50 | wall p99 |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| policy | suite | success | CPU p50 | CPU p99 | CPU p99 of episode p99 | CPU max | wall p50 | wall p99 | "
+          "wall p99 of episode p99 |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for suite in args.suites:
         results = {p: ([], [], []) for p in args.policies}
         for episode in range(args.episodes):
@@ -78,10 +84,11 @@ def main(argv=None) -> None:
                 for store, value in zip(results[policy], fly(policy, suite, episode, seed)):
                     store.append(value)
         for policy, (success, cpu, wall) in results.items():
+            cpu_worst, wall_worst = (np.percentile([np.percentile(e, 99) for e in x], 99) for x in (cpu, wall))
             cpu, wall = np.concatenate(cpu), np.concatenate(wall)
             print(f"| {policy} | {get_suite(suite).versioned_name} | {sum(success)} / {len(success)} | "
-                  f"{np.percentile(cpu, 50):.3f} | {np.percentile(cpu, 99):.2f} | {cpu.max():.2f} | "
-                  f"{np.percentile(wall, 50):.3f} | {np.percentile(wall, 99):.2f} |", flush=True)
+                  f"{np.percentile(cpu, 50):.3f} | {np.percentile(cpu, 99):.2f} | {cpu_worst:.2f} | {cpu.max():.2f} | "
+                  f"{np.percentile(wall, 50):.3f} | {np.percentile(wall, 99):.2f} | {wall_worst:.2f} |", flush=True)
 
 
 if __name__ == "__main__":
