@@ -369,7 +369,7 @@ class MultiThreatPilot(ClusterPilot):
         speed = min(max(v + command[0] * view.max_acceleration * dt, 0.0), view.max_speed)
         yaw = command[1] * view.max_yaw_rate
         steps = max(1, math.ceil(self.guard / dt - 1e-9))
-        rows = discs(view, 0.0, speed * self.guard + 5.0)
+        rows = discs(view, 0.0, speed * self.guard + self.margin)  # obstacles beyond it cannot break the buffer
         held, _ = rollout(view, np.full((1, steps), speed), np.full((1, steps), yaw))
         if clearance(view, held, rows, 0.0).min() >= self.margin:
             return command
