@@ -1,5 +1,6 @@
-"""`make demo`: the quick comparison — every built-in policy and every shipped model on the default suites
-(``uav-threat-bench`` with its defaults), then a GIF of one `mixed` episode per policy.
+"""`make demo`: the quick comparison — every built-in policy and every shipped model on every default suite
+(``uav-threat-bench``, 30 episodes per cell by default; the README's table has 100), then a GIF of one
+`multi` episode per policy.
 
     python -m baselines.demo [--out DIR] [--episodes N] [--workers K]
 """
@@ -30,13 +31,13 @@ def demo_policies() -> list[str]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("bench/out/demo"))
-    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     policies = demo_policies()
     benchmark.run(["--policies", ",".join(policies), "--episodes", str(args.episodes), "--workers",
                    str(args.workers), "--out", str(args.out)])
-    suite = get_suite("mixed")
+    suite = get_suite("multi")
     seed = suite.seeds(1)[0]
     for policy_name in policies:
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
