@@ -242,6 +242,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._progress_triggers = cfg.trigger_mode == "progress"
         self._visible_clearance = cfg.sensor_range - cfg.uav_radius
         self._lookahead = np.arange(1, cfg.route_lookahead_points + 1)
+        self._span = np.arange(0)[None, :]  # 0, 1, ... for the projection's windows (grown on demand)
         w = cfg.world_size
         corners = np.array([(0.0, 0.0), (w, 0.0), (w, w), (0.0, w)])
         self._seg_a, self._seg_d = corners, np.roll(corners, -1, axis=0) - corners
@@ -546,22 +547,28 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         w = int(self._window.max())
         hint, window, last = self._index, self._window, self._last - 1
         lo = np.maximum(hint - window, 0)
-        seg = lo[:, None] + np.arange(2 * w + 1)[None, :]
+        if self._span.shape[1] < 2 * w + 1:
+            self._span = np.arange(2 * w + 1)[None, :]
+        seg = lo[:, None] + self._span[:, : 2 * w + 1]
         valid = (seg <= (hint + window)[:, None]) & (seg <= last[:, None])
-        seg = np.minimum(seg, last[:, None])
-        rows = np.arange(self.num_envs)
-        g = self._segments[rows[:, None], seg]
-        ax, ay, dx, dy, inv_l2, s0, ds = (g[:, :, c] for c in range(7))
+        np.minimum(seg, last[:, None], out=seg)
+        cap = self._segments.shape[1]
+        flat = self._segments.reshape(-1, 7)
+        ax, ay, dx, dy, inv_l2 = flat[seg + (self._rows * cap)[:, None]].transpose(2, 0, 1)[:5]
         rx, ry = self._pos[:, 0:1] - ax, self._pos[:, 1:2] - ay
         t = np.minimum(np.maximum((rx * dx + ry * dy) * inv_l2, 0.0), 1.0)
         ex, ey = rx - t * dx, ry - t * dy
         d2 = np.where(valid, ex * ex + ey * ey, np.inf)
         best = d2.argmin(axis=1)
-        s = s0[rows, best] + t[rows, best] * ds[rows, best]
-        cross = dx[rows, best] * ry[rows, best] - dy[rows, best] * rx[rows, best]
-        lateral = np.sqrt(d2[rows, best])
+        pick = (self._rows * seg.shape[1] + best)
+        index = seg.ravel()[pick]
+        _, _, dxb, dyb, _, s0, ds = flat[index + self._rows * cap].T
+        tb, rxb, ryb = t.ravel()[pick], rx.ravel()[pick], ry.ravel()[pick]
+        s = s0 + tb * ds
+        cross = dxb * ryb - dyb * rxb
+        lateral = np.sqrt(d2.ravel()[pick])
         self._route_s, self._cross = s, np.where(cross >= 0.0, lateral, -lateral)
-        self._index = seg[rows, best]
+        self._index = index
 
     # --- sensing, observation, info ------------------------------------------------------------------
     def _sense(self) -> tuple:
@@ -593,9 +600,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         safe = np.where(far, goal_distance, 1.0)
         gx, gy = np.where(far, gx / safe, gx), np.where(far, gy / safe, gy)
         out = np.zeros((n, layout.size))
-        out[:, :EGO_SIZE] = np.column_stack([speed / layout.max_speed, np.sin(error), np.cos(error), self._cross * inv,
-                                             self._route_s / self._length, c * gx + s * gy, c * gy - s * gx,
-                                             goal_distance / layout.world_diagonal])
+        ego = out[:, :EGO_SIZE].T  # one row per term
+        ego[0], ego[1], ego[2], ego[3] = speed / layout.max_speed, np.sin(error), np.cos(error), self._cross * inv
+        ego[4], ego[5], ego[6] = self._route_s / self._length, c * gx + s * gy, c * gy - s * gx
+        ego[7] = goal_distance / layout.world_diagonal
         rot = np.empty((n, 2, 2))  # world offset . rot = body offset / scale
         rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c * inv, -s * inv, s * inv, c * inv
         ahead = np.minimum(self._index[:, None] + self._stride[:, None] * self._lookahead[None, :],
@@ -624,7 +632,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             block[:, :, 4] = scaled[picks, order]
             block[:, :, 5:8] = self._threat_columns[picks, order - k]
             block[np.arange(shown)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
-        return np.maximum(np.minimum(out, 1.0), -1.0).astype(np.float32)
+        np.minimum(out, 1.0, out=out)
+        return np.maximum(out, -1.0, out=out).astype(np.float32)
 
     def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> dict:
         """The info arrays of every copy (``env._info`` over the batch), without masks."""
