@@ -156,8 +156,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         appeared = self._start_copies(indices, seeds)
         gx, gy, goal_distance = self._goal_offsets()
         sensed = self._sense()
-        zeros = np.zeros(self.num_envs)
-        rewards = dict.fromkeys(REWARD_TERMS, zeros)
+        rewards = {term: np.zeros(self.num_envs) for term in REWARD_TERMS}
         return (self._observe(sensed, goal_distance, gx, gy),
                 self._info(sensed, rewards, np.zeros(self.num_envs, dtype=bool), appeared))
 
@@ -494,17 +493,24 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         moves[:, 1:, 0] = speeds[:, 1:] * np.cos(headings[:, 1:]) * h[:, None]
         moves[:, 1:, 1] = speeds[:, 1:] * np.sin(headings[:, 1:]) * h[:, None]
         path = np.cumsum(moves, axis=1)  # (n, depth + 1, 2): p after 0..depth sub-steps
-        threats = np.empty((n, depth + 1, self._t, 2))
-        threats[:, 0] = self._bodies[:, k:]
-        threats[:, 1:] = (self._body_velocity[:, k:] * h[:, None, None])[:, None]
-        threat_path = np.cumsum(threats, axis=1)
         at = path[:, 1:, None, :]
-        d = self._bodies[:, None, :k] - at
-        d *= d
-        hit_o = (d[..., 0] + d[..., 1] < self._mind2[:, None, :k]).any(axis=2)  # chipmunk's CircleToCircle
-        d = threat_path[:, 1:] - at
-        d *= d
-        hit_t = (d[..., 0] + d[..., 1] < self._mind2[:, None, k:]).any(axis=2)  # unappeared threats: -1
+        moving = self._body_velocity[:, k:].any()
+        if moving:
+            threats = np.empty((n, depth + 1, self._t, 2))
+            threats[:, 0] = self._bodies[:, k:]
+            threats[:, 1:] = (self._body_velocity[:, k:] * h[:, None, None])[:, None]
+            threat_path = np.cumsum(threats, axis=1)
+            d = self._bodies[:, None, :k] - at
+            d *= d
+            hit_o = (d[..., 0] + d[..., 1] < self._mind2[:, None, :k]).any(axis=2)  # chipmunk's CircleToCircle
+            d = threat_path[:, 1:] - at
+            d *= d
+            hit_t = (d[..., 0] + d[..., 1] < self._mind2[:, None, k:]).any(axis=2)  # unappeared threats: -1
+        else:  # no threat moves: every body is where it was, tested at once
+            d = self._bodies[:, None] - at
+            d *= d
+            hits = d[..., 0] + d[..., 1] < self._mind2[:, None]
+            hit_o, hit_t = hits[..., :k].any(axis=2), hits[..., k:].any(axis=2)
         hit_b = np.zeros((n, depth), dtype=bool)
         w = cfg.world_size
         if (np.minimum(path, w - path).min() < cfg.uav_radius + 1e-6):  # near an edge: CircleToSegment
@@ -526,7 +532,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             for i in np.flatnonzero(touched & (kinds > 1)).tolist():
                 contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)[0]
         self._pos = path[rows, taken]
-        self._bodies[:, k:] = threat_path[rows, taken]
+        if moving:
+            self._bodies[:, k:] = threat_path[rows, taken]
         self._speed = speeds[rows, taken]
         heading = headings[rows, taken]
         self._heading = np.array(list(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist())))
@@ -642,7 +649,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         collision = np.empty(n, dtype=object)
         collision[:] = [_KINDS[c] for c in self._collision.tolist()]
         return {
-            "rewards": {term: rewards[term].astype(np.float64) for term in REWARD_TERMS},
+            "rewards": {term: rewards[term] for term in REWARD_TERMS},  # float64 arrays of their own
             "cost": np.where(clearance < self.config.safety_margin, 1.0, 0.0),
             "is_success": success.copy(),
             "collision": collision,
@@ -783,10 +790,18 @@ def _assign(info: dict, fresh: dict, mask: np.ndarray) -> None:
             info[key][mask] = value[mask]
 
 
-def _masked(info: dict, rows: np.ndarray) -> dict:
-    """The info arrays with a ``_key`` mask after each key, as gymnasium's ``VectorEnv._add_info`` builds them."""
+def _masked(info: dict, rows: np.ndarray, masks=None) -> dict:
+    """The info arrays with a ``_key`` mask after each key, as gymnasium's ``VectorEnv._add_info`` builds them
+    (each mask a row of one array, copied from ``rows`` at once)."""
+    if masks is None:
+        masks = iter(np.tile(rows, (_keys(info), 1)))
     out = {}
     for key, value in info.items():
-        out[key] = _masked(value, rows) if isinstance(value, dict) else value
-        out[f"_{key}"] = rows.copy()
+        out[key] = _masked(value, rows, masks) if isinstance(value, dict) else value
+        out[f"_{key}"] = next(masks)
     return out
+
+
+def _keys(info: dict) -> int:
+    """How many keys ``info`` holds, nested dicts' keys included."""
+    return sum(1 + _keys(value) if isinstance(value, dict) else 1 for value in info.values())
