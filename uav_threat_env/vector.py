@@ -223,9 +223,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._goal = z((n, 2))
         self._threat_radius, self._threat_mind2 = z((n, t)), z((n, t))
         # the env's circles: obstacles then threats (moved per step, as env.step moves them), radius + r_uav,
-        # and the observation's fixed columns (radius, present; radius, dynamic, present)
+        # and the observation's rows of every obstacle and threat (as ObservationBuilder's tables: per step the
+        # body-frame offset, relative velocity, clearance; fixed per episode radius, dynamic, present)
         self._circles, self._reach = z((n, k + t, 2)), z((n, k + t))
-        self._obstacle_columns, self._threat_columns = z((n, k, 2)), z((n, t, 3))
+        self._obstacle_table, self._threat_table = z((n, k, 5)), z((n, t, 8))
         # pymunk's circles: obstacles then threats (centres, velocities, (r_uav + r)^2; -1 until it appears)
         self._bodies, self._body_velocity, self._mind2 = z((n, k + t, 2)), z((n, k + t, 2)), z((n, k + t))
         self._trigger = z((n, t))
@@ -314,9 +315,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._circles[i, : self._k] = obstacles[:, :2]
         self._reach[i] = np.concatenate([obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         scale = self._layout.position_scale
-        self._obstacle_columns[i] = np.column_stack([np.minimum(obstacles[:, 2] / scale, 1.0), np.ones(self._k)])
-        self._threat_columns[i] = np.column_stack([np.minimum(schedule.radius / scale, 1.0), schedule.dynamic,
-                                                   np.ones(self._t)])
+        self._obstacle_table[i, :, 3], self._obstacle_table[i, :, 4] = np.minimum(obstacles[:, 2] / scale, 1.0), 1.0
+        self._threat_table[i, :, 5], self._threat_table[i, :, 6] = np.minimum(schedule.radius / scale, 1.0), \
+            schedule.dynamic
+        self._threat_table[i, :, 7] = 1.0
         self._bodies[i, : self._k], self._body_velocity[i] = obstacles[:, :2], 0.0
         self._mind2[i, : self._k] = (cfg.uav_radius + obstacles[:, 2]) * (cfg.uav_radius + obstacles[:, 2])
         self._mind2[i, self._k :] = -1.0
@@ -623,21 +625,20 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         shown = min(k, layout.observed_obstacles)
         if shown:
             order = clearance[:, :k].argsort(axis=1)[:, :shown]
-            block = out[:, self._obstacle_slice].reshape(n, layout.observed_obstacles, 5)[:, :shown]
-            block[:, :, 0:2] = body[picks, order]
-            block[:, :, 2] = scaled[picks, order]
-            block[:, :, 3:5] = self._obstacle_columns[picks, order]
+            table = self._obstacle_table
+            table[:, :, 0:2], table[:, :, 2] = body[:, :k], scaled[:, :k]
+            block = out[:, self._obstacle_slice].reshape(n, layout.observed_obstacles, 5)
+            block[:, :shown] = table[picks, order]
         shown = min(self._t, layout.observed_threats)
         if shown and visible.any():
+            table = self._threat_table
             relative = np.matmul(self._threat_velocity, rot)  # body frame, divided by position_scale
             relative[:, :, 0] -= (speed * inv)[:, None]  # minus the UAV's own velocity
-            relative *= layout.position_scale / layout.speed_scale
-            order = np.where(visible, clearance[:, k:], np.inf).argsort(axis=1)[:, :shown] + k
+            np.multiply(relative, layout.position_scale / layout.speed_scale, out=table[:, :, 2:4])
+            table[:, :, 0:2], table[:, :, 4] = body[:, k:], scaled[:, k:]
+            order = np.where(visible, clearance[:, k:], np.inf).argsort(axis=1)[:, :shown]
             block = out[:, self._threat_slice].reshape(n, layout.observed_threats, 8)[:, :shown]
-            block[:, :, 0:2] = body[picks, order]
-            block[:, :, 2:4] = relative[picks, order - k]
-            block[:, :, 4] = scaled[picks, order]
-            block[:, :, 5:8] = self._threat_columns[picks, order - k]
+            block[:] = table[picks, order]
             block[np.arange(shown)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
         np.minimum(out, 1.0, out=out)
         return np.maximum(out, -1.0, out=out).astype(np.float32)
