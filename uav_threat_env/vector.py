@@ -295,7 +295,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
                                f"batch holds {self._k} and {self._t} (fixed by the config)")
         self._worlds[i], self._schedules[i] = world, schedule
         route = world.route
-        self._views[i] = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
+        self._views[i] = {"route": readonly(route.points, copy=False), "route_arc": None,  # by planner_view
                           "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
                           "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
         m = len(route.points)
@@ -305,7 +305,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._points[i, :m], self._points[i, m:] = pts, pts[-1]
         self._headings[i, :m] = route.headings
         inv_l2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
-        self._segments[i, : m - 1] = np.column_stack([pts[:-1], d, inv_l2, route.s[:-1], np.diff(route.s)])
+        seg = self._segments[i, : m - 1]
+        seg[:, 0:2], seg[:, 2:4], seg[:, 4], seg[:, 5], seg[:, 6] = pts[:-1], d, inv_l2, route.s[:-1], np.diff(route.s)
         self._length[i] = route.length
         spacing = route.length / (m - 1)
         self._window[i] = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -683,6 +684,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         """Copy i's ``PlannerView``, as its single env's ``planner_view()`` would give it."""
         self._require(i)
         cfg, views = self.config, self._views[i]
+        if views["route_arc"] is None:  # computed once per episode, on the first call
+            views["route_arc"] = readonly(arc_lengths(views["route"]))
         ids = self._visible_ids(i)
         ids.flags.writeable = False
         heading, speed = float(self._heading[i]), float(self._speed[i])
