@@ -391,7 +391,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._circles[:, self._k :] += self._threat_velocity * elapsed[:, None, None]
         self._steps += 1
         self._trail[rows, self._steps] = self._pos
-        previous_s = self._route_s.copy()
+        previous_s = self._route_s  # _project binds a new array
         self._project()
         clock = self._route_s if self._progress_triggers else self._time
         appeared = np.zeros(n, dtype=bool)
@@ -450,7 +450,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def _goal_offsets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Goal minus UAV position (x, y) and their ``math.hypot`` (numpy's rounds differently), per copy."""
         gx, gy = self._goal[:, 0] - self._pos[:, 0], self._goal[:, 1] - self._pos[:, 1]
-        return gx, gy, np.array(list(map(math.hypot, gx.tolist(), gy.tolist())))
+        return gx, gy, np.fromiter(map(math.hypot, gx.tolist(), gy.tolist()), float, len(gx))
 
     def _validate(self, actions, checked: np.ndarray) -> np.ndarray:
         """The (num_envs, 2) float64 (accel, yaw) batch, checked as ``env.step`` checks an action; copies not
@@ -539,7 +539,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             self._bodies[:, k:] = threat_path[rows, taken]
         self._speed = speeds[rows, taken]
         heading = headings[rows, taken]
-        self._heading = np.array(list(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist())))
+        self._heading = np.fromiter(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist()), float, n)
         return contact, taken
 
     def _replayed_contact(self, i: int, steps: int) -> tuple[int, UAVSuddenThreatEnv]:
