@@ -282,3 +282,20 @@ def test_a_map_that_cannot_be_drawn_raises_the_single_envs_error():
     with pytest.raises(uav_threat_env.ScenarioError) as batched:
         UAVSuddenThreatVectorEnv(num_envs=2, **kwargs).reset(seed=1)
     assert str(batched.value) == str(single.value) and "max_map_attempts=2" in str(single.value)
+
+
+def test_saturated_speeds_match_bit_for_bit():
+    """Full throttle to max_speed, full brake to a stop, throttle again: the sub-steps where a speed saturates."""
+    sync, batched = _pair(3, 4)
+    obs = sync.reset(seed=4)[0]
+    batched.reset(seed=4)
+    speeds = []
+    for accel in [1.0] * 15 + [-1.0] * 35 + [1.0] * 10:
+        yaw = np.clip(-2.0 * obs[:, 1] - 6.0 * obs[:, 3], -1, 1)
+        action = np.column_stack([np.full(3, accel), yaw]).astype(np.float32)
+        a, b = sync.step(action), batched.step(action)
+        _assert_same(a, b)
+        assert np.array_equal(a[0].view(np.uint32), b[0].view(np.uint32))  # the sign of zero too
+        obs = a[0]
+        speeds.append(obs[:, 0])
+    assert (np.array(speeds) == 1.0).any() and (np.array(speeds) == 0.0).any()

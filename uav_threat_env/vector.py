@@ -485,12 +485,15 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         depth = int(substeps[stepped].max()) if stepped.any() else 0
         if depth == 0:
             return np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        speeds, headings = np.empty((n, depth + 1)), np.empty((n, depth + 1))
-        speeds[:, 0], headings[:, 0] = self._speed, self._heading
-        dv, dh = acceleration * h, yaw_rate * h
-        for j in range(depth):
-            speeds[:, j + 1] = np.minimum(np.maximum(speeds[:, j] + dv, 0.0), cfg.max_speed)
-            headings[:, j + 1] = headings[:, j] + dh
+        increments = np.empty((2, n, depth + 1))  # speed, heading: start value then per sub-step increments
+        increments[0, :, 0], increments[1, :, 0] = self._speed, self._heading
+        increments[0, :, 1:], increments[1, :, 1:] = (acceleration * h)[:, None], (yaw_rate * h)[:, None]
+        speeds, headings = np.cumsum(increments, axis=2)  # the running sums pymunk's loop adds, in order
+        inside = speeds[:, 1:]
+        if not ((inside > 0.0) & (inside < cfg.max_speed)).all():  # a speed saturates: clip sub-step by sub-step
+            dv = increments[0, :, 1]
+            for j in range(depth):
+                speeds[:, j + 1] = np.minimum(np.maximum(speeds[:, j] + dv, 0.0), cfg.max_speed)
         moves = np.empty((n, depth + 1, 2))
         moves[:, 0] = self._pos
         moves[:, 1:, 0] = speeds[:, 1:] * np.cos(headings[:, 1:]) * h[:, None]
