@@ -537,11 +537,12 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             kinds = hit_o[rows, first].astype(np.int64) + hit_t[rows, first] + hit_b[rows, first]
             for i in np.flatnonzero(touched & (kinds > 1)).tolist():
                 contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)[0]
-        self._pos = path[rows, taken]
+        at_taken = rows * (depth + 1) + taken  # flat index of each copy's last sub-step (take: faster than [rows, i])
+        self._pos = path.reshape(-1, 2).take(at_taken, axis=0)
         if moving:
-            self._bodies[:, k:] = threat_path[rows, taken]
-        self._speed = speeds[rows, taken]
-        heading = headings[rows, taken]
+            self._bodies[:, k:] = threat_path.reshape(n * (depth + 1), -1, 2).take(at_taken, axis=0)
+        self._speed = speeds.ravel().take(at_taken)
+        heading = headings.ravel().take(at_taken)
         self._heading = np.fromiter(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist()), float, n)
         return contact, taken
 
@@ -567,7 +568,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         np.minimum(seg, last[:, None], out=seg)
         cap = self._segments.shape[1]
         flat = self._segments.reshape(-1, 7)
-        ax, ay, dx, dy, inv_l2 = flat[seg + (self._rows * cap)[:, None]].transpose(2, 0, 1)[:5]
+        ax, ay, dx, dy, inv_l2 = flat.take(seg + (self._rows * cap)[:, None], axis=0).transpose(2, 0, 1)[:5]
         rx, ry = self._pos[:, 0:1] - ax, self._pos[:, 1:2] - ay
         t = np.minimum(np.maximum((rx * dx + ry * dy) * inv_l2, 0.0), 1.0)
         ex, ey = rx - t * dx, ry - t * dy
@@ -575,7 +576,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         best = d2.argmin(axis=1)
         pick = (self._rows * seg.shape[1] + best)
         index = seg.ravel()[pick]
-        _, _, dxb, dyb, _, s0, ds = flat[index + self._rows * cap].T
+        _, _, dxb, dyb, _, s0, ds = flat.take(index + self._rows * cap, axis=0).T
         tb, rxb, ryb = t.ravel()[pick], rx.ravel()[pick], ry.ravel()[pick]
         s = s0 + tb * ds
         cross = dxb * ryb - dyb * rxb
@@ -608,7 +609,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         c, s = np.cos(heading), np.sin(heading)
         inv = 1.0 / layout.position_scale
         rows = self._rows
-        error = heading - self._headings[rows, self._index]
+        cap = self._headings.shape[1]
+        error = heading - self._headings.ravel().take(self._index + rows * cap)
         far = goal_distance > 0
         safe = np.where(far, goal_distance, 1.0)
         gx, gy = np.where(far, gx / safe, gx), np.where(far, gy / safe, gy)
@@ -621,7 +623,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c * inv, -s * inv, s * inv, c * inv
         ahead = np.minimum(self._index[:, None] + self._stride[:, None] * self._lookahead[None, :],
                            self._last[:, None])
-        route = self._points[rows[:, None], ahead] - self._pos[:, None, :]
+        route = self._points.reshape(-1, 2).take(ahead + (rows * cap)[:, None], axis=0) - self._pos[:, None, :]
         out[:, self._route_slice] = np.matmul(route, rot).reshape(n, -1)
         body = np.matmul(offset, rot)  # every obstacle and threat at once
         scaled = clearance * inv
@@ -632,7 +634,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             table = self._obstacle_table
             table[:, :, 0:2], table[:, :, 2] = body[:, :k], scaled[:, :k]
             block = out[:, self._obstacle_slice].reshape(n, layout.observed_obstacles, 5)
-            block[:, :shown] = table[picks, order]
+            block[:, :shown] = table.reshape(-1, 5).take(order + picks * k, axis=0)
         shown = min(self._t, layout.observed_threats)
         if shown and visible.any():
             table = self._threat_table
@@ -642,8 +644,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             table[:, :, 0:2], table[:, :, 4] = body[:, k:], scaled[:, k:]
             order = np.where(visible, clearance[:, k:], np.inf).argsort(axis=1)[:, :shown]
             block = out[:, self._threat_slice].reshape(n, layout.observed_threats, 8)[:, :shown]
-            block[:] = table[picks, order]
-            block[np.arange(shown)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
+            rows_shown = np.arange(shown)[None, :] < visible.sum(axis=1)[:, None]  # the others stay 0
+            block[:] = np.where(rows_shown[:, :, None], table.reshape(-1, 8).take(order + picks * self._t, axis=0), 0.0)
         np.minimum(out, 1.0, out=out)
         return np.maximum(out, -1.0, out=out).astype(np.float32)
 
