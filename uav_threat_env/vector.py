@@ -499,23 +499,17 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         moves[:, 1:, 0] = speeds[:, 1:] * np.cos(headings[:, 1:]) * h[:, None]
         moves[:, 1:, 1] = speeds[:, 1:] * np.sin(headings[:, 1:]) * h[:, None]
         path = np.cumsum(moves, axis=1)  # (n, depth + 1, 2): p after 0..depth sub-steps
-        at = path[:, 1:, None, :]
+        px, py = path[:, 1:, 0, None], path[:, 1:, 1, None]  # (n, depth, 1): x and y apart (inner axis = bodies)
         moving = self._body_velocity[:, k:].any()
         if moving:
             threats = np.empty((n, depth + 1, self._t, 2))
             threats[:, 0] = self._bodies[:, k:]
             threats[:, 1:] = (self._body_velocity[:, k:] * h[:, None, None])[:, None]
             threat_path = np.cumsum(threats, axis=1)
-            d = self._bodies[:, None, :k] - at
-            d *= d
-            hit_o = (d[..., 0] + d[..., 1] < self._mind2[:, None, :k]).any(axis=2)  # chipmunk's CircleToCircle
-            d = threat_path[:, 1:] - at
-            d *= d
-            hit_t = (d[..., 0] + d[..., 1] < self._mind2[:, None, k:]).any(axis=2)  # unappeared threats: -1
+            hit_o = _overlap(self._bodies[:, None, :k], px, py, self._mind2[:, None, :k]).any(axis=2)
+            hit_t = _overlap(threat_path[:, 1:], px, py, self._mind2[:, None, k:]).any(axis=2)  # unappeared: -1
         else:  # no threat moves: every body is where it was, tested at once
-            d = self._bodies[:, None] - at
-            d *= d
-            hits = d[..., 0] + d[..., 1] < self._mind2[:, None]
+            hits = _overlap(self._bodies[:, None], px, py, self._mind2[:, None])
             hit_o, hit_t = hits[..., :k].any(axis=2), hits[..., k:].any(axis=2)
         hit_b = np.zeros((n, depth), dtype=bool)
         w = cfg.world_size
@@ -772,6 +766,16 @@ class _Copy:
 
     def episode_log(self) -> EpisodeLog:
         return self._envs.episode_log(self._index)
+
+
+def _overlap(centres: np.ndarray, px: np.ndarray, py: np.ndarray, mind2: np.ndarray) -> np.ndarray:
+    """Chipmunk's CircleToCircle test of circles ``centres`` (..., 2) against the UAV at (px, py):
+    ``dx^2 + dy^2 < (r1 + r2)^2`` with ``mind2`` the right side."""
+    dx, dy = centres[..., 0] - px, centres[..., 1] - py
+    dx *= dx
+    dy *= dy
+    dx += dy
+    return dx < mind2
 
 
 def _select(info: dict, mask: np.ndarray) -> dict:
