@@ -50,6 +50,7 @@ from uav_threat_env.world import ScenarioError, draw_world, scenario_for, scenar
 #: Collision codes of the batch (0: none) and their ``info["collision"]`` names.
 _KINDS = (None, CONTACT_KIND[OBSTACLE], CONTACT_KIND[THREAT], CONTACT_KIND[BOUNDARY])
 _NONE, _OBSTACLE, _THREAT, _BOUNDARY = range(4)
+_KIND_NAMES = np.array(_KINDS, dtype=object)
 #: Events of ``EpisodeLog.event`` other than collisions.
 _GOAL, _APPEARED = 1, 2
 #: Calls ``call(name)`` answers per copy.
@@ -558,15 +559,15 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         if self._span.shape[1] < 2 * w + 1:
             self._span = np.arange(2 * w + 1)[None, :]
         seg = lo[:, None] + self._span[:, : 2 * w + 1]
-        valid = (seg <= (hint + window)[:, None]) & (seg <= last[:, None])
-        np.minimum(seg, last[:, None], out=seg)
+        # past the window's end the last segment repeats: argmin keeps the first of equal distances, as the loop does
+        np.minimum(seg, np.minimum(hint + window, last)[:, None], out=seg)
         cap = self._segments.shape[1]
         flat = self._segments.reshape(-1, 7)
         ax, ay, dx, dy, inv_l2 = flat.take(seg + (self._rows * cap)[:, None], axis=0).transpose(2, 0, 1)[:5]
         rx, ry = self._pos[:, 0:1] - ax, self._pos[:, 1:2] - ay
         t = np.minimum(np.maximum((rx * dx + ry * dy) * inv_l2, 0.0), 1.0)
         ex, ey = rx - t * dx, ry - t * dy
-        d2 = np.where(valid, ex * ex + ey * ey, np.inf)
+        d2 = ex * ex + ey * ey
         best = d2.argmin(axis=1)
         pick = (self._rows * seg.shape[1] + best)
         index = seg.ravel()[pick]
@@ -645,10 +646,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
     def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> dict:
         """The info arrays of every copy (``env._info`` over the batch), without masks."""
-        n = self.num_envs
         clearance = self._min_clearance(sensed)
-        collision = np.empty(n, dtype=object)
-        collision[:] = [_KINDS[c] for c in self._collision.tolist()]
+        collision = _KIND_NAMES[self._collision]
         return {
             "rewards": {term: rewards[term] for term in REWARD_TERMS},  # float64 arrays of their own
             "cost": np.where(clearance < self.config.safety_margin, 1.0, 0.0),
