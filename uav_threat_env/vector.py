@@ -50,6 +50,7 @@ from uav_threat_env.world import ScenarioError, draw_world, scenario_for, scenar
 #: Collision codes of the batch (0: none) and their ``info["collision"]`` names.
 _KINDS = (None, CONTACT_KIND[OBSTACLE], CONTACT_KIND[THREAT], CONTACT_KIND[BOUNDARY])
 _NONE, _OBSTACLE, _THREAT, _BOUNDARY = range(4)
+_KIND_NAMES = np.array(_KINDS, dtype=object)
 #: Events of ``EpisodeLog.event`` other than collisions.
 _GOAL, _APPEARED = 1, 2
 #: Calls ``call(name)`` answers per copy.
@@ -156,8 +157,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         appeared = self._start_copies(indices, seeds)
         gx, gy, goal_distance = self._goal_offsets()
         sensed = self._sense()
-        zeros = np.zeros(self.num_envs)
-        rewards = dict.fromkeys(REWARD_TERMS, zeros)
+        rewards = {term: np.zeros(self.num_envs) for term in REWARD_TERMS}
         return (self._observe(sensed, goal_distance, gx, gy),
                 self._info(sensed, rewards, np.zeros(self.num_envs, dtype=bool), appeared))
 
@@ -224,9 +224,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._goal = z((n, 2))
         self._threat_radius, self._threat_mind2 = z((n, t)), z((n, t))
         # the env's circles: obstacles then threats (moved per step, as env.step moves them), radius + r_uav,
-        # and the observation's fixed columns (radius, present; radius, dynamic, present)
+        # and the observation's rows of every obstacle and threat (as ObservationBuilder's tables: per step the
+        # body-frame offset, relative velocity, clearance; fixed per episode radius, dynamic, present)
         self._circles, self._reach = z((n, k + t, 2)), z((n, k + t))
-        self._obstacle_columns, self._threat_columns = z((n, k, 2)), z((n, t, 3))
+        self._obstacle_table, self._threat_table = z((n, k, 5)), z((n, t, 8))
         # pymunk's circles: obstacles then threats (centres, velocities, (r_uav + r)^2; -1 until it appears)
         self._bodies, self._body_velocity, self._mind2 = z((n, k + t, 2)), z((n, k + t, 2)), z((n, k + t))
         self._trigger = z((n, t))
@@ -242,6 +243,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._progress_triggers = cfg.trigger_mode == "progress"
         self._visible_clearance = cfg.sensor_range - cfg.uav_radius
         self._lookahead = np.arange(1, cfg.route_lookahead_points + 1)
+        self._span = np.arange(0)[None, :]  # 0, 1, ... for the projection's windows (grown on demand)
         w = cfg.world_size
         corners = np.array([(0.0, 0.0), (w, 0.0), (w, w), (0.0, w)])
         self._seg_a, self._seg_d = corners, np.roll(corners, -1, axis=0) - corners
@@ -294,7 +296,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
                                f"batch holds {self._k} and {self._t} (fixed by the config)")
         self._worlds[i], self._schedules[i] = world, schedule
         route = world.route
-        self._views[i] = {"route": readonly(route.points, copy=False), "route_arc": readonly(arc_lengths(route.points)),
+        self._views[i] = {"route": readonly(route.points, copy=False), "route_arc": None,  # by planner_view
                           "obstacles": readonly(world.obstacles, copy=False), "goal": readonly(world.goal, copy=False),
                           "start": readonly(world.start, copy=False), "raw_route": readonly(route.raw, copy=False)}
         m = len(route.points)
@@ -304,7 +306,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._points[i, :m], self._points[i, m:] = pts, pts[-1]
         self._headings[i, :m] = route.headings
         inv_l2 = 1.0 / np.maximum(np.einsum("ij,ij->i", d, d), np.finfo(float).tiny)
-        self._segments[i, : m - 1] = np.column_stack([pts[:-1], d, inv_l2, route.s[:-1], np.diff(route.s)])
+        seg = self._segments[i, : m - 1]
+        seg[:, 0:2], seg[:, 2:4], seg[:, 4], seg[:, 5], seg[:, 6] = pts[:-1], d, inv_l2, route.s[:-1], np.diff(route.s)
         self._length[i] = route.length
         spacing = route.length / (m - 1)
         self._window[i] = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
@@ -314,9 +317,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._circles[i, : self._k] = obstacles[:, :2]
         self._reach[i] = np.concatenate([obstacles[:, 2], schedule.radius]) + cfg.uav_radius
         scale = self._layout.position_scale
-        self._obstacle_columns[i] = np.column_stack([np.minimum(obstacles[:, 2] / scale, 1.0), np.ones(self._k)])
-        self._threat_columns[i] = np.column_stack([np.minimum(schedule.radius / scale, 1.0), schedule.dynamic,
-                                                   np.ones(self._t)])
+        self._obstacle_table[i, :, 3], self._obstacle_table[i, :, 4] = np.minimum(obstacles[:, 2] / scale, 1.0), 1.0
+        self._threat_table[i, :, 5], self._threat_table[i, :, 6] = np.minimum(schedule.radius / scale, 1.0), \
+            schedule.dynamic
+        self._threat_table[i, :, 7] = 1.0
         self._bodies[i, : self._k], self._body_velocity[i] = obstacles[:, :2], 0.0
         self._mind2[i, : self._k] = (cfg.uav_radius + obstacles[:, 2]) * (cfg.uav_radius + obstacles[:, 2])
         self._mind2[i, self._k :] = -1.0
@@ -388,7 +392,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._circles[:, self._k :] += self._threat_velocity * elapsed[:, None, None]
         self._steps += 1
         self._trail[rows, self._steps] = self._pos
-        previous_s = self._route_s.copy()
+        previous_s = self._route_s  # _project binds a new array
         self._project()
         clock = self._route_s if self._progress_triggers else self._time
         appeared = np.zeros(n, dtype=bool)
@@ -447,7 +451,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def _goal_offsets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Goal minus UAV position (x, y) and their ``math.hypot`` (numpy's rounds differently), per copy."""
         gx, gy = self._goal[:, 0] - self._pos[:, 0], self._goal[:, 1] - self._pos[:, 1]
-        return gx, gy, np.array(list(map(math.hypot, gx.tolist(), gy.tolist())))
+        return gx, gy, np.fromiter(map(math.hypot, gx.tolist(), gy.tolist()), float, len(gx))
 
     def _validate(self, actions, checked: np.ndarray) -> np.ndarray:
         """The (num_envs, 2) float64 (accel, yaw) batch, checked as ``env.step`` checks an action; copies not
@@ -482,28 +486,32 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         depth = int(substeps[stepped].max()) if stepped.any() else 0
         if depth == 0:
             return np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        speeds, headings = np.empty((n, depth + 1)), np.empty((n, depth + 1))
-        speeds[:, 0], headings[:, 0] = self._speed, self._heading
-        dv, dh = acceleration * h, yaw_rate * h
-        for j in range(depth):
-            speeds[:, j + 1] = np.minimum(np.maximum(speeds[:, j] + dv, 0.0), cfg.max_speed)
-            headings[:, j + 1] = headings[:, j] + dh
+        increments = np.empty((2, n, depth + 1))  # speed, heading: start value then per sub-step increments
+        increments[0, :, 0], increments[1, :, 0] = self._speed, self._heading
+        increments[0, :, 1:], increments[1, :, 1:] = (acceleration * h)[:, None], (yaw_rate * h)[:, None]
+        speeds, headings = np.cumsum(increments, axis=2)  # the running sums pymunk's loop adds, in order
+        inside = speeds[:, 1:]
+        if not ((inside > 0.0) & (inside < cfg.max_speed)).all():  # a speed saturates: clip sub-step by sub-step
+            dv = increments[0, :, 1]
+            for j in range(depth):
+                speeds[:, j + 1] = np.minimum(np.maximum(speeds[:, j] + dv, 0.0), cfg.max_speed)
         moves = np.empty((n, depth + 1, 2))
         moves[:, 0] = self._pos
         moves[:, 1:, 0] = speeds[:, 1:] * np.cos(headings[:, 1:]) * h[:, None]
         moves[:, 1:, 1] = speeds[:, 1:] * np.sin(headings[:, 1:]) * h[:, None]
         path = np.cumsum(moves, axis=1)  # (n, depth + 1, 2): p after 0..depth sub-steps
-        threats = np.empty((n, depth + 1, self._t, 2))
-        threats[:, 0] = self._bodies[:, k:]
-        threats[:, 1:] = (self._body_velocity[:, k:] * h[:, None, None])[:, None]
-        threat_path = np.cumsum(threats, axis=1)
-        at = path[:, 1:, None, :]
-        d = self._bodies[:, None, :k] - at
-        d *= d
-        hit_o = (d[..., 0] + d[..., 1] < self._mind2[:, None, :k]).any(axis=2)  # chipmunk's CircleToCircle
-        d = threat_path[:, 1:] - at
-        d *= d
-        hit_t = (d[..., 0] + d[..., 1] < self._mind2[:, None, k:]).any(axis=2)  # unappeared threats: -1
+        px, py = path[:, 1:, 0, None], path[:, 1:, 1, None]  # (n, depth, 1): x and y apart (inner axis = bodies)
+        moving = self._body_velocity[:, k:].any()
+        if moving:
+            threats = np.empty((n, depth + 1, self._t, 2))
+            threats[:, 0] = self._bodies[:, k:]
+            threats[:, 1:] = (self._body_velocity[:, k:] * h[:, None, None])[:, None]
+            threat_path = np.cumsum(threats, axis=1)
+            hit_o = _overlap(self._bodies[:, None, :k], px, py, self._mind2[:, None, :k]).any(axis=2)
+            hit_t = _overlap(threat_path[:, 1:], px, py, self._mind2[:, None, k:]).any(axis=2)  # unappeared: -1
+        else:  # no threat moves: every body is where it was, tested at once
+            hits = _overlap(self._bodies[:, None], px, py, self._mind2[:, None])
+            hit_o, hit_t = hits[..., :k].any(axis=2), hits[..., k:].any(axis=2)
         hit_b = np.zeros((n, depth), dtype=bool)
         w = cfg.world_size
         if (np.minimum(path, w - path).min() < cfg.uav_radius + 1e-6):  # near an edge: CircleToSegment
@@ -524,11 +532,13 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             kinds = hit_o[rows, first].astype(np.int64) + hit_t[rows, first] + hit_b[rows, first]
             for i in np.flatnonzero(touched & (kinds > 1)).tolist():
                 contact[i] = self._replayed_contact(i, int(self._steps[i]) + 1)[0]
-        self._pos = path[rows, taken]
-        self._bodies[:, k:] = threat_path[rows, taken]
-        self._speed = speeds[rows, taken]
-        heading = headings[rows, taken]
-        self._heading = np.array(list(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist())))
+        at_taken = rows * (depth + 1) + taken  # flat index of each copy's last sub-step (take: faster than [rows, i])
+        self._pos = path.reshape(-1, 2).take(at_taken, axis=0)
+        if moving:
+            self._bodies[:, k:] = threat_path.reshape(n * (depth + 1), -1, 2).take(at_taken, axis=0)
+        self._speed = speeds.ravel().take(at_taken)
+        heading = headings.ravel().take(at_taken)
+        self._heading = np.fromiter(map(math.atan2, np.sin(heading).tolist(), np.cos(heading).tolist()), float, n)
         return contact, taken
 
     def _replayed_contact(self, i: int, steps: int) -> tuple[int, UAVSuddenThreatEnv]:
@@ -546,22 +556,28 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         w = int(self._window.max())
         hint, window, last = self._index, self._window, self._last - 1
         lo = np.maximum(hint - window, 0)
-        seg = lo[:, None] + np.arange(2 * w + 1)[None, :]
-        valid = (seg <= (hint + window)[:, None]) & (seg <= last[:, None])
-        seg = np.minimum(seg, last[:, None])
-        rows = np.arange(self.num_envs)
-        g = self._segments[rows[:, None], seg]
-        ax, ay, dx, dy, inv_l2, s0, ds = (g[:, :, c] for c in range(7))
+        if self._span.shape[1] < 2 * w + 1:
+            self._span = np.arange(2 * w + 1)[None, :]
+        seg = lo[:, None] + self._span[:, : 2 * w + 1]
+        # past the window's end the last segment repeats: argmin keeps the first of equal distances, as the loop does
+        np.minimum(seg, np.minimum(hint + window, last)[:, None], out=seg)
+        cap = self._segments.shape[1]
+        flat = self._segments.reshape(-1, 7)
+        ax, ay, dx, dy, inv_l2 = flat.take(seg + (self._rows * cap)[:, None], axis=0).transpose(2, 0, 1)[:5]
         rx, ry = self._pos[:, 0:1] - ax, self._pos[:, 1:2] - ay
         t = np.minimum(np.maximum((rx * dx + ry * dy) * inv_l2, 0.0), 1.0)
         ex, ey = rx - t * dx, ry - t * dy
-        d2 = np.where(valid, ex * ex + ey * ey, np.inf)
+        d2 = ex * ex + ey * ey
         best = d2.argmin(axis=1)
-        s = s0[rows, best] + t[rows, best] * ds[rows, best]
-        cross = dx[rows, best] * ry[rows, best] - dy[rows, best] * rx[rows, best]
-        lateral = np.sqrt(d2[rows, best])
+        pick = (self._rows * seg.shape[1] + best)
+        index = seg.ravel()[pick]
+        _, _, dxb, dyb, _, s0, ds = flat.take(index + self._rows * cap, axis=0).T
+        tb, rxb, ryb = t.ravel()[pick], rx.ravel()[pick], ry.ravel()[pick]
+        s = s0 + tb * ds
+        cross = dxb * ryb - dyb * rxb
+        lateral = np.sqrt(d2.ravel()[pick])
         self._route_s, self._cross = s, np.where(cross >= 0.0, lateral, -lateral)
-        self._index = seg[rows, best]
+        self._index = index
 
     # --- sensing, observation, info ------------------------------------------------------------------
     def _sense(self) -> tuple:
@@ -588,19 +604,21 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         c, s = np.cos(heading), np.sin(heading)
         inv = 1.0 / layout.position_scale
         rows = self._rows
-        error = heading - self._headings[rows, self._index]
+        cap = self._headings.shape[1]
+        error = heading - self._headings.ravel().take(self._index + rows * cap)
         far = goal_distance > 0
         safe = np.where(far, goal_distance, 1.0)
         gx, gy = np.where(far, gx / safe, gx), np.where(far, gy / safe, gy)
         out = np.zeros((n, layout.size))
-        out[:, :EGO_SIZE] = np.column_stack([speed / layout.max_speed, np.sin(error), np.cos(error), self._cross * inv,
-                                             self._route_s / self._length, c * gx + s * gy, c * gy - s * gx,
-                                             goal_distance / layout.world_diagonal])
+        ego = out[:, :EGO_SIZE].T  # one row per term
+        ego[0], ego[1], ego[2], ego[3] = speed / layout.max_speed, np.sin(error), np.cos(error), self._cross * inv
+        ego[4], ego[5], ego[6] = self._route_s / self._length, c * gx + s * gy, c * gy - s * gx
+        ego[7] = goal_distance / layout.world_diagonal
         rot = np.empty((n, 2, 2))  # world offset . rot = body offset / scale
         rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c * inv, -s * inv, s * inv, c * inv
         ahead = np.minimum(self._index[:, None] + self._stride[:, None] * self._lookahead[None, :],
                            self._last[:, None])
-        route = self._points[rows[:, None], ahead] - self._pos[:, None, :]
+        route = self._points.reshape(-1, 2).take(ahead + (rows * cap)[:, None], axis=0) - self._pos[:, None, :]
         out[:, self._route_slice] = np.matmul(route, rot).reshape(n, -1)
         body = np.matmul(offset, rot)  # every obstacle and threat at once
         scaled = clearance * inv
@@ -608,32 +626,30 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         shown = min(k, layout.observed_obstacles)
         if shown:
             order = clearance[:, :k].argsort(axis=1)[:, :shown]
-            block = out[:, self._obstacle_slice].reshape(n, layout.observed_obstacles, 5)[:, :shown]
-            block[:, :, 0:2] = body[picks, order]
-            block[:, :, 2] = scaled[picks, order]
-            block[:, :, 3:5] = self._obstacle_columns[picks, order]
+            table = self._obstacle_table
+            table[:, :, 0:2], table[:, :, 2] = body[:, :k], scaled[:, :k]
+            block = out[:, self._obstacle_slice].reshape(n, layout.observed_obstacles, 5)
+            block[:, :shown] = table.reshape(-1, 5).take(order + picks * k, axis=0)
         shown = min(self._t, layout.observed_threats)
         if shown and visible.any():
+            table = self._threat_table
             relative = np.matmul(self._threat_velocity, rot)  # body frame, divided by position_scale
             relative[:, :, 0] -= (speed * inv)[:, None]  # minus the UAV's own velocity
-            relative *= layout.position_scale / layout.speed_scale
-            order = np.where(visible, clearance[:, k:], np.inf).argsort(axis=1)[:, :shown] + k
+            np.multiply(relative, layout.position_scale / layout.speed_scale, out=table[:, :, 2:4])
+            table[:, :, 0:2], table[:, :, 4] = body[:, k:], scaled[:, k:]
+            order = np.where(visible, clearance[:, k:], np.inf).argsort(axis=1)[:, :shown]
             block = out[:, self._threat_slice].reshape(n, layout.observed_threats, 8)[:, :shown]
-            block[:, :, 0:2] = body[picks, order]
-            block[:, :, 2:4] = relative[picks, order - k]
-            block[:, :, 4] = scaled[picks, order]
-            block[:, :, 5:8] = self._threat_columns[picks, order - k]
-            block[np.arange(shown)[None, :] >= visible.sum(axis=1)[:, None]] = 0.0
-        return np.maximum(np.minimum(out, 1.0), -1.0).astype(np.float32)
+            rows_shown = np.arange(shown)[None, :] < visible.sum(axis=1)[:, None]  # the others stay 0
+            block[:] = np.where(rows_shown[:, :, None], table.reshape(-1, 8).take(order + picks * self._t, axis=0), 0.0)
+        np.minimum(out, 1.0, out=out)
+        return np.maximum(out, -1.0, out=out).astype(np.float32)
 
     def _info(self, sensed, rewards: dict, success: np.ndarray, appeared: np.ndarray) -> dict:
         """The info arrays of every copy (``env._info`` over the batch), without masks."""
-        n = self.num_envs
         clearance = self._min_clearance(sensed)
-        collision = np.empty(n, dtype=object)
-        collision[:] = [_KINDS[c] for c in self._collision.tolist()]
+        collision = _KIND_NAMES[self._collision]
         return {
-            "rewards": {term: rewards[term].astype(np.float64) for term in REWARD_TERMS},
+            "rewards": {term: rewards[term] for term in REWARD_TERMS},  # float64 arrays of their own
             "cost": np.where(clearance < self.config.safety_margin, 1.0, 0.0),
             "is_success": success.copy(),
             "collision": collision,
@@ -666,6 +682,8 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         """Copy i's ``PlannerView``, as its single env's ``planner_view()`` would give it."""
         self._require(i)
         cfg, views = self.config, self._views[i]
+        if views["route_arc"] is None:  # computed once per episode, on the first call
+            views["route_arc"] = readonly(arc_lengths(views["route"]))
         ids = self._visible_ids(i)
         ids.flags.writeable = False
         heading, speed = float(self._heading[i]), float(self._speed[i])
@@ -749,6 +767,16 @@ class _Copy:
         return self._envs.episode_log(self._index)
 
 
+def _overlap(centres: np.ndarray, px: np.ndarray, py: np.ndarray, mind2: np.ndarray) -> np.ndarray:
+    """Chipmunk's CircleToCircle test of circles ``centres`` (..., 2) against the UAV at (px, py):
+    ``dx^2 + dy^2 < (r1 + r2)^2`` with ``mind2`` the right side."""
+    dx, dy = centres[..., 0] - px, centres[..., 1] - py
+    dx *= dx
+    dy *= dy
+    dx += dy
+    return dx < mind2
+
+
 def _select(info: dict, mask: np.ndarray) -> dict:
     """The info arrays with the rows outside ``mask`` zeroed (None in object arrays), as gymnasium's vector
     info leaves the copies that did not report."""
@@ -774,10 +802,18 @@ def _assign(info: dict, fresh: dict, mask: np.ndarray) -> None:
             info[key][mask] = value[mask]
 
 
-def _masked(info: dict, rows: np.ndarray) -> dict:
-    """The info arrays with a ``_key`` mask after each key, as gymnasium's ``VectorEnv._add_info`` builds them."""
+def _masked(info: dict, rows: np.ndarray, masks=None) -> dict:
+    """The info arrays with a ``_key`` mask after each key, as gymnasium's ``VectorEnv._add_info`` builds them
+    (each mask a row of one array, copied from ``rows`` at once)."""
+    if masks is None:
+        masks = iter(np.tile(rows, (_keys(info), 1)))
     out = {}
     for key, value in info.items():
-        out[key] = _masked(value, rows) if isinstance(value, dict) else value
-        out[f"_{key}"] = rows.copy()
+        out[key] = _masked(value, rows, masks) if isinstance(value, dict) else value
+        out[f"_{key}"] = next(masks)
     return out
+
+
+def _keys(info: dict) -> int:
+    """How many keys ``info`` holds, nested dicts' keys included."""
+    return sum(1 + _keys(value) if isinstance(value, dict) else 1 for value in info.values())
