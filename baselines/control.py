@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import numpy as np
 
 from uav_threat_env.route import arc_lengths, nearest_vertex
@@ -76,3 +77,21 @@ class PurePursuit:
         acceleration = self.speed_gain * (target_speed - speed)
         return np.array([min(max(acceleration / max_acceleration, -1.0), 1.0),
                          min(max(yaw_rate / max_yaw_rate, -1.0), 1.0)], dtype=np.float32)
+
+
+class RouteFollowPolicy:
+    """Flies the global route at cruise speed with pure pursuit and never avoids anything: the lower bound."""
+
+    def __init__(self, env: gym.Env, controller: PurePursuit | None = None) -> None:
+        self.env = env
+        self.controller = controller or PurePursuit()
+        self._route = None
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        view = self.env.unwrapped.planner_view()
+        if view.route is not self._route:
+            self._route = view.route
+            self.controller.set_path(view.route, view.route_arc)
+        action = self.controller.action(view.uav_position, view.uav_heading, view.uav_speed,
+                                        view.cruise_speed, view.max_acceleration, view.max_yaw_rate)
+        return action, state

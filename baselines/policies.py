@@ -15,7 +15,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.control import PurePursuit
+from baselines.control import RouteFollowPolicy
 from baselines.sb3_policy import PREFIX as SB3_PREFIX
 from baselines.sb3_policy import SPEC_SYNTAX
 
@@ -33,24 +33,6 @@ class RandomPolicy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         return self.action_space.sample(), state
-
-
-class RouteFollowPolicy:
-    """Flies the global route at cruise speed with pure pursuit and never avoids anything: the lower bound."""
-
-    def __init__(self, env: gym.Env, controller: PurePursuit | None = None) -> None:
-        self.env = env
-        self.controller = controller or PurePursuit()
-        self._route = None
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        view = self.env.unwrapped.planner_view()
-        if view.route is not self._route:
-            self._route = view.route
-            self.controller.set_path(view.route, view.route_arc)
-        action = self.controller.action(view.uav_position, view.uav_heading, view.uav_speed,
-                                        view.cruise_speed, view.max_acceleration, view.max_yaw_rate)
-        return action, state
 
 
 def _paper(env: gym.Env, seed=None, **options):

@@ -34,7 +34,7 @@ import json
 import os
 import pickle
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -58,7 +58,7 @@ POLICY_MODULES = {"stable_baselines3.common.policies": ("ppo", "a2c", "trpo"),
                   "stable_baselines3.dqn.policies": ("dqn",), "sb3_contrib.tqc.policies": ("tqc",),
                   "sb3_contrib.qrdqn.policies": ("qrdqn",), "sb3_contrib.ars.policies": ("ars",),
                   "sb3_contrib.crossq.policies": ("crossq",)}
-ACTIONS = ("continuous", "candidate")
+ACTIONS = ("continuous", "candidate", "residual")
 PREFIX = "sb3:"
 SPEC_SYNTAX = "sb3:PATH.zip[:ALGO][:STATS.pkl]"
 #: Where rl-zoo3 keeps a model's VecNormalize statistics, relative to the model's folder.
@@ -141,8 +141,8 @@ def check_model(path: str | Path) -> dict:
         raise ValueError(f"{where}: unknown algo {metadata.get('algo')!r}; valid: {', '.join(ALGOS)}")
     if metadata.get("action") not in ACTIONS:
         raise ValueError(f"{where}: unknown action type {metadata.get('action')!r}; valid: {', '.join(ACTIONS)}")
-    if metadata["action"] == "candidate" and not isinstance(metadata.get("wrapper"), dict):
-        raise ValueError(f"{where}: a candidate-action model must record its wrapper settings, got "
+    if metadata["action"] in ("candidate", "residual") and not isinstance(metadata.get("wrapper"), dict):
+        raise ValueError(f"{where}: a {metadata['action']}-action model must record its wrapper settings, got "
                          f"{metadata.get('wrapper')!r}")
     stats = metadata.get("vecnormalize")
     if stats is not None:
@@ -253,14 +253,77 @@ def _load_model(algo: str, path: Path):
     return _LOADED[key]
 
 
-def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...]) -> tuple[int, ...]:
-    """The observation shape the model sees for an env observation of ``env_shape``."""
+#: The ``EnvConfig`` fields of optional observation slots that ``ObservationAdapter`` can add.
+FEATURE_FIELDS = ("lidar_rays", "approach_threats")
+
+
+def model_env_config(metadata: dict | None):
+    """The ``EnvConfig`` a model was trained on: its env id's registered keywords, then the recorded
+    overrides (zips from before ``env_id`` was recorded were trained on ``ENV_ID``); None without metadata."""
+    from uav_threat_env.config import EnvConfig
+
+    if not metadata:
+        return None
+    env_id = metadata.get("env_id", ENV_ID)
+    try:
+        registered = dict(gym.spec(env_id).kwargs)
+    except gym.error.Error as error:
+        raise ValueError(f"SB3 model's env id {env_id!r} is not registered: {error}") from error
+    return EnvConfig.from_kwargs(**{**registered, **metadata.get("env", {})})
+
+
+class ObservationAdapter:
+    """The optional observation slots (``FEATURE_FIELDS``) a model was trained with and the env it flies in
+    lacks, computed from ``planner_view()`` with ``uav_threat_env.lidar.features`` — the function the env
+    itself uses, on the same arrays — and appended to the env's observation. The rest of the observation
+    (layout, scales) must be the env's own; ValueError naming the fields otherwise."""
+
+    def __init__(self, model_config, env: gym.Env, where: str) -> None:
+        from uav_threat_env.env import feature_options
+
+        env_config = env.unwrapped.config
+        wanted = {name: getattr(model_config, name) for name in FEATURE_FIELDS}
+        have = {name: getattr(env_config, name) for name in FEATURE_FIELDS}
+        if any(have.values()) and have != wanted:
+            raise ValueError(f"{where} was trained with observation slots {wanted}, the env has {have}; use an env "
+                             "with the model's settings or none of them")
+        self.env = env
+        self.options = {} if have == wanted else feature_options(replace(env_config, **wanted))
+        layout = ("route_lookahead_points", "route_lookahead_spacing", "observed_obstacles", "observed_threats",
+                  "sensor_range", "max_speed", "world_size", "uav_radius")
+        differ = [f"{name}={getattr(model_config, name)!r} (env: {getattr(env_config, name)!r})" for name in layout
+                  if getattr(model_config, name) != getattr(env_config, name)]
+        if self.options and differ:
+            raise ValueError(f"{where}: its optional observation slots can be added only on an env with the model's "
+                             f"other observation settings; these differ: {', '.join(differ)}")
+
+    @property
+    def size(self) -> int:
+        from uav_threat_env.lidar import feature_size
+
+        return feature_size(self.options["lidar_rays"], self.options["approach_threats"]) if self.options else 0
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        if not self.options:
+            return observation
+        from uav_threat_env.lidar import features
+
+        view = self.env.unwrapped.planner_view()
+        extra = features(view.uav_position, view.uav_heading, view.uav_speed, view.obstacles, view.threats,
+                         **self.options)
+        return np.concatenate([observation, extra.astype(np.float32)])
+
+
+def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...], extra: int = 0) -> tuple[int, ...]:
+    """The observation shape the model sees for an env observation of ``env_shape`` with ``extra`` slots
+    added by an ``ObservationAdapter``."""
     wrapper = metadata.get("wrapper") if metadata else None
+    size = env_shape[0] + extra
     if metadata and metadata["action"] == "candidate" and wrapper.get("observe_costs"):
         from baselines.wrappers import cost_feature_size
 
-        return (env_shape[0] + cost_feature_size(int(wrapper["n_candidates"])),)
-    return tuple(env_shape)
+        return (size + cost_feature_size(int(wrapper["n_candidates"])),)
+    return (size, *env_shape[1:])
 
 
 class SB3Policy:
@@ -297,13 +360,16 @@ class SB3Policy:
         if info.vecnormalize is not None:
             self.obs_stats = self._load_stats(info.vecnormalize, model_shape)
 
-        expected = model_observation_shape(self.metadata, env.observation_space.shape)
+        config = model_env_config(self.metadata)
+        self.adapter = ObservationAdapter(config, env, where) if config is not None else None
+        expected = model_observation_shape(self.metadata, env.observation_space.shape,
+                                           self.adapter.size if self.adapter else 0)
         if expected != model_shape:
             raise ValueError(f"{where} takes observations of shape {model_shape}, but this env "
                              f"gives {tuple(env.observation_space.shape)} (the model's view of it: {expected}); "
                              "use the observation settings the model was trained with "
                              f"(training env overrides: {self.metadata.get('env') if self.metadata else 'unknown'})")
-        self.pilot = None
+        self.pilot = self.residual = None
         self.decisions: list[dict] = []
         space = self.model.action_space
         if self.action_type == "candidate":
@@ -325,6 +391,10 @@ class SB3Policy:
                              + ("" if self.metadata else "; a model without uav_threat_env metadata must be a "
                                 "continuous one (a candidate-action model needs its wrapper settings: train it "
                                 "with `python -m train`)"))
+        if self.action_type == "residual":
+            from baselines.control import RouteFollowPolicy
+
+            self.residual = (RouteFollowPolicy(env), float(self.metadata["wrapper"]["scale"]))
         # torch's first forward pass is slow (lazy initialisation): take it here, not in a timed decision
         self.model.predict(np.zeros(model_shape, dtype=np.float32), deterministic=True)
 
@@ -347,6 +417,13 @@ class SB3Policy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         observation = np.asarray(observation, dtype=np.float32)
+        if self.adapter is not None:
+            observation = self.adapter(observation)
+        if self.residual is not None:
+            from baselines.wrappers import residual_action
+
+            follower, scale = self.residual
+            return residual_action(follower, self._model_action(observation, deterministic), scale), state
         if self.pilot is None:
             return self._model_action(observation, deterministic), state
         env = self.env.unwrapped

@@ -117,3 +117,29 @@ def cost_features(decision: Decision | None, n_candidates: int) -> np.ndarray:
     evaluation = decision.evaluation
     rows = [normalise_cost(getattr(evaluation, name)) for name in COST_FEATURES]
     return np.stack(rows, axis=1).ravel().astype(np.float32)
+
+
+class ResidualActionWrapper(gym.ActionWrapper):
+    """Residual control on top of the route follower (``RouteFollowPolicy``: pure pursuit along the global
+    route at cruise speed): the env gets ``clip(follower + scale × action, -1, 1)``, the clip being the
+    actuator limit the follower's own command saturates at. The action space stays ``Box(-1, 1, (2,))``;
+    ``action = 0`` flies the route."""
+
+    def __init__(self, env: gym.Env, scale: float = 1.0) -> None:
+        super().__init__(env)
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= 2:
+            raise ValueError(f"ResidualActionWrapper scale must be a number in (0, 2], got {scale!r}")
+        from baselines.control import RouteFollowPolicy
+
+        self.follower = RouteFollowPolicy(env)
+        self.scale = float(scale)
+        self.settings = {"scale": self.scale}
+
+    def action(self, action):
+        return residual_action(self.follower, action, self.scale)
+
+
+def residual_action(follower, action, scale: float) -> np.ndarray:
+    """``clip(follower's command + scale × action, -1, 1)`` as float32 (``ResidualActionWrapper``)."""
+    base, _ = follower.predict(None)
+    return np.clip(base + scale * np.asarray(action, dtype=np.float64), -1.0, 1.0).astype(np.float32)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from train.config import SUPPORTED, ConfigError, check_out, resolve, validate
 
-ACTION_CHOICES = ("continuous", "candidate")
+ACTION_CHOICES = ("continuous", "candidate", "residual")
 
 
 def parse_args(argv: list[str] | None = None):

@@ -11,7 +11,7 @@ A section (``continuous:`` or ``candidate:``) holds, all optional (defaults in `
 | n_envs, vec_env | parallel training envs; ``dummy`` (one process) or ``subproc`` |
 | normalize | false, or VecNormalize keywords (``norm_obs``, ``norm_reward``, ``clip_obs``, ...) |
 | env_suite, env | training env: a suite's overrides (default ``mixed``; null: none), then ``env`` on top |
-| wrapper | ``CandidateActionWrapper`` keywords (``candidate`` only) |
+| wrapper | ``CandidateActionWrapper`` keywords (``candidate``), ``ResidualActionWrapper``'s (``residual``) |
 | policy, policy_kwargs | SB3 policy; ``net_arch`` list or {pi, vf, qf}, ``activation_fn`` by name (tanh, relu, ...) |
 | hyperparams | the algorithm's keywords; ``lin_X``: linear schedule X → 0; ``normal_S``: Gaussian action noise |
 | eval | ``freq`` (timesteps, 0: off) and ``episodes`` of the fixed evaluation suite (seeds from EVAL_SEEDS) |
@@ -35,9 +35,10 @@ from baselines.sb3_policy import ACTIONS, ALGOS
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
 #: The action types each algorithm can take: continuous is Box(-1, 1, (2,)), candidate is Discrete.
-SUPPORTED = {"ppo": ("continuous", "candidate"), "a2c": ("continuous", "candidate"), "dqn": ("candidate",),
-             "sac": ("continuous",), "td3": ("continuous",)}
-ACTION_SPACES = {"continuous": "Box(-1, 1, (2,)) actions", "candidate": "Discrete(n_candidates) actions"}
+SUPPORTED = {"ppo": ("continuous", "candidate", "residual"), "a2c": ("continuous", "candidate", "residual"),
+             "dqn": ("candidate",), "sac": ("continuous", "residual"), "td3": ("continuous", "residual")}
+ACTION_SPACES = {"continuous": "Box(-1, 1, (2,)) actions", "candidate": "Discrete(n_candidates) actions",
+                 "residual": "Box(-1, 1, (2,)) corrections of the route follower's command"}
 VEC_ENVS = ("dummy", "subproc")
 
 DEFAULTS: dict[str, Any] = {
@@ -211,8 +212,8 @@ def validate(config: dict) -> None:
             raise ConfigError(f"{section} must be a mapping with keys {', '.join(keys)}, got {value!r}")
         for key in keys:
             _integer(value, key, 1 if key == "episodes" else 0, name=f"{section}.{key}")
-    if config["action"] != "candidate" and config["wrapper"]:
-        raise ConfigError(f"wrapper settings {config['wrapper']!r} apply only to --action candidate")
+    if config["action"] == "continuous" and config["wrapper"]:
+        raise ConfigError(f"wrapper settings {config['wrapper']!r} apply only to --action candidate or residual")
     for key in ("env", "wrapper", "policy_kwargs", "hyperparams"):
         if not isinstance(config[key], dict):
             raise ConfigError(f"{key} must be a mapping, got {config[key]!r}")

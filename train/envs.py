@@ -60,12 +60,17 @@ def eval_seeds(episodes: int) -> list[int]:
 
 def build_env(action: str, env_kwargs: dict, wrapper: dict, seeds: Sequence[int] | None = None) -> gym.Env:
     """One env: ``gym.make`` with ``env_kwargs``, wrapped in ``CandidateActionWrapper(**wrapper)`` for
-    ``candidate``; seeded by ``FixedSeeds(seeds)``, or ``TrainSeeds`` when ``seeds`` is None."""
+    ``candidate``, ``ResidualActionWrapper(**wrapper)`` for ``residual``; seeded by ``FixedSeeds(seeds)``,
+    or ``TrainSeeds`` when ``seeds`` is None."""
     env = gym.make(ENV_ID, **env_kwargs)
     if action == "candidate":
         from baselines.wrappers import CandidateActionWrapper
 
         env = CandidateActionWrapper(env, **wrapper)
+    elif action == "residual":
+        from baselines.wrappers import ResidualActionWrapper
+
+        env = ResidualActionWrapper(env, **wrapper)
     return TrainSeeds(env) if seeds is None else FixedSeeds(env, seeds)
 
 

@@ -226,7 +226,7 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
     kwargs = env_kwargs(config)
     venv = make_venv(config["action"], kwargs, config["wrapper"], config["n_envs"],
                      stream_seed(config["seed"], start_steps), config["vec_env"])
-    wrapper_settings = venv.get_attr("settings", indices=0)[0] if config["action"] == "candidate" else None
+    wrapper_settings = venv.get_attr("settings", indices=0)[0] if config["action"] != "continuous" else None
     normalize = config["normalize"]
     gamma = config["hyperparams"].get("gamma", 0.99)
     if normalize is not False:

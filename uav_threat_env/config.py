@@ -124,6 +124,10 @@ class EnvConfig:
     """Nearest known obstacles in the observation, in [1, 500]."""
     observed_threats: int = 3
     """Nearest visible threats in the observation, in [1, 200]."""
+    lidar_rays: int = 0
+    """Range-scan rays appended to the observation (``uav_threat_env.lidar``), in [0, 360]; 0: none."""
+    approach_threats: int = 0
+    """Nearest visible threats whose closest approach is appended to the observation, in [0, 200]; 0: none."""
 
     # --- rendering -----------------------------------------------------------------------------------
     render_size: tuple[int, int] = (600, 600)
@@ -140,6 +144,24 @@ class EnvConfig:
     """Times the squared action norm, per step."""
     reward_deviation: float = -0.01
     """Times the cross-track error (m), per step."""
+
+    # --- optional reward terms (0: off; then ``info['rewards']`` has no key for them) -------------------
+    shaping_clearance: float = 0.0
+    """Per step, times max(0, 1 - min_clearance / shaping_clearance_distance): key ``clearance``."""
+    shaping_clearance_distance: float = 3.0
+    """Clearance (m) below which ``shaping_clearance`` applies, > 0."""
+    shaping_progress: float = 0.0
+    """Potential Φ = shaping_progress × route metres − shaping_deviation × |cross-track| (m); the term
+    ``shaping`` is γΦ(s') − Φ(s) with Φ = 0 after termination (Ng et al. 1999)."""
+    shaping_deviation: float = 0.0
+    """See ``shaping_progress``."""
+    shaping_gamma: float = 0.99
+    """γ of the ``shaping`` term, in (0, 1]; match the agent's discount."""
+
+    @property
+    def shaped(self) -> bool:
+        """True when an optional reward term is on."""
+        return bool(self.shaping_clearance or self.shaping_progress or self.shaping_deviation)
 
     def __post_init__(self) -> None:
         _coerce_types(self)
@@ -226,7 +248,8 @@ def _validate(cfg: EnvConfig) -> None:
                "a finite number > 0" + (f" and <= {high:g}" if high < math.inf else ""))
     counts = {"num_obstacles": (0, 500), "num_static_threats": (0, 100), "num_dynamic_threats": (0, 100),
               "max_map_attempts": (1, 100), "route_lookahead_points": (1, 100),
-              "observed_obstacles": (1, 500), "observed_threats": (1, 200)}
+              "observed_obstacles": (1, 500), "observed_threats": (1, 200), "lidar_rays": (0, 360),
+              "approach_threats": (0, 200)}
     for name, (low, high) in counts.items():
         value = getattr(cfg, name)
         check_field(low <= value <= high, name, value, f"an integer in [{low}, {high}]")
@@ -234,11 +257,16 @@ def _validate(cfg: EnvConfig) -> None:
         value = getattr(cfg, name)
         check_field(_finite(value) and value >= 0, name, value, "a finite number >= 0")
     for f in fields(cfg):
-        if f.name.startswith("reward_"):
+        if f.name.startswith(("reward_", "shaping_")) and f.name not in ("shaping_clearance_distance",
+                                                                       "shaping_gamma"):
             value = getattr(cfg, f.name)
             check_field(_finite(value) and abs(value) <= MAX_REWARD_WEIGHT, f.name, value,
                    f"a finite number in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}] (the reward stays finite)")
 
+    check_field(_finite(cfg.shaping_clearance_distance) and cfg.shaping_clearance_distance > 0,
+                "shaping_clearance_distance", cfg.shaping_clearance_distance, "a finite number > 0 (m)")
+    check_field(_finite(cfg.shaping_gamma) and 0 < cfg.shaping_gamma <= 1, "shaping_gamma", cfg.shaping_gamma,
+                "a number in (0, 1]")
     w = cfg.world_size
     edge = ENDPOINT_EDGE_MARGIN
     check_field(w >= 4 * edge, "world_size", w, f">= {4 * edge} m (start and goal keep {edge} m from the edge)")

@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from uav_threat_env import lidar
 from uav_threat_env.arrays import readonly
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, ObservationLayout, Sensed
@@ -66,12 +67,18 @@ class UAVSuddenThreatEnv(gym.Env):
     appeared, or are beyond ``sensor_range``, are absent (all-zero rows, present = 0).
 
     {observation_table}
+    Optional slots after these (``uav_threat_env.lidar``): ``lidar_rays`` ranges (free distance along rays
+    at 2π/n steps from straight ahead, to known obstacles, visible threats and the map edge, / sensor_range,
+    in [0, 1]), then for the ``approach_threats`` nearest visible threats: time to closest approach / 10 s
+    in [0, 1] and clearance at closest approach / sensor_range in [-1, 1].
 
     ## Rewards
     Sum of weighted terms, each also returned in ``info["rewards"]``: ``progress`` (``reward_progress`` ×
     metres of route arc length gained this step, negative when going back), ``goal`` (``reward_goal`` on
     success), ``collision`` (``reward_collision`` on any collision or leaving the map), ``control``
-    (``reward_control`` × |action|²) and ``deviation`` (``reward_deviation`` × cross-track error in m).
+    (``reward_control`` × |action|²) and ``deviation`` (``reward_deviation`` × cross-track error in m);
+    with their ``shaping_*`` weights non-zero also ``clearance`` and the potential-based ``shaping`` (see
+    ``EnvConfig``).
 
     ## Starting State
     At the start of the route, heading along its tangent, at ``cruise_speed`` (8 m/s, the paper's v0).
@@ -98,6 +105,9 @@ class UAVSuddenThreatEnv(gym.Env):
     fields to change.
 
     ## Version History
+    * v1: ``uav_threat_env.V1_DEFAULTS``: a range scan (``lidar_rays``) and threats' closest approach
+      (``approach_threats``) appended to the observation; a heavier collision penalty, a stronger
+      deviation penalty and a clearance term. Same dynamics and scenarios as v0.
     * v0: initial release.
     """
 
@@ -115,6 +125,9 @@ class UAVSuddenThreatEnv(gym.Env):
         self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.config.dt}
         self._observations = ObservationBuilder(ObservationLayout.from_config(self.config))
         self.observation_space = self._observations.layout.space()
+        self._extra = feature_options(self.config)
+        if self._extra:
+            self.observation_space = extended_space(self.observation_space, self.config)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._no_ids = np.empty(0, dtype=np.int64)
         # a threat is visible when its boundary is within sensor_range of the UAV's centre: clearance (boundary
@@ -138,6 +151,8 @@ class UAVSuddenThreatEnv(gym.Env):
             world, schedule = self._draw(cfg)
         self.world, self.schedule = world, schedule
         self._start_episode()
+        if self.config.shaped:
+            self._potential = self._shaping_potential()
         return self._first_observation()
 
     def _draw(self, cfg: EnvConfig) -> tuple[World, ThreatSchedule]:
@@ -231,12 +246,14 @@ class UAVSuddenThreatEnv(gym.Env):
         reached = math.hypot(position[0] - goal[0], position[1] - goal[1]) <= cfg.goal_radius
         success = reached and self.collision is None
         rewards = self._rewards(self.route_s - previous_s, success, accel, yaw)
+        terminated = reached or self.collision is not None
+        sensed = self._sense()
+        if cfg.shaped:
+            rewards.update(self._shaping_terms(sensed, terminated))
         reward = sum(rewards.values())
         self.cumulative_reward += reward
         self.event = ("collision: " + self.collision if self.collision else "goal reached" if success
                       else "threat appeared" if threat_appeared else None)
-        terminated = reached or self.collision is not None
-        sensed = self._sense()
         info = self._info(sensed, threat_appeared, success, rewards)
         return self._observation(sensed), reward, terminated, False, info
 
@@ -251,6 +268,25 @@ class UAVSuddenThreatEnv(gym.Env):
             "control": cfg.reward_control * (accel * accel + yaw * yaw),
             "deviation": cfg.reward_deviation * abs(self.cross_track),
         }
+
+    def _shaping_potential(self) -> float:
+        cfg = self.config
+        return cfg.shaping_progress * self.route_s - cfg.shaping_deviation * abs(self.cross_track)
+
+    def _shaping_terms(self, sensed: Sensed, terminated: bool) -> dict[str, float]:
+        """The optional terms that are on: ``clearance`` (``shaping_clearance`` × max(0, 1 − clearance /
+        ``shaping_clearance_distance``)) and the potential-based ``shaping`` (γΦ(s') − Φ(s), Φ = 0 after
+        termination)."""
+        cfg = self.config
+        terms = {}
+        if cfg.shaping_clearance:
+            closeness = 1.0 - self._min_clearance(sensed) / cfg.shaping_clearance_distance
+            terms["clearance"] = cfg.shaping_clearance * max(0.0, closeness)
+        if cfg.shaping_progress or cfg.shaping_deviation:
+            potential = 0.0 if terminated else self._shaping_potential()
+            terms["shaping"] = cfg.shaping_gamma * potential - self._potential
+            self._potential = potential
+        return terms
 
     def _validate_action(self, action) -> tuple[float, float]:
         a = action if type(action) is np.ndarray else np.asarray(action)
@@ -323,10 +359,15 @@ class UAVSuddenThreatEnv(gym.Env):
     def _observation(self, sensed: Sensed) -> np.ndarray:
         route = self.world.route
         physics = self.physics
-        return self._observations.build(physics.position, physics.heading, physics.speed,
-                                        float(route.headings[self._route_index]), self.cross_track,
-                                        self.route_s / route.length, self.world.goal,
-                                        self._ahead[self._route_index], sensed, self._threat_velocity)
+        observation = self._observations.build(physics.position, physics.heading, physics.speed,
+                                               float(route.headings[self._route_index]), self.cross_track,
+                                               self.route_s / route.length, self.world.goal,
+                                               self._ahead[self._route_index], sensed, self._threat_velocity)
+        if not self._extra:
+            return observation
+        extra = lidar.features(physics.position, physics.heading, physics.speed, self.world.obstacles,
+                               self.threat_states()[sensed.visible], **self._extra)
+        return np.concatenate([observation, extra.astype(np.float32)])
 
     def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:
         clearance = self._min_clearance(sensed)
@@ -408,6 +449,24 @@ class UAVSuddenThreatEnv(gym.Env):
             collision=self.collision, min_clearance=self.min_clearance(),
             appear_times=readonly(self.appear_time[:n]), threats=readonly(self.threat_states()),
             threat_kinds=self.schedule.kind[:n])
+
+
+def feature_options(cfg: EnvConfig) -> dict:
+    """``lidar.features`` keywords of a config's optional observation slots; {} when it has none."""
+    if not (cfg.lidar_rays or cfg.approach_threats):
+        return {}
+    return {"lidar_rays": cfg.lidar_rays, "approach_threats": cfg.approach_threats, "world_size": cfg.world_size,
+            "uav_radius": cfg.uav_radius, "sensor_range": cfg.sensor_range, "horizon": lidar.APPROACH_HORIZON,
+            "directions": lidar.ray_directions(cfg.lidar_rays)}
+
+
+def extended_space(space: spaces.Box, cfg: EnvConfig) -> spaces.Box:
+    """``space`` with the optional slots appended: ranges and times to closest approach in [0, 1], clearances
+    at closest approach in [-1, 1]."""
+    low = [np.zeros(cfg.lidar_rays)] + [np.array((0.0, -1.0))] * cfg.approach_threats
+    low = np.concatenate([space.low, *low]).astype(np.float32)
+    high = np.concatenate([space.high, np.ones(lidar.feature_size(cfg.lidar_rays, cfg.approach_threats))])
+    return spaces.Box(low=low, high=high.astype(np.float32), dtype=np.float32)
 
 
 UAVSuddenThreatEnv.__doc__ = UAVSuddenThreatEnv.__doc__.replace(

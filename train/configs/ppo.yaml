@@ -24,6 +24,27 @@ continuous:
   eval: {freq: 25000, episodes: 30}
   checkpoint: {freq: 100000}
 
+# Residual control: the continuous section's settings, the agent's action added (× scale) to the route
+# follower's command (baselines.wrappers.ResidualActionWrapper); reported apart from raw control.
+residual:
+  n_timesteps: 600000
+  n_envs: 4
+  vec_env: dummy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  wrapper: {scale: 1.0}
+  policy_kwargs: {net_arch: {pi: [128, 128], vf: [128, 128]}, activation_fn: tanh, log_std_init: -1.0}
+  hyperparams:
+    n_steps: 512
+    batch_size: 256
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    learning_rate: lin_3e-4
+    clip_range: 0.1
+    ent_coef: 0.0
+  eval: {freq: 25000, episodes: 30}
+  checkpoint: {freq: 100000}
+
 candidate:
   n_timesteps: 20000
   n_envs: 4

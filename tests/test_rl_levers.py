@@ -1,0 +1,240 @@
+"""The RL levers: the optional observation slots (range scan, closest approach), the optional reward terms,
+``UAVSuddenThreat-v1``, residual control, and flying a model trained with them on an env built without."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import uav_threat_env
+from baselines.benchmark import run_episode
+from baselines.policies import RouteFollowPolicy
+from baselines.sb3_policy import SB3Policy
+from baselines.suites import get_suite
+from tests.training import tiny
+from uav_threat_env import ENV_ID, ENV_ID_V1, V1_DEFAULTS, lidar
+from uav_threat_env.env import REWARD_TERMS
+
+RANGE = 40.0
+
+
+def scan(position, heading, circles, n=4):
+    return lidar.ray_ranges(position, heading, np.array(circles, dtype=float).reshape(-1, 3), 100.0, 0.5, RANGE,
+                            lidar.ray_directions(n))
+
+
+def test_ray_hits_a_circle_at_the_analytic_distance():
+    # UAV (radius 0.5) at (20, 50) heading +x; circle of radius 2 at (30, 50): boundary met after 10 - 2.5
+    ahead, left, back, right = scan((20.0, 50.0), 0.0, [(30.0, 50.0, 2.0)])
+    assert ahead == pytest.approx(7.5)
+    assert left == RANGE and right == RANGE  # the map edges 49.5 m away saturate at the range
+    assert back == pytest.approx(19.5)  # the x = 0 edge, less the UAV radius
+    # off-centre by 1 m: the ray meets the inflated circle at 10 - sqrt(2.5² - 1²)
+    assert scan((20.0, 50.0), 0.0, [(30.0, 51.0, 2.0)])[0] == pytest.approx(10.0 - math.sqrt(2.5 ** 2 - 1.0))
+    # the body frame turns with the heading: facing +y, the circle at (20, 60) is straight ahead
+    assert scan((20.0, 50.0), math.pi / 2, [(20.0, 60.0, 2.0)])[0] == pytest.approx(7.5)
+    # behind the UAV along the ray's line: no hit ahead; overlapping: 0 on every ray
+    assert scan((20.0, 50.0), 0.0, [(10.0, 50.0, 2.0)])[0] == RANGE
+    assert np.all(scan((20.0, 50.0), 0.0, [(21.0, 50.0, 2.0)]) == 0.0)
+
+
+def test_closest_approach_of_a_head_on_threat():
+    # threat 20 m ahead coming at 2 m/s, UAV at 8 m/s: closing at 10 m/s, passes 1 m to the side
+    threats = np.array([[40.0, 51.0, -2.0, 0.0, 2.0]])
+    (tcpa, dcpa), = lidar.threat_approach((20.0, 50.0), 0.0, 8.0, threats, 0.5, 1, 10.0, RANGE)
+    assert tcpa == pytest.approx(2.0 / 10.0)
+    assert dcpa == pytest.approx((1.0 - 2.5) / RANGE)
+    assert np.all(lidar.threat_approach((20.0, 50.0), 0.0, 8.0, threats[:0], 0.5, 2, 10.0, RANGE) == 0.0)
+
+
+@pytest.mark.parametrize("field, value", [("lidar_rays", -1), ("lidar_rays", 361), ("approach_threats", -1),
+                                          ("shaping_gamma", 0.0), ("shaping_gamma", 1.5),
+                                          ("shaping_clearance_distance", 0.0), ("shaping_clearance", math.inf)])
+def test_bad_options_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        uav_threat_env.EnvConfig(**{field: value})
+
+
+def _rollout(env, seed, steps=60):
+    obs, info = env.reset(seed=seed)
+    follower = RouteFollowPolicy(env)
+    out = [(obs, 0.0, info)]
+    for _ in range(steps):
+        action, _ = follower.predict(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        out.append((obs, reward, info))
+        if terminated or truncated:
+            break
+    return out
+
+
+def test_options_change_neither_the_scenario_nor_the_default_slots():
+    kwargs = get_suite("mixed").overrides
+    plain = gym.make(ENV_ID, **kwargs)
+    extended = gym.make(ENV_ID, **kwargs, lidar_rays=8, approach_threats=2)
+    assert plain.observation_space.shape == (62,) and extended.observation_space.shape == (62 + 8 + 4,)
+    a, b = _rollout(plain, 11), _rollout(extended, 11)
+    assert len(a) == len(b)
+    assert np.array_equal(plain.unwrapped.world.obstacles, extended.unwrapped.world.obstacles)
+    for (obs_a, reward_a, info_a), (obs_b, reward_b, info_b) in zip(a, b):
+        assert np.array_equal(obs_a, obs_b[:62]) and reward_a == reward_b
+        assert set(info_a["rewards"]) == set(REWARD_TERMS) == set(info_b["rewards"])
+        assert extended.observation_space.contains(obs_b)
+
+
+def test_threats_enter_the_scan_only_once_visible():
+    env = gym.make(ENV_ID, num_obstacles=0, num_static_threats=1, num_dynamic_threats=0, lidar_rays=16)
+    obs, info = env.reset(seed=3)
+    follower = RouteFollowPolicy(env)
+    for _ in range(300):
+        view = env.unwrapped.planner_view()
+        walls_only = lidar.ray_ranges(view.uav_position, view.uav_heading, np.empty((0, 3)), 100.0, 0.5, RANGE,
+                                      lidar.ray_directions(16)) / RANGE
+        if info["visible_threats"]:
+            assert np.any(obs[62:] < walls_only - 1e-3)  # the threat shortens some ray
+            break
+        assert np.allclose(obs[62:], walls_only, atol=1e-6)  # float32 slots
+        obs, _, terminated, truncated, info = env.step(follower.predict(obs)[0])
+        assert not (terminated or truncated)
+    else:
+        raise AssertionError("the threat never appeared")
+
+
+@pytest.mark.parametrize("gamma", [1.0, 0.9])
+def test_shaping_is_potential_based(gamma):
+    # sum_t gamma^t F_t telescopes to gamma^T Phi(s_T) - Phi(s_0), with Phi = 0 after termination
+    weights = dict(shaping_progress=0.05, shaping_deviation=0.3, shaping_gamma=gamma)
+    env = gym.make(ENV_ID, **weights, max_episode_steps=80)
+    obs, _ = env.reset(seed=5)
+    u = env.unwrapped
+
+    def potential():
+        return weights["shaping_progress"] * u.route_s - weights["shaping_deviation"] * abs(u.cross_track)
+
+    start, total, t = potential(), 0.0, 0
+    rng = np.random.default_rng(0)
+    while True:
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2))
+        assert reward == pytest.approx(sum(info["rewards"].values()))
+        total += gamma ** t * info["rewards"]["shaping"]
+        t += 1
+        if terminated or truncated:
+            break
+    end = 0.0 if terminated else potential()
+    assert total == pytest.approx(gamma ** t * end - start, abs=1e-9)
+
+
+def test_clearance_term_is_zero_far_from_everything_and_negative_near():
+    env = gym.make(ENV_ID, shaping_clearance=-1.0, shaping_clearance_distance=4.0)
+    for _, _, info in _rollout(env, 2, steps=200)[1:]:
+        closeness = max(0.0, 1.0 - info["min_clearance"] / 4.0)
+        assert info["rewards"]["clearance"] == pytest.approx(-closeness)
+
+
+def test_v1_is_registered_checked_and_flies_v0_scenarios():
+    env = gym.make(ENV_ID_V1)
+    check_env(env.unwrapped, skip_render_check=True)
+    for name, value in V1_DEFAULTS.items():
+        assert getattr(env.unwrapped.config, name) == value
+    v0 = gym.make(ENV_ID, **V1_DEFAULTS)
+    a, b = env.reset(seed=9)[0], v0.reset(seed=9)[0]
+    assert np.array_equal(a, b) and np.array_equal(env.unwrapped.world.obstacles, v0.unwrapped.world.obstacles)
+    assert gym.make(ENV_ID_V1, lidar_rays=0, approach_threats=0).observation_space.shape == (62,)
+
+
+@pytest.fixture(scope="module")
+def lidar_model(tmp_path_factory):
+    from train.trainer import train
+
+    out = tmp_path_factory.mktemp("lidar_model")
+    config = tiny("ppo", "continuous", 64, extra=["env.lidar_rays=8", "env.approach_threats=2"])
+    train(config, out)
+    return out / "model.zip"
+
+
+def test_a_model_with_extra_slots_sees_its_training_observation_on_a_plain_env(lidar_model):
+    suite = get_suite("mixed")
+    plain = gym.make(ENV_ID, **suite.env_kwargs(0))
+    own = gym.make(ENV_ID, **suite.env_kwargs(0), lidar_rays=8, approach_threats=2)
+    policy = SB3Policy(lidar_model, plain)
+    obs_plain, _ = plain.reset(seed=21)
+    obs_own, _ = own.reset(seed=21)
+    for _ in range(40):
+        assert np.array_equal(policy.adapter(obs_plain), obs_own)
+        action, _ = policy.predict(obs_plain)
+        obs_plain, _, done, _, _ = plain.step(action)
+        obs_own, _, done_own, _, _ = own.step(action)
+        assert done == done_own
+        if done:
+            break
+    row = run_episode(f"sb3:{lidar_model}", "multi", 0, get_suite("multi").seeds(1)[0])
+    assert row["steps"] > 0
+    with pytest.raises(ValueError, match="observation slots"):
+        SB3Policy(lidar_model, gym.make(ENV_ID, lidar_rays=4))
+
+
+def test_residual_model_adds_its_correction_to_the_route_follower(tmp_path):
+    from baselines.wrappers import ResidualActionWrapper
+    from train.trainer import train
+
+    with pytest.raises(ValueError, match="scale"):
+        ResidualActionWrapper(gym.make(ENV_ID), scale=0.0)
+    train(tiny("ppo", "residual", 64, extra=["wrapper.scale=0.5"]), tmp_path)
+    env = gym.make(ENV_ID)
+    policy = SB3Policy(tmp_path / "model.zip", env)
+    follower = RouteFollowPolicy(env)
+    obs, _ = env.reset(seed=4)
+    for _ in range(5):
+        raw = policy._model_action(obs, True)
+        base, _ = follower.predict(obs)
+        action, _ = policy.predict(obs)
+        assert np.allclose(action, np.clip(base + 0.5 * raw, -1, 1), atol=1e-6)
+        obs, *_ = env.step(action)
+
+
+def _seed_rows():
+    # configuration A: three seeds, two suites; rates chosen so the IQM differs from the mean
+    rates = {0: (0.9, 0.5), 1: (0.8, 0.6), 2: (1.0, 0.1)}
+    return [{"configuration": "A", "training_seed": str(seed), "model": f"m{seed}.zip", "suite": suite,
+             "episodes": "10", "successes": str(round(rate * 10)), "success_rate": str(rate),
+             "collision_rate": str(1 - rate), "mean_min_clearance": "1.0", "mean_curvature_sq": "0.1"}
+            for seed, pair in rates.items() for suite, rate in zip(("s-v1", "t-v1"), pair)]
+
+
+def test_seed_stats_iqm_and_intervals():
+    from train import seed_stats
+
+    rows = _seed_rows()
+    matrix = np.array([[0.9, 0.5], [0.8, 0.6], [1.0, 0.1]])
+    result = seed_stats.aggregate(matrix)
+    # IQM of 6 values as scipy's trim_mean cuts: int(0.25 × 6) = 1 value off each end
+    assert result["iqm"][0] == pytest.approx(np.mean(np.sort(matrix.ravel())[1:5]))
+    assert result["mean"][0] == pytest.approx(matrix.mean())
+    # resampling whole seeds: the interval spans the means of the most extreme resamples, which an
+    # independent enumeration of all 27 resamples gives exactly
+    rows_means = [matrix[list(idx)].mean() for idx in np.ndindex(3, 3, 3)]
+    low, high = result["mean"][1:]
+    assert min(rows_means) <= low < result["mean"][0] < high <= max(rows_means)
+    assert np.mean(np.array(rows_means) < low) == pytest.approx(0.025, abs=0.03)
+    # pooled (seed, episode) outcomes of suite s: 27 of 30; the interval against the normal approximation
+    mean, lo, hi = seed_stats.suite_interval([9, 8, 10], [10, 10, 10])
+    se = math.sqrt(0.9 * 0.1 / 30)
+    assert mean == pytest.approx(0.9) and lo == pytest.approx(0.9 - 1.96 * se, abs=0.04)
+    assert hi == pytest.approx(1.0, abs=0.001)  # capped by the data
+    text = seed_stats.table(rows)
+    assert "| A | s-v1 | 3 | 30 | 0.900 [" in text and "0.90 / 0.80 / 1.00" in text
+
+
+def test_seed_rows_from_benchmark_episodes():
+    from train import seed_stats
+
+    episodes = [{"policy": "sb3:m.zip", "suite": "s-v1", "outcome": outcome, "min_clearance": "2.0",
+                 "curvature_sq": "0.5"} for outcome in ("success", "success", "collision", "timeout")]
+    (row,) = seed_stats.seed_rows(episodes, {"sb3:m.zip": ("A", 1)})
+    assert (row["successes"], row["episodes"], row["success_rate"], row["collision_rate"]) == (2, 4, 0.5, 0.25)
+    with pytest.raises(ValueError, match="no benchmark episodes"):
+        seed_stats.seed_rows(episodes, {"sb3:other.zip": ("B", 0)})
+    with pytest.raises(ValueError, match="SPEC=CONFIG:SEED"):
+        seed_stats.parse_model("sb3:m.zip")

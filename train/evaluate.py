@@ -1,0 +1,86 @@
+"""python -m train.evaluate: a model's success per suite on evaluation seeds (``EVAL_SEEDS``), for
+ablations and model selection — never on the benchmark's seeds.
+
+    python -m train.evaluate runs/NAME/model.zip [--suites static,dynamic,mixed,multi] [--episodes 50]
+                             [--out runs/NAME/ablation.csv]
+
+Episodes are ``baselines.benchmark.run_episode`` rows on the suites' env settings, seeded from
+``EVAL_SEEDS[EVAL_OFFSET + 1000 × suite index + i]`` (past the training callback's fixed seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+from baselines.suites import EVAL_SEEDS, get_suite
+
+#: Where the seeds of this evaluation start within EVAL_SEEDS (the EvalCallback uses the first ones).
+EVAL_OFFSET = 50_000
+SUITES = ("static", "dynamic", "mixed", "multi")
+
+
+def eval_seed(suite: str, episode: int) -> int:
+    return EVAL_SEEDS[EVAL_OFFSET + 1000 * get_suite(suite).index + episode]
+
+
+def evaluate(model: str, suites=SUITES, episodes: int = 50) -> list[dict]:
+    """``run_episode`` rows of ``model`` (a zip or ``sb3:`` spec) on each suite's evaluation seeds."""
+    import gymnasium as gym
+
+    from baselines.benchmark import run_episode
+    from baselines.policies import make_policy
+    from uav_threat_env import ENV_ID
+
+    spec = model if model.startswith("sb3:") else f"sb3:{model}"
+    rows = []
+    for name in suites:
+        suite = get_suite(name)
+        env = gym.make(ENV_ID, **suite.env_kwargs(0))
+        policy = make_policy(spec, env, eval_seed(name, 0), 1)
+        for i in range(episodes):
+            rows.append(run_episode(spec, name, i, eval_seed(name, i), policy=policy, env=env))
+        env.close()
+    return rows
+
+
+def summary(rows: list[dict]) -> dict[str, float]:
+    """Success rate per suite (versioned name)."""
+    out: dict[str, list[int]] = {}
+    for row in rows:
+        out.setdefault(row["suite"], []).append(row["outcome"] == "success")
+    return {suite: sum(v) / len(v) for suite, v in out.items()}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m train.evaluate", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("model")
+    parser.add_argument("--suites", default=",".join(SUITES))
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args(argv)
+    suites = [s for s in args.suites.split(",") if s]
+    for name in suites:
+        try:
+            get_suite(name)
+        except ValueError as error:
+            parser.error(str(error))
+    if not 1 <= args.episodes <= 1000:
+        parser.error(f"--episodes must be in [1, 1000], got {args.episodes}")
+    rows = evaluate(args.model, suites, args.episodes)
+    rates = summary(rows)
+    print(" ".join(f"{k}={v:.2f}" for k, v in rates.items()), f"mean={sum(rates.values()) / len(rates):.3f}")
+    if args.out:
+        tmp = args.out.with_name(args.out.name + ".partial")
+        with open(tmp, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        tmp.replace(args.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
