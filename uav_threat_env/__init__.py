@@ -3,10 +3,9 @@
 Importing the package registers ``UAVSuddenThreat-v0`` and ``UAVSuddenThreat-v1`` (idempotently, so spawned
 subprocesses that import it again, or ``gym.make("uav_threat_env:UAVSuddenThreat-v0")``, work too).
 
-``-v1`` is ``-v0`` with the observation and reward defaults of ``V1_DEFAULTS`` (a range scan and each
-threat's closest approach in the observation; a collision penalty that outweighs a route's progress, a
-stronger deviation penalty and a clearance term); same dynamics, and the same maps and threats for the
-same seeds and scenario fields.
+``-v1`` is ``-v0`` with the observation defaults of ``V1_DEFAULTS`` (a 32-ray range scan and the three
+nearest threats' closest approach appended); same dynamics and rewards, and the same maps and threats for
+the same seeds and scenario fields.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -19,8 +18,7 @@ from uav_threat_env.world import ScenarioError
 #: The id of the second version.
 ENV_ID_V1 = "UAVSuddenThreat-v1"
 #: ``EnvConfig`` fields whose defaults ``-v1`` changes (``gym.make`` keywords still override them).
-V1_DEFAULTS = {"lidar_rays": 32, "approach_threats": 3, "reward_collision": -150.0, "reward_deviation": -0.05,
-               "shaping_clearance": -0.2}
+V1_DEFAULTS = {"lidar_rays": 32, "approach_threats": 3}
 
 if ENV_ID not in registry:
     register(id=ENV_ID, entry_point="uav_threat_env.env:UAVSuddenThreatEnv", max_episode_steps=MAX_EPISODE_STEPS)

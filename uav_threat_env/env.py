@@ -105,9 +105,8 @@ class UAVSuddenThreatEnv(gym.Env):
     fields to change.
 
     ## Version History
-    * v1: ``uav_threat_env.V1_DEFAULTS``: a range scan (``lidar_rays``) and threats' closest approach
-      (``approach_threats``) appended to the observation; a heavier collision penalty, a stronger
-      deviation penalty and a clearance term. Same dynamics and scenarios as v0.
+    * v1: ``uav_threat_env.V1_DEFAULTS``: a range scan (``lidar_rays`` 32) and the nearest threats' closest
+      approach (``approach_threats`` 3) appended to the observation. Same dynamics, rewards and scenarios.
     * v0: initial release.
     """
 
