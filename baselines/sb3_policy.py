@@ -319,10 +319,13 @@ def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...], e
     added by an ``ObservationAdapter``."""
     wrapper = metadata.get("wrapper") if metadata else None
     size = env_shape[0] + extra
-    if metadata and metadata["action"] == "candidate" and wrapper.get("observe_costs"):
+    if metadata and metadata["action"] == "candidate" and (wrapper.get("observe_costs") or
+                                                           wrapper.get("observe_choice")):
         from baselines.wrappers import cost_feature_size
 
-        return (size + cost_feature_size(int(wrapper["n_candidates"])),)
+        n = int(wrapper["n_candidates"])
+        return (size + cost_feature_size(n) * bool(wrapper.get("observe_costs")) +
+                n * bool(wrapper.get("observe_choice")),)
     return (size, *env_shape[1:])
 
 
@@ -379,6 +382,7 @@ class SB3Policy:
             wrapper = self.metadata["wrapper"]
             self.n_candidates = int(wrapper["n_candidates"])
             self.observe_costs = bool(wrapper["observe_costs"])
+            self.observe_choice = bool(wrapper.get("observe_choice", False))
             if not isinstance(space, gym.spaces.Discrete) or int(space.n) != self.n_candidates:
                 raise ValueError(f"{where} is labelled a candidate-action model with {self.n_candidates} "
                                  f"candidates, but its action space is {space}")
@@ -429,11 +433,10 @@ class SB3Policy:
         env = self.env.unwrapped
 
         def choose(decision) -> int:
-            seen = observation
-            if self.observe_costs:
-                from baselines.wrappers import cost_features
+            from baselines.wrappers import decision_observation
 
-                seen = np.concatenate([observation, cost_features(decision, self.n_candidates)])
+            seen = decision_observation(observation, decision, self.n_candidates, self.observe_costs,
+                                        self.observe_choice)
             return int(self._model_action(seen, deterministic))
 
         action, record = self.pilot.step(env.planner_view(), choose, env.set_overlay if self.overlay else None)

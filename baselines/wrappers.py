@@ -28,21 +28,26 @@ class CandidateActionWrapper(gym.Wrapper):
 
     ``observe_costs``: append the pending cluster's four sub-costs, each divided by its maximum over the
     candidates (``4 × n_candidates`` values in [0, 1], candidate-major), so an agent can learn the choice
-    the cost selector makes; without it the agent sees the env's observation only.
+    the cost selector makes; without it the agent sees the env's observation only. ``observe_choice``:
+    append (after them) the cost selector's choice as a one-hot ``n_candidates`` vector, so that matching
+    the selector is one linear map away and learning goes into where to deviate from it.
     """
 
     def __init__(self, env: gym.Env, n_candidates: int = 17, margin: float = 0.5, observe_costs: bool = False,
-                 moving_threats: str = "predicted", **cost_options) -> None:
+                 moving_threats: str = "predicted", observe_choice: bool = False, **cost_options) -> None:
         super().__init__(env)
         parameters = CostParameters(moving_threats=moving_threats, **cost_options)
         self.pilot = ClusterPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
         self.settings = {"n_candidates": n_candidates, "margin": margin, "observe_costs": bool(observe_costs),
                          "parameters": parameters.to_dict()}
+        if observe_choice:
+            self.settings["observe_choice"] = True  # recorded only when on: older settings read as off
         self.action_space = spaces.Discrete(n_candidates)
         self.observe_costs = bool(observe_costs)
-        if self.observe_costs:
+        self.observe_choice = bool(observe_choice)
+        size = cost_feature_size(n_candidates) * self.observe_costs + n_candidates * self.observe_choice
+        if size:
             inner = env.observation_space
-            size = cost_feature_size(n_candidates)
             low = np.concatenate([inner.low, np.zeros(size, dtype=np.float32)])
             high = np.concatenate([inner.high, np.ones(size, dtype=np.float32)])
             self.observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -50,10 +55,10 @@ class CandidateActionWrapper(gym.Wrapper):
         self._ended: tuple | None = None
 
     def observe(self, observation: np.ndarray, decision: Decision | None) -> np.ndarray:
-        """The agent's observation: the env's, plus the normalised sub-costs with ``observe_costs``."""
-        if not self.observe_costs:
-            return observation
-        return np.concatenate([observation, cost_features(decision, self.action_space.n)])
+        """The agent's observation: the env's, plus the normalised sub-costs with ``observe_costs`` and the
+        selector's choice with ``observe_choice``."""
+        return decision_observation(observation, decision, self.action_space.n, self.observe_costs,
+                                    self.observe_choice)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -102,6 +107,25 @@ def settings_parameters(settings: dict) -> CostParameters:
     if "parameters" in settings:
         return CostParameters.from_dict(settings["parameters"])
     return CostParameters.from_dict(settings.get("cost_options", {}))
+
+
+def choice_features(decision: Decision | None, n_candidates: int) -> np.ndarray:
+    """(n,) float32 one-hot of the cost selector's choice (``cost_selector``); zeros without a decision."""
+    out = np.zeros(n_candidates, dtype=np.float32)
+    if decision is not None and decision.evaluation.index is not None:
+        out[int(decision.evaluation.index)] = 1.0
+    return out
+
+
+def decision_observation(observation: np.ndarray, decision: Decision | None, n_candidates: int,
+                         observe_costs: bool, observe_choice: bool) -> np.ndarray:
+    """The env's observation with ``cost_features`` and ``choice_features`` appended as asked."""
+    parts = [observation]
+    if observe_costs:
+        parts.append(cost_features(decision, n_candidates))
+    if observe_choice:
+        parts.append(choice_features(decision, n_candidates))
+    return np.concatenate(parts) if len(parts) > 1 else observation
 
 
 def cost_feature_size(n_candidates: int) -> int:

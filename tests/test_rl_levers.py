@@ -238,3 +238,33 @@ def test_seed_rows_from_benchmark_episodes():
         seed_stats.seed_rows(episodes, {"sb3:other.zip": ("B", 0)})
     with pytest.raises(ValueError, match="SPEC=CONFIG:SEED"):
         seed_stats.parse_model("sb3:m.zip")
+
+
+def test_model_env_config_reads_the_env_id_and_overrides():
+    from baselines.sb3_policy import model_env_config
+
+    config = model_env_config({"env_id": ENV_ID_V1, "env": {"num_dynamic_threats": 2}})
+    assert config.lidar_rays == V1_DEFAULTS["lidar_rays"] and config.num_dynamic_threats == 2
+    assert model_env_config({"env": {}}).lidar_rays == 0  # zips from before env_id: v0
+    assert model_env_config(None) is None
+    with pytest.raises(ValueError, match="not registered"):
+        model_env_config({"env_id": "UAVSuddenThreat-v9", "env": {}})
+
+
+def test_observe_choice_appends_the_selectors_one_hot_and_the_policy_rebuilds_it(tmp_path):
+    from baselines.paper.pilot import cost_selector
+    from baselines.wrappers import CandidateActionWrapper
+    from train.trainer import train
+
+    env = CandidateActionWrapper(gym.make(ENV_ID, **get_suite("static").overrides), observe_costs=True,
+                                 observe_choice=True)
+    obs, _ = env.reset(seed=8)
+    assert env.observation_space.shape == (62 + 4 * 17 + 17,) and env.observation_space.contains(obs)
+    one_hot = obs[-17:]
+    assert one_hot.sum() == 1.0 and int(one_hot.argmax()) == cost_selector(env.decision)
+    assert env.settings["observe_choice"] is True
+    assert "observe_choice" not in CandidateActionWrapper(gym.make(ENV_ID)).settings
+    train(tiny("ppo", "candidate", 8, extra=["wrapper.observe_choice=true", "hyperparams.n_steps=8",
+                                             "hyperparams.batch_size=8"]), tmp_path)
+    row = run_episode(f"sb3:{tmp_path / 'model.zip'}", "static", 0, get_suite("static").seeds(1)[0])
+    assert row["steps"] > 0

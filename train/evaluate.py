@@ -27,14 +27,17 @@ def eval_seed(suite: str, episode: int) -> int:
 
 
 def evaluate(model: str, suites=SUITES, episodes: int = 50) -> list[dict]:
-    """``run_episode`` rows of ``model`` (a zip or ``sb3:`` spec) on each suite's evaluation seeds."""
+    """``run_episode`` rows of ``model`` (a zip, an ``sb3:`` spec or a built-in policy name such as
+    ``paper``) on each suite's evaluation seeds."""
     import gymnasium as gym
 
     from baselines.benchmark import run_episode
     from baselines.policies import make_policy
     from uav_threat_env import ENV_ID
 
-    spec = model if model.startswith("sb3:") else f"sb3:{model}"
+    from baselines.policies import POLICIES
+
+    spec = model if model.startswith("sb3:") or model in POLICIES else f"sb3:{model}"
     rows = []
     for name in suites:
         suite = get_suite(name)
