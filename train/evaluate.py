@@ -32,10 +32,8 @@ def evaluate(model: str, suites=SUITES, episodes: int = 50) -> list[dict]:
     import gymnasium as gym
 
     from baselines.benchmark import run_episode
-    from baselines.policies import make_policy
+    from baselines.policies import POLICIES, make_policy
     from uav_threat_env import ENV_ID
-
-    from baselines.policies import POLICIES
 
     spec = model if model.startswith("sb3:") or model in POLICIES else f"sb3:{model}"
     rows = []
