@@ -35,8 +35,9 @@ from baselines.sb3_policy import ACTIONS, ALGOS
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
 #: The action types each algorithm can take: continuous is Box(-1, 1, (2,)), candidate is Discrete.
-SUPPORTED = {"ppo": ("continuous", "candidate", "residual"), "a2c": ("continuous", "candidate", "residual"),
-             "dqn": ("candidate",), "sac": ("continuous", "residual"), "td3": ("continuous", "residual")}
+#: residual is continuous actions through ResidualActionWrapper; only ppo.yaml has a section for it.
+SUPPORTED = {"ppo": ("continuous", "candidate", "residual"), "a2c": ("continuous", "candidate"),
+             "dqn": ("candidate",), "sac": ("continuous",), "td3": ("continuous",)}
 ACTION_SPACES = {"continuous": "Box(-1, 1, (2,)) actions", "candidate": "Discrete(n_candidates) actions",
                  "residual": "Box(-1, 1, (2,)) corrections of the route follower's command"}
 VEC_ENVS = ("dummy", "subproc")
