@@ -268,3 +268,21 @@ def test_observe_choice_appends_the_selectors_one_hot_and_the_policy_rebuilds_it
                                              "hyperparams.batch_size=8"]), tmp_path)
     row = run_episode(f"sb3:{tmp_path / 'model.zip'}", "static", 0, get_suite("static").seeds(1)[0])
     assert row["steps"] > 0
+
+
+def test_seed_spread_learning_curve(tmp_path):
+    from train.learning_curve import main as plot
+    from train.learning_curve import seed_curves
+
+    paths = []
+    for seed, (steps, rates) in enumerate([((10, 20, 30), (0.0, 0.5, 1.0)), ((10, 20), (0.5, 0.5))]):
+        path = tmp_path / f"s{seed}.npz"
+        successes = np.array([[1.0] * int(4 * r) + [0.0] * (4 - int(4 * r)) for r in rates])
+        np.savez(path, timesteps=np.array(steps), results=np.zeros((len(steps), 4)),
+                 ep_lengths=np.ones((len(steps), 4)), successes=successes)
+        paths.append(str(path))
+    curves = seed_curves(paths)
+    assert curves["timesteps"].tolist() == [10, 20]  # the evaluations both seeds have
+    assert curves["success"].tolist() == [[0.0, 0.5], [0.5, 0.5]]
+    plot(["--group", "A=" + ",".join(paths), "--out", str(tmp_path / "c.png")])
+    assert (tmp_path / "c.png").stat().st_size > 1000
