@@ -104,8 +104,10 @@ def seed_curves(paths: list[str | Path]) -> dict:
     return {"timesteps": np.array(shared), "success": success, "episodes": curves[0]["episodes"]}
 
 
-def plot_groups(groups: list[tuple[str, list[str]]], out: str | Path, xlabels: list[str] | None = None) -> None:
-    """One panel per configuration: seeds' curves, mean and min-max band."""
+def plot_groups(groups: list[tuple[str, list[str]]], out: str | Path, xlabels: list[str] | None = None,
+                baseline: str | None = None) -> None:
+    """One panel per configuration: seeds' curves, mean and min-max band (and ``baseline`` on the first
+    seed's evaluation episodes, which all seeds share)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -120,6 +122,9 @@ def plot_groups(groups: list[tuple[str, list[str]]], out: str | Path, xlabels: l
         for row in success:
             ax.plot(t, row, "-", color="C0", lw=0.6, alpha=0.5)
         ax.plot(t, success.mean(axis=0), "o-", color="C0", ms=3, label="mean over seeds")
+        if baseline:
+            ax.axhline(baseline_success(paths[0], baseline), color="C2", ls=":", lw=1.5,
+                       label=f"{baseline} on the same episodes")
         ax.set_ylim(0, 1.02)
         ax.set_xlabel(xlabels[i] if xlabels else "timesteps")
         ax.set_ylabel(f"eval success rate ({curves['episodes']} fixed episodes)")
@@ -157,7 +162,7 @@ def main(argv: list[str] | None = None) -> None:
             groups.append((label, paths))
         if args.xlabel and len(args.xlabel) != len(groups):
             parser.error(f"give one --xlabel per group ({len(groups)}), got {len(args.xlabel)}")
-        plot_groups(groups, args.out, args.xlabel)
+        plot_groups(groups, args.out, args.xlabel, args.baseline)
         print(f"wrote {args.out}")
         return
     runs = []

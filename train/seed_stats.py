@@ -47,8 +47,9 @@ def seed_rows(episodes: list[dict], models: dict[str, tuple[str, int]]) -> list[
     if missing:
         raise ValueError(f"no benchmark episodes of {missing}; policies in the CSVs: "
                          f"{sorted({row['policy'] for row in episodes})}")
+    suite_order = {suite: i for i, suite in enumerate(dict.fromkeys(row["suite"] for row in episodes))}
     out = []
-    for (policy, suite), rows in sorted(groups.items(), key=lambda item: (models[item[0][0]], item[0][1])):
+    for (policy, suite), rows in sorted(groups.items(), key=lambda item: (models[item[0][0]], suite_order[item[0][1]])):
         configuration, seed = models[policy]
         success = np.array([row["outcome"] == "success" for row in rows])
         out.append({"configuration": configuration, "training_seed": seed, "model": policy.removeprefix("sb3:"),
