@@ -50,6 +50,20 @@ def test_grid_values():
         == {"hyperparams.learning_rate": [3e-4, "lin_1e-3"], "policy_kwargs.net_arch": [[16], [32, 32]]}
 
 
+def test_a_trial_that_never_started_is_a_failed_row(tmp_path):
+    """Tune gives a trial that failed before its first report no config and no metrics."""
+    from types import SimpleNamespace
+
+    never = SimpleNamespace(config=None, metrics=None, error=RuntimeError("import failed"),
+                            path=str(tmp_path / "tune" / "run_trial_x"))
+    ran = SimpleNamespace(config={"seed": 3, "grid": {"hyperparams.gamma": 0.9}}, metrics={"trial_id": "t1"},
+                          error=None, path=str(tmp_path / "tune" / "t1"))
+    rows = sweep.summarise({"out": str(tmp_path), "grid": {"hyperparams.gamma": [0.9]}, "seeds": [3]}, [ran, never])
+    assert [(row["trial"], row["status"], row["seed"]) for row in rows] == \
+        [("t1", "stopped", 3), ("run_trial_x", "error", "")]
+    assert (tmp_path / "results.csv").is_file() and (tmp_path / "sweep.png").is_file()
+
+
 def test_optuna_runs_each_sampled_configuration_for_every_seed(tmp_path):
     from ray.tune.search import Repeater
     from ray.tune.search.repeater import TRIAL_INDEX

@@ -299,3 +299,19 @@ def test_saturated_speeds_match_bit_for_bit():
         obs = a[0]
         speeds.append(obs[:, 0])
     assert (np.array(speeds) == 1.0).any() and (np.array(speeds) == 0.0).any()
+
+
+@pytest.mark.parametrize("option", [dict(lidar_rays=8), dict(approach_threats=2), dict(shaping_progress=0.5)])
+def test_options_only_the_single_env_computes_are_refused_by_name(option):
+    (name, value), = option.items()
+    with pytest.raises(ValueError, match=f"does not compute {name} \\(set to {value}\\).*vectorization_mode='sync'"):
+        gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **option)
+
+
+def test_v1_vectorises_through_the_sync_env():
+    envs = gym.make_vec("UAVSuddenThreat-v1", num_envs=2)
+    single = gym.make("UAVSuddenThreat-v1")
+    assert isinstance(envs, gym.vector.SyncVectorEnv)
+    assert envs.single_observation_space == single.observation_space
+    envs.close()
+    single.close()

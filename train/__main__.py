@@ -24,7 +24,7 @@ from pathlib import Path
 
 from train.config import SUPPORTED, VEC_ENVS, ConfigError, check_out, resolve, validate
 
-ACTION_CHOICES = ("continuous", "candidate")
+ACTION_CHOICES = ("continuous", "candidate", "residual")
 
 
 def parse_args(argv: list[str] | None = None):

@@ -273,14 +273,16 @@ def summarise(sweep: dict, results) -> list[dict]:
 
     rows = []
     for result in results:
-        config, metrics = result.config, result.metrics or {}
+        config, metrics = result.config or {}, result.metrics or {}  # None for a trial that never started
         trial = metrics.get("trial_id") or Path(result.path).name
         run = Path(sweep["out"]) / "trials" / trial
         status = "error" if result.error else "done" if (run / "model.zip").is_file() else "stopped"
         grid = {key: config.get("grid", {}).get(key) for key in sweep["grid"]}
-        rows.append(trial_row(trial, status, trial_seed(config, sweep["seeds"]), grid, run,
+        seed = trial_seed(config, sweep["seeds"]) if config else ""
+        rows.append(trial_row(trial, status, seed, grid, run,
                               metrics.get("time_total_s")))
-    rows.sort(key=lambda row: (json.dumps([row[key] for key in sweep["grid"]]), row["seed"]))
+    rows.sort(key=lambda row: (json.dumps([row[key] for key in sweep["grid"]]),
+                               -1 if row["seed"] == "" else row["seed"]))
     out = Path(sweep["out"])
     write_tables(rows, list(sweep["grid"]), out / "results.csv", out / "results.md")
     plot(rows, list(sweep["grid"]), out / "sweep.png")

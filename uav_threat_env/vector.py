@@ -57,6 +57,11 @@ _GOAL, _APPEARED = 1, 2
 CALLS = ("planner_view", "episode_log", "min_clearance")
 
 
+#: EnvConfig options (off when 0) that only the single env computes: the optional observation slots
+#: (``uav_threat_env.lidar``) and reward terms.
+UNBATCHED_OPTIONS = ("lidar_rays", "approach_threats", "shaping_clearance", "shaping_progress", "shaping_deviation")
+
+
 class UAVSuddenThreatVectorEnv(VectorEnv):
     """``num_envs`` copies of ``UAVSuddenThreatEnv`` (see its docstring for spaces, rewards, info and
     episode end) as a gymnasium ``VectorEnv``.
@@ -94,6 +99,11 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
                              f"{', '.join(map(repr, self.metadata['render_modes']))} (it draws copy 0)")
         first = UAVSuddenThreatEnv(config=config, **overrides)  # validates config and overrides, as gym.make
         self.config = cfg = first.config
+        unbatched = [name for name in UNBATCHED_OPTIONS if getattr(cfg, name)]
+        if unbatched:
+            raise ValueError(f"the batched env does not compute {', '.join(unbatched)} (set to "
+                             f"{', '.join(repr(getattr(cfg, n)) for n in unbatched)}); leave them at 0, or use "
+                             f"gym.make_vec(..., vectorization_mode='sync')")
         self._scenario = scenario_for(cfg)
         self._scenario_world = None  # a preset's map and route, planned once (env.reset plans it every time)
         self.num_envs = n = int(num_envs)
