@@ -508,7 +508,7 @@ def plot_summary(results: list[dict], path: Path) -> None:
         axes[0].bar(x + i * width, success, width, yerr=np.maximum(err, 0.0), capsize=3, label=policy)
         axes[1].bar(x + i * width, collision, width, label=policy)
     for ax, title in zip(axes, ("success rate (95% Wilson CI)", "collision rate")):
-        ax.set_xticks(x + 0.4 - width / 2, suites)
+        ax.set_xticks(x + 0.4 - width / 2, suites, rotation=30, ha="right")
         ax.set_title(title)
         ax.set_ylim(0, 1.05)
         ax.grid(axis="y", alpha=0.3)

@@ -96,7 +96,7 @@ def plot(rows: list[dict], grid_keys: list[str], path: Path) -> None:
     ax.set_ylim(-0.02, 1.02)  # a curve at 0 stays visible
     ax.set_title("sweep: mean over seeds, range shaded, each seed thin")
     ax.grid(alpha=0.3)
-    if groups:
+    if ax.get_legend_handles_labels()[0]:  # no trial has evaluated yet: no curve to name
         ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     _replace_atomically(Path(path), lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
