@@ -1,6 +1,8 @@
 """The behaviour snapshot: a fixed benchmark run and the paper figures' numbers, to prove a refactor changed
-nothing. ``python tests/behaviour_snapshot.py --record`` writes ``tests/data/behaviour_snapshot.json``;
-``--check`` reruns it in full and lists every difference; the test suite checks a prefix of it.
+nothing. ``python tests/behaviour_snapshot.py --record PART`` writes one part (``PARTS``: 0.2's policies and
+suites with the paper figures, ``tests/data/behaviour_snapshot.json``; what 0.3 added,
+``tests/data/behaviour_snapshot_0_3.json``); ``--check`` reruns every part in full and lists every difference;
+the test suite checks a prefix of each.
 
 Benchmark rows keep every column but the timing ones (``benchmark.TIMING_COLUMNS``); floats are compared exactly.
 """
@@ -22,22 +24,32 @@ POLICIES = ("random", "route-follow", "paper", "paper-literal", "sb3:models/ppo_
 EPISODES = 20
 
 
-#: The suites the snapshot was recorded on; suites added since are not part of it.
+#: The suites the 0.2 snapshot was recorded on.
 SUITES = ("clear", "static", "dynamic", "mixed", "multi", "paper")
+#: What 0.3 added: its policies and models on every suite, and the 0.2 policies on its suites.
+POLICIES_0_3 = ("paper-multi", "dwa", "vo", "sb3:models/ppo_lidar.zip", "sb3:models/ppo_candidate_choice.zip")
+SUITES_0_3 = ("crossing", "fast", "dense")
+#: The snapshot's parts: name -> (file, blocks of (policies, suites) run as benchmarks, with the paper
+#: figures' numbers). A later release adds a part rather than re-recording an earlier one.
+PARTS = {
+    "0.2": (SNAPSHOT, ((POLICIES, SUITES),), True),
+    "0.3": (ROOT / "tests" / "data" / "behaviour_snapshot_0_3.json",
+            ((POLICIES_0_3, SUITES + SUITES_0_3), (POLICIES, SUITES_0_3)), False),
+}
 
 
 def _suites() -> list[str]:
     return list(SUITES)
 
 
-def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2) -> list[dict]:
-    """Every non-timing column of ``run_benchmark`` for ``policies`` × every suite."""
+def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2, suites=SUITES) -> list[dict]:
+    """Every non-timing column of ``run_benchmark`` for ``policies`` × ``suites``."""
     from baselines.benchmark import TIMING_COLUMNS, run_benchmark
 
     cwd = os.getcwd()
     os.chdir(ROOT)  # the model paths are relative to the repository
     try:
-        rows = run_benchmark(list(policies), _suites(), episodes, workers=workers, progress=False)
+        rows = run_benchmark(list(policies), list(suites), episodes, workers=workers, progress=False)
     finally:
         os.chdir(cwd)
     return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
@@ -74,17 +86,23 @@ def paper_numbers() -> dict:
     return {"cases": cases, "table1": paper_figures.table1_rows(results)}
 
 
-def snapshot(episodes: int = EPISODES, workers: int = 2) -> dict:
-    return {"episodes": episodes, "policies": list(POLICIES), "benchmark": benchmark_rows(episodes=episodes,
-            workers=workers), "paper": paper_numbers()}
+def snapshot(part: str = "0.2", episodes: int = EPISODES, workers: int = 2) -> dict:
+    _, blocks, with_paper = PARTS[part]
+    data = {"episodes": episodes, "blocks": [{"policies": list(p), "suites": list(s)} for p, s in blocks],
+            "benchmark": [row for p, s in blocks for row in benchmark_rows(p, episodes, workers, s)]}
+    if part == "0.2":  # the layout it was recorded with
+        data = {"episodes": episodes, "policies": list(POLICIES), "benchmark": data["benchmark"]}
+    if with_paper:
+        data["paper"] = paper_numbers()
+    return data
 
 
 def _json(data) -> str:
     return json.dumps(data, indent=None, sort_keys=True, allow_nan=True)
 
 
-def load() -> dict:
-    return json.loads(SNAPSHOT.read_text())
+def load(part: str = "0.2") -> dict:
+    return json.loads(PARTS[part][0].read_text())
 
 
 def differences(expected, actual, where: str = "") -> list[str]:
@@ -108,17 +126,18 @@ def differences(expected, actual, where: str = "") -> list[str]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = parser.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--record", action="store_true", help=f"write {SNAPSHOT.relative_to(ROOT)}")
-    mode.add_argument("--check", action="store_true", help="rerun in full and list the differences")
+    mode.add_argument("--record", choices=list(PARTS), help="write one part's file (a deliberate change only)")
+    mode.add_argument("--check", action="store_true", help="rerun every part in full and list the differences")
     args = parser.parse_args(argv)
-    data = json.loads(_json(snapshot()))  # through JSON, so tuples and lists compare alike
     if args.record:
-        tmp = SNAPSHOT.with_suffix(".tmp")
+        path = PARTS[args.record][0]
+        data = json.loads(_json(snapshot(args.record)))  # through JSON, so tuples and lists compare alike
+        tmp = path.with_suffix(".tmp")
         tmp.write_text(_json(data))
-        os.replace(tmp, SNAPSHOT)
-        print(f"wrote {SNAPSHOT} ({len(data['benchmark'])} episodes)")
+        os.replace(tmp, path)
+        print(f"wrote {path} ({len(data['benchmark'])} episodes)")
         return 0
-    diffs = differences(load(), data)
+    diffs = [f"{part}: {d}" for part in PARTS for d in differences(load(part), json.loads(_json(snapshot(part))))]
     print("\n".join(diffs[:50]) or "identical", f"\n{len(diffs)} differences")
     return 1 if diffs else 0
 

@@ -1,6 +1,6 @@
 """Refactors change nothing: a prefix of the recorded behaviour snapshot, rerun, is identical bit for bit.
 
-The full comparison (20 episodes per policy × suite, every policy and shipped model):
+The full comparison (20 episodes per policy × suite, every part):
 ``python tests/behaviour_snapshot.py --check``. Re-record only for a deliberate change of behaviour.
 """
 
@@ -19,6 +19,17 @@ def test_benchmark_prefix_is_identical(recorded):
     expected = [row for row in recorded["benchmark"] if row["episode"] < EPISODES]
     actual = snap.benchmark_rows(recorded["policies"], episodes=EPISODES, workers=1)
     assert len(actual) == len(recorded["policies"]) * len(snap._suites()) * EPISODES
+    assert snap.differences(expected, snap.json.loads(snap._json(actual))) == []
+
+
+def test_the_0_3_part_prefix_is_identical():
+    """0.3's planners, models and suites: the first episode of every cell."""
+    recorded = snap.load("0.3")
+    assert recorded["blocks"] == [{"policies": list(p), "suites": list(s)} for p, s in snap.PARTS["0.3"][1]]
+    actual = [row for block in recorded["blocks"]
+              for row in snap.benchmark_rows(block["policies"], episodes=1, workers=1, suites=block["suites"])]
+    expected = [row for row in recorded["benchmark"] if row["episode"] < 1]
+    assert len(actual) == sum(len(b["policies"]) * len(b["suites"]) for b in recorded["blocks"])
     assert snap.differences(expected, snap.json.loads(snap._json(actual))) == []
 
 

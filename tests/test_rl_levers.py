@@ -286,3 +286,16 @@ def test_seed_spread_learning_curve(tmp_path):
     assert curves["success"].tolist() == [[0.0, 0.5], [0.5, 0.5]]
     plot(["--group", "A=" + ",".join(paths), "--out", str(tmp_path / "c.png")])
     assert (tmp_path / "c.png").stat().st_size > 1000
+
+
+def test_making_v0_does_not_say_it_is_out_of_date():
+    """gymnasium warns on make of a version when a newer one exists; -v0 is the benchmark's env, not outdated."""
+    import subprocess
+    import sys
+
+    code = ("import gymnasium as gym, uav_threat_env; gym.make('UAVSuddenThreat-v0'); "
+            "import warnings; warnings.warn('the check can see warnings', DeprecationWarning)")
+    result = subprocess.run([sys.executable, "-W", "default", "-c", code], capture_output=True, text=True,
+                            timeout=120, check=True)
+    assert "the check can see warnings" in result.stderr
+    assert "out of date" not in result.stderr

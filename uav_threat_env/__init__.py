@@ -10,6 +10,8 @@ the same seeds and scenario fields. The batched env does not compute those slots
 with ``vectorization_mode="sync"``.
 """
 
+import warnings
+
 from gymnasium.envs.registration import register, registry
 
 from uav_threat_env.config import ENV_ID, EnvConfig
@@ -21,6 +23,10 @@ from uav_threat_env.world import ScenarioError
 ENV_ID_V1 = "UAVSuddenThreat-v1"
 #: ``EnvConfig`` fields whose defaults ``-v1`` changes (``gym.make`` keywords still override them).
 V1_DEFAULTS = {"lidar_rays": 32, "approach_threats": 3}
+
+#: gymnasium's make warns that a version is "out of date" when a newer one is registered; -v0 is not: it stays
+#: the benchmark's env, and -v1 only adds observation slots. This silences that one notice for -v0 only.
+warnings.filterwarnings("ignore", message=f".*{ENV_ID} is out of date", category=DeprecationWarning)
 
 if ENV_ID not in registry:
     register(id=ENV_ID, entry_point="uav_threat_env.env:UAVSuddenThreatEnv", max_episode_steps=MAX_EPISODE_STEPS,
