@@ -544,6 +544,20 @@ def plot_latency(rows: list[dict], path: Path) -> None:
 
 
 # --- command line ------------------------------------------------------------------------------------
+def parse_suites(text: str, episodes: int, seed_offset: int) -> list[str]:
+    """``--suites`` as a list of known suites whose ``episodes`` seeds after ``seed_offset`` exist;
+    BenchmarkError naming what is wrong."""
+    suites = [s for s in text.split(",") if s]
+    if not suites:
+        raise BenchmarkError(f"--suites is empty; valid: {', '.join(SUITES)}")
+    for suite in suites:
+        try:
+            get_suite(suite).seeds(episodes, seed_offset)
+        except ValueError as error:
+            raise BenchmarkError(str(error)) from error
+    return suites
+
+
 def check_out(out: Path) -> None:
     """Create the output folder and prove a file can be written in it; BenchmarkError otherwise."""
     if out.exists() and not out.is_dir():
@@ -596,16 +610,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if args.torch_threads < 1:
             raise BenchmarkError(f"--torch-threads must be >= 1, got {args.torch_threads}")
         args.policies = [p for p in args.policies.split(",") if p]
-        args.suites = [s for s in args.suites.split(",") if s]
         if not args.policies:
             raise BenchmarkError(f"--policies is empty; valid: {', '.join(policy_names())}")
-        if not args.suites:
-            raise BenchmarkError(f"--suites is empty; valid: {', '.join(SUITES)}")
-        for suite in args.suites:
-            try:
-                get_suite(suite).seeds(args.episodes, args.seed_offset)
-            except ValueError as error:
-                raise BenchmarkError(str(error)) from error
+        args.suites = parse_suites(args.suites, args.episodes, args.seed_offset)
         for policy in args.policies:
             check_policy(policy, tuple(args.suites))
         check_out(args.out)

@@ -51,7 +51,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import BenchmarkError, _ignore_sigint, available_cpus, check_out, write_csv
+from baselines.benchmark import BenchmarkError, _ignore_sigint, available_cpus, check_out, parse_suites, write_csv
 from baselines.control import PurePursuit
 from baselines.suites import SUITES, get_suite
 from uav_threat_env import ENV_ID
@@ -379,14 +379,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                  f"got {args.workers}")
         if args.max_rollouts < 1:
             raise BenchmarkError(f"--max-rollouts must be >= 1, got {args.max_rollouts}")
-        args.suites = [s for s in args.suites.split(",") if s]
-        if not args.suites:
-            raise BenchmarkError(f"--suites is empty; valid: {', '.join(SUITES)}")
-        for suite in args.suites:
-            try:
-                get_suite(suite).seeds(args.episodes, args.seed_offset)
-            except ValueError as error:
-                raise BenchmarkError(str(error)) from error
+        args.suites = parse_suites(args.suites, args.episodes, args.seed_offset)
         check_out(args.out)
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
