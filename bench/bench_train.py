@@ -43,28 +43,37 @@ def timed_env(kwargs: dict) -> gym.Env:
     return TrainSeeds(StepTimer(gym.make(ENV_ID, **kwargs)))
 
 
+def timed_learn(config: dict, venv, timesteps: int, seed: int) -> tuple[float, float]:
+    """(timesteps/s, wall s) of PPO of ``config`` on ``venv`` under VecNormalize, ``timesteps`` rounded to whole
+    rollouts (at least one); the caller closes ``venv``. Shared with ``bench_vector.py``."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from train.model import build_model  # sets the config's torch threads
+
+    model = build_model(config, VecNormalize(venv, gamma=config["hyperparams"]["gamma"], **config["normalize"]),
+                        seed=seed)
+    rollout = config["hyperparams"]["n_steps"] * venv.num_envs
+    total = max(rollout, timesteps // rollout * rollout)
+    t0 = time.perf_counter()
+    model.learn(total)
+    wall = time.perf_counter() - t0
+    return model.num_timesteps / wall, wall
+
+
 def run_cell(n_envs: int, vec_env: str, timesteps: int, seed: int) -> tuple[float, float]:
     """(timesteps/s, env.step share of wall time) of one PPO training run."""
     from functools import partial
 
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
-
-    from train.model import build_model
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     config = resolve("ppo", "continuous", n_envs=n_envs, seed=seed)
     cls = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}[vec_env]
     venv = make_vec_env(partial(timed_env, env_kwargs(config)), n_envs=n_envs, seed=seed, vec_env_cls=cls)
-    venv = VecNormalize(venv, gamma=config["hyperparams"]["gamma"], **config["normalize"])
-    model = build_model(config, venv, seed=seed)
-    rollout = config["hyperparams"]["n_steps"] * n_envs
-    total = max(rollout, timesteps // rollout * rollout)
-    t0 = time.perf_counter()
-    model.learn(total)
-    wall = time.perf_counter() - t0
+    rate, wall = timed_learn(config, venv, timesteps, seed)
     step_seconds = sum(venv.get_attr("step_seconds"))
     venv.close()
-    return model.num_timesteps / wall, step_seconds / wall
+    return rate, step_seconds / wall
 
 
 def main(argv: list[str] | None = None) -> None:

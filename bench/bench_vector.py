@@ -92,23 +92,16 @@ class StepWaitTimer(VecEnvWrapper):
 
 def ppo_rate(vec_env: str, n_envs: int, timesteps: int, seed: int) -> tuple[float, float]:
     """(timesteps/s, step_wait share of wall time) of one PPO run on ``make_venv(..., vec_env)``."""
-    from stable_baselines3.common.vec_env import VecNormalize
+    from bench_train import timed_learn  # this folder is on sys.path when run as a script
 
     from train.config import env_kwargs, resolve
     from train.envs import make_venv
-    from train.model import build_model  # sets torch threads (1)
 
     config = resolve("ppo", "continuous", n_envs=n_envs, seed=seed, vec_env=vec_env)
     timer = StepWaitTimer(make_venv("continuous", env_kwargs(config), {}, n_envs, seed, vec_env))
-    venv = VecNormalize(timer, gamma=config["hyperparams"]["gamma"], **config["normalize"])
-    model = build_model(config, venv, seed=seed)
-    rollout = config["hyperparams"]["n_steps"] * n_envs
-    total = max(rollout, timesteps // rollout * rollout)
-    t0 = time.perf_counter()
-    model.learn(total)
-    wall = time.perf_counter() - t0
-    venv.close()
-    return model.num_timesteps / wall, timer.step_seconds / wall
+    rate, wall = timed_learn(config, timer, timesteps, seed)
+    timer.close()
+    return rate, timer.step_seconds / wall
 
 
 def main(argv: list[str] | None = None) -> None:
