@@ -376,8 +376,7 @@ class SB3Policy:
         self.decisions: list[dict] = []
         space = self.model.action_space
         if self.action_type == "candidate":
-            from baselines.paper.pilot import ClusterPilot
-            from baselines.wrappers import settings_parameters
+            from baselines.wrappers import make_pilot, settings_parameters
 
             wrapper = self.metadata["wrapper"]
             self.n_candidates = int(wrapper["n_candidates"])
@@ -386,8 +385,8 @@ class SB3Policy:
             if not isinstance(space, gym.spaces.Discrete) or int(space.n) != self.n_candidates:
                 raise ValueError(f"{where} is labelled a candidate-action model with {self.n_candidates} "
                                  f"candidates, but its action space is {space}")
-            self.pilot = ClusterPilot(n_candidates=self.n_candidates, margin=float(wrapper["margin"]),
-                                      parameters=settings_parameters(wrapper))
+            self.pilot = make_pilot(wrapper.get("pilot", "paper"), self.n_candidates, float(wrapper["margin"]),
+                                    settings_parameters(wrapper))
         elif not (isinstance(space, gym.spaces.Box) and space.shape == env.action_space.shape
                   and np.array_equal(space.low, env.action_space.low)
                   and np.array_equal(space.high, env.action_space.high)):

@@ -7,7 +7,10 @@ of the episode, returning the summed reward (a semi-MDP: one agent step per deci
 route up to the first decision point. If an episode ends before any decision (nothing ever threatens the
 route), ``reset()`` returns its last observation and the next ``step()`` reports the end with zero reward
 and ``info["no_decision"] = True``. An agent that always picks ``cost_selector(wrapper.decision)`` flies
-``PaperSplinePolicy``'s episode: both run ``ClusterPilot``'s one decision loop.
+``PaperSplinePolicy``'s episode: both run ``ClusterPilot``'s one decision loop. With ``pilot="paper-multi"``
+the decisions, clusters and path following are ``MultiThreatPilot``'s (``baselines.paper_multi``: clusters
+screened against every visible threat, re-plans at any conflict, the step guard), and the selector's
+choice flies ``MultiThreatSplinePolicy``'s episode.
 """
 
 from __future__ import annotations
@@ -21,6 +24,19 @@ from baselines.paper.pilot import ClusterPilot, Decision
 from baselines.paper.total import normalise_cost
 
 COST_FEATURES = ("f_safe", "f_smooth", "f_coherence", "f_dynamic")
+#: The decision loops a candidate agent can choose in: the paper's (``ClusterPilot``) and paper-multi's.
+PILOTS = ("paper", "paper-multi")
+
+
+def make_pilot(pilot: str, n_candidates: int, margin: float, parameters: CostParameters) -> ClusterPilot:
+    """The decision loop named ``pilot`` (one of ``PILOTS``) with the cluster size, buffer and costs given."""
+    if pilot == "paper":
+        return ClusterPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
+    if pilot == "paper-multi":
+        from baselines.paper_multi import MultiThreatPilot
+
+        return MultiThreatPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
+    raise ValueError(f"pilot must be one of {', '.join(PILOTS)}, got {pilot!r}")
 
 
 class CandidateActionWrapper(gym.Wrapper):
@@ -30,18 +46,22 @@ class CandidateActionWrapper(gym.Wrapper):
     candidates (``4 × n_candidates`` values in [0, 1], candidate-major), so an agent can learn the choice
     the cost selector makes; without it the agent sees the env's observation only. ``observe_choice``:
     append (after them) the cost selector's choice as a one-hot ``n_candidates`` vector, so that matching
-    the selector is one linear map away and learning goes into where to deviate from it.
+    the selector is one linear map away and learning goes into where to deviate from it. ``pilot``: whose
+    decision loop (``PILOTS``; module docstring).
     """
 
     def __init__(self, env: gym.Env, n_candidates: int = 17, margin: float = 0.5, observe_costs: bool = False,
-                 moving_threats: str = "predicted", observe_choice: bool = False, **cost_options) -> None:
+                 moving_threats: str = "predicted", observe_choice: bool = False, pilot: str = "paper",
+                 **cost_options) -> None:
         super().__init__(env)
         parameters = CostParameters(moving_threats=moving_threats, **cost_options)
-        self.pilot = ClusterPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
+        self.pilot = make_pilot(pilot, n_candidates, margin, parameters)
         self.settings = {"n_candidates": n_candidates, "margin": margin, "observe_costs": bool(observe_costs),
                          "parameters": parameters.to_dict()}
         if observe_choice:
             self.settings["observe_choice"] = True  # recorded only when on: older settings read as off
+        if pilot != "paper":
+            self.settings["pilot"] = pilot  # likewise: older settings read as the paper's
         self.action_space = spaces.Discrete(n_candidates)
         self.observe_costs = bool(observe_costs)
         self.observe_choice = bool(observe_choice)

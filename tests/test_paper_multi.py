@@ -156,3 +156,28 @@ def test_paper_multi_is_a_built_in_policy_and_rejects_bad_settings():
         MultiThreatPilot(guard=-1.0)
     with pytest.raises(ValueError, match="screen_points"):
         MultiThreatSplinePolicy(env, screen_points=1)
+
+
+def test_a_candidate_agent_copying_the_selector_over_paper_multi_flies_its_episodes():
+    # seed TRAIN_SEEDS[0]: paper collides, paper-multi succeeds (above); the wrapper's loop is the policy's
+    from baselines.paper.pilot import cost_selector
+    from baselines.wrappers import CandidateActionWrapper
+
+    for seed in (TRAIN_SEEDS[0], 57):
+        env = gym.make(ENV_ID, **SUITES["multi"].overrides)
+        policy = MultiThreatSplinePolicy(env)
+        reference = fly_episode(env, policy, seed)[0]
+        wrapped = CandidateActionWrapper(gym.make(ENV_ID, **SUITES["multi"].overrides), pilot="paper-multi")
+        wrapped.reset(seed=seed)
+        choices, done = [], False
+        while not done:
+            choices.append(cost_selector(wrapped.decision) if wrapped.decision else 0)
+            _, _, terminated, truncated, info = wrapped.step(choices[-1])
+            done = terminated or truncated
+        assert choices[: len(policy.diagnostics)] == [d["chosen"] for d in policy.diagnostics]
+        assert len(policy.diagnostics) > 1 and wrapped.pilot.guard_steps == policy.pilot.guard_steps
+        assert info["is_success"] == reference["is_success"] and info["collision"] == reference["collision"]
+    assert wrapped.settings["pilot"] == "paper-multi"
+    assert "pilot" not in CandidateActionWrapper(gym.make(ENV_ID)).settings  # the paper's: settings as before
+    with pytest.raises(ValueError, match="pilot must be one of paper, paper-multi, got 'dwa'"):
+        CandidateActionWrapper(gym.make(ENV_ID), pilot="dwa")

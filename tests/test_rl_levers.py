@@ -299,3 +299,29 @@ def test_making_v0_does_not_say_it_is_out_of_date():
                             timeout=120, check=True)
     assert "the check can see warnings" in result.stderr
     assert "out of date" not in result.stderr
+
+
+def test_a_suite_mix_trains_each_copy_on_every_suite_and_evaluates_on_the_first(tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from train.config import env_kwargs, resolve, training_env_kwargs
+    from train.envs import SuiteMix, make_venv
+
+    config = resolve("ppo", "continuous", sets=["env_suite=[static, multi]", "env.lidar_rays=8"])
+    mix = training_env_kwargs(config)
+    assert [m["num_static_threats"] for m in mix] == [1, 2] and all(m["lidar_rays"] == 8 for m in mix)
+    assert env_kwargs(config) == mix[0]  # the evaluation env and the model's metadata
+    assert training_env_kwargs(resolve("ppo", "continuous")) == env_kwargs(resolve("ppo", "continuous"))
+    venv = make_venv("continuous", mix, {}, 2, seed=3)
+    assert isinstance(venv, DummyVecEnv)
+    seen = set()
+    for _ in range(12):  # each episode's threat count says which suite it is
+        venv.reset()
+        seen |= {len(env.unwrapped.schedule.radius) for env in venv.envs}
+    assert seen == {1, 4}
+    mixer = venv.envs[0].env.env  # Monitor(TrainSeeds(SuiteMix))
+    assert isinstance(mixer, SuiteMix) and mixer.unwrapped is mixer.env.unwrapped
+    first = mixer.reset(seed=11)[0]
+    assert np.array_equal(first, mixer.reset(seed=11)[0])  # a seed names one (suite, episode)
+    with pytest.raises(ValueError, match="must share their spaces"):
+        SuiteMix([gym.make(ENV_ID), gym.make(ENV_ID, lidar_rays=4)])

@@ -129,6 +129,15 @@ def test_cli_bad_combination_exits_2_before_anything_starts(tmp_path):
     (["--algo", "ppo", "--action", "continuous", "--set", "policy_kwargs.net_arch=abc"],
      "PPO cannot be built with these policy, policy_kwargs and hyperparams settings"),
     (["--algo", "ppo", "--action", "continuous", "--set", "policy=Nonsense"], "Policy Nonsense unknown"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "env_suite=[mixed, nope]"],
+     "env_suite must be null, one of clear, static, dynamic"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "env_suite=[]"], "or a non-empty list of them, got []"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "env_suite=[multi, multi]"],
+     "env_suite lists a suite twice"),
+    (["--algo", "ppo", "--action", "continuous", "--vec", "batched", "--set", "env_suite=[static, multi]"],
+     "vec_env (--vec) batched steps one env config, got the suite mix"),
+    (["--algo", "ppo", "--action", "candidate", "--set", "wrapper.pilot=dwa"],
+     "pilot must be one of paper, paper-multi, got 'dwa'"),
 ])
 def test_cli_config_errors(argv, fragment, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:

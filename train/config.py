@@ -11,7 +11,8 @@ A section (``continuous:`` or ``candidate:``) holds, all optional (defaults in `
 | n_envs, vec_env | parallel training envs; ``dummy`` (one process), ``subproc``, or ``batched`` (all copies in one
 batched call, ``train.batched_vec_env``; ``continuous`` only) |
 | normalize | false, or VecNormalize keywords (``norm_obs``, ``norm_reward``, ``clip_obs``, ...) |
-| env_suite, env | training env: a suite's overrides (default ``mixed``; null: none), then ``env`` on top |
+| env_suite, env | training env: a suite's overrides (default ``mixed``; null: none), or a list of suites (each
+episode one of them, ``train.envs.SuiteMix``; evaluation on the first), then ``env`` on top |
 | wrapper | ``CandidateActionWrapper`` keywords (``candidate``), ``ResidualActionWrapper``'s (``residual``) |
 | policy, policy_kwargs | SB3 policy; ``net_arch`` list or {pi, vf, qf}, ``activation_fn`` by name (tanh, relu, ...) |
 | hyperparams | the algorithm's keywords; ``lin_X``: linear schedule X → 0; ``normal_S``: Gaussian action noise |
@@ -209,6 +210,9 @@ def validate(config: dict) -> None:
     if config["vec_env"] == "batched" and config["action"] == "candidate":
         raise ConfigError("vec_env (--vec) batched steps the raw env only: the candidate-action wrapper plans per "
                           "env and cannot be batched; use --vec dummy or subproc with --action candidate")
+    if config["vec_env"] == "batched" and len(training_suites(config)) > 1:
+        raise ConfigError(f"vec_env (--vec) batched steps one env config, got the suite mix env_suite="
+                          f"{config['env_suite']!r}; use --vec dummy or subproc with a mix")
     normalize = config["normalize"]
     if not (normalize is False or isinstance(normalize, dict)):
         raise ConfigError(f"normalize must be false or a mapping of VecNormalize keywords, got {normalize!r}")
@@ -344,11 +348,32 @@ def _check_hyperparams(config: dict) -> None:
             raise ConfigError(f"PPO needs hyperparams.n_steps * n_envs >= 2, got {n_steps} * {config['n_envs']}")
 
 
-def env_kwargs(config: dict) -> dict:
-    """The ``gym.make`` overrides of the training env: the suite's, then the config's ``env``."""
+def training_suites(config: dict) -> list[str | None]:
+    """``env_suite`` as a list: one suite (or None) or the suites of a mix, checked."""
     from baselines.suites import SUITES
 
     suite = config["env_suite"]
-    if suite is not None and suite not in SUITES:
-        raise ConfigError(f"env_suite must be null or one of {', '.join(SUITES)}, got {suite!r}")
-    return {**(SUITES[suite].overrides if suite else {}), **config["env"]}
+    names = list(suite) if isinstance(suite, list) else [suite]
+    bad = [name for name in names if not (name is None and len(names) == 1) and name not in SUITES]
+    if not names or bad:
+        raise ConfigError(f"env_suite must be null, one of {', '.join(SUITES)} or a non-empty list of them, "
+                          f"got {suite!r}")
+    if len(set(names)) < len(names):
+        raise ConfigError(f"env_suite lists a suite twice: {suite!r}")
+    return names
+
+
+def training_env_kwargs(config: dict) -> dict | list[dict]:
+    """The ``gym.make`` overrides of the training env (the suite's, then the config's ``env``); for a mix of
+    suites, a list of them, one per suite (``train.envs.SuiteMix``)."""
+    from baselines.suites import SUITES
+
+    mix = [{**(SUITES[name].overrides if name else {}), **config["env"]} for name in training_suites(config)]
+    return mix if len(mix) > 1 else mix[0]
+
+
+def env_kwargs(config: dict) -> dict:
+    """The ``gym.make`` overrides of the (first) training suite, which the evaluation env and the saved
+    model's metadata use."""
+    kwargs = training_env_kwargs(config)
+    return kwargs[0] if isinstance(kwargs, list) else kwargs

@@ -53,16 +53,45 @@ class FixedSeeds(gym.Wrapper):
         return self.env.reset(seed=self.episode_seed, options=options)
 
 
+class SuiteMix(gym.Wrapper):
+    """Several envs of the same spaces (one per training suite); each ``reset(seed=s)`` flies the episode in
+    the one ``np.random.default_rng(s)`` picks, so a seed names one (suite, episode) and every copy sees every
+    suite."""
+
+    def __init__(self, envs: Sequence[gym.Env]) -> None:
+        if not len(envs):
+            raise ValueError("SuiteMix needs at least one env")
+        for env in envs[1:]:
+            if env.observation_space != envs[0].observation_space or env.action_space != envs[0].action_space:
+                raise ValueError(f"SuiteMix envs must share their spaces, got {envs[0].observation_space} / "
+                                 f"{envs[0].action_space} and {env.observation_space} / {env.action_space}")
+        super().__init__(envs[0])
+        self.envs = list(envs)
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self.env = self.envs[int(np.random.default_rng(seed).integers(len(self.envs)))]
+        return self.env.reset(seed=seed, options=options)
+
+    def close(self):
+        for env in self.envs:
+            env.close()
+
+
 def eval_seeds(episodes: int) -> list[int]:
     """The fixed evaluation suite: the first ``episodes`` seeds of EVAL_SEEDS."""
     return list(EVAL_SEEDS[:episodes])
 
 
-def build_env(action: str, env_kwargs: dict, wrapper: dict, seeds: Sequence[int] | None = None) -> gym.Env:
-    """One env: ``gym.make`` with ``env_kwargs``, wrapped in ``CandidateActionWrapper(**wrapper)`` for
-    ``candidate``, ``ResidualActionWrapper(**wrapper)`` for ``residual``; seeded by ``FixedSeeds(seeds)``,
-    or ``TrainSeeds`` when ``seeds`` is None."""
-    env = gym.make(ENV_ID, **env_kwargs)
+def build_env(action: str, env_kwargs: dict | Sequence[dict], wrapper: dict,
+              seeds: Sequence[int] | None = None) -> gym.Env:
+    """One env: ``gym.make`` with ``env_kwargs`` (a list: a ``SuiteMix`` of one env per entry), wrapped in
+    ``CandidateActionWrapper(**wrapper)`` for ``candidate``, ``ResidualActionWrapper(**wrapper)`` for
+    ``residual``; seeded by ``FixedSeeds(seeds)``, or ``TrainSeeds`` when ``seeds`` is None."""
+    if isinstance(env_kwargs, dict):
+        env = gym.make(ENV_ID, **env_kwargs)
+    else:
+        env = SuiteMix([gym.make(ENV_ID, **kwargs) for kwargs in env_kwargs])
     if action == "candidate":
         from baselines.wrappers import CandidateActionWrapper
 
@@ -74,9 +103,10 @@ def build_env(action: str, env_kwargs: dict, wrapper: dict, seeds: Sequence[int]
     return TrainSeeds(env) if seeds is None else FixedSeeds(env, seeds)
 
 
-def make_venv(action: str, env_kwargs: dict, wrapper: dict, n_envs: int, seed: int | None,
+def make_venv(action: str, env_kwargs: dict | Sequence[dict], wrapper: dict, n_envs: int, seed: int | None,
               vec_env: str = "dummy", seeds: Sequence[int] | None = None):
-    """``make_vec_env`` of ``build_env`` (Monitor inside SB3's wrapping): DummyVecEnv or SubprocVecEnv; or
+    """``make_vec_env`` of ``build_env`` (Monitor inside SB3's wrapping; ``env_kwargs`` a dict, or a list for a
+    ``SuiteMix``): DummyVecEnv or SubprocVecEnv; or
     ``batched``: ``train.batched_vec_env.BatchedVecEnv``, the same episodes in one batched call (``continuous``
     training only)."""
     from stable_baselines3.common.env_util import make_vec_env
@@ -85,13 +115,15 @@ def make_venv(action: str, env_kwargs: dict, wrapper: dict, n_envs: int, seed: i
     if vec_env == "batched":
         from train.batched_vec_env import BatchedVecEnv
 
-        if action != "continuous" or seeds is not None:
-            raise ValueError(f"vec_env='batched' trains the raw env on TRAIN_SEEDS only, got action={action!r}"
-                             f"{' and fixed seeds' if seeds is not None else ''}")
+        if action != "continuous" or seeds is not None or not isinstance(env_kwargs, dict):
+            extra = (" and fixed seeds" if seeds is not None else "") + \
+                ("" if isinstance(env_kwargs, dict) else " and a suite mix")
+            raise ValueError(f"vec_env='batched' trains the raw env on TRAIN_SEEDS only, got action={action!r}{extra}")
         venv = BatchedVecEnv(n_envs, env_kwargs)
         venv.seed(seed)
         return venv
 
     cls = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}[vec_env]
-    return make_vec_env(partial(build_env, action, dict(env_kwargs), dict(wrapper), seeds), n_envs=n_envs,
+    kwargs = dict(env_kwargs) if isinstance(env_kwargs, dict) else [dict(k) for k in env_kwargs]
+    return make_vec_env(partial(build_env, action, kwargs, dict(wrapper), seeds), n_envs=n_envs,
                         seed=seed, vec_env_cls=cls)

@@ -8,7 +8,7 @@ import inspect
 import numpy as np
 
 from baselines.sb3_policy import ALGOS, algo_class
-from train.config import ConfigError, env_kwargs
+from train.config import ConfigError, training_env_kwargs
 from train.envs import build_env
 
 
@@ -65,7 +65,7 @@ def check_buildable(config: dict) -> None:
     ConfigError naming the settings SB3 refused."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    kwargs = env_kwargs(config)
+    kwargs = training_env_kwargs(config)
     try:
         envs = [build_env(config["action"], kwargs, config["wrapper"]) for _ in range(min(config["n_envs"], 2))]
     except (TypeError, ValueError) as error:

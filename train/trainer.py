@@ -25,7 +25,7 @@ from stable_baselines3.common.logger import TensorBoardOutputFormat
 
 from baselines.sb3_policy import FORMAT, METADATA_KEY, algo_class
 from train.callbacks import RolloutCheckpointCallback, SuiteEvalCallback, checkpoint_stem, checkpoints
-from train.config import ConfigError, env_kwargs
+from train.config import ConfigError, env_kwargs, training_env_kwargs
 from train.envs import eval_seeds, make_venv
 from train.model import build_model, set_torch_threads
 
@@ -224,7 +224,7 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
     version_info = versions()
 
     kwargs = env_kwargs(config)
-    venv = make_venv(config["action"], kwargs, config["wrapper"], config["n_envs"],
+    venv = make_venv(config["action"], training_env_kwargs(config), config["wrapper"], config["n_envs"],
                      stream_seed(config["seed"], start_steps), config["vec_env"])
     wrapper_settings = venv.get_attr("settings", indices=0)[0] if config["action"] != "continuous" else None
     normalize = config["normalize"]
