@@ -268,6 +268,13 @@ def test_observe_choice_appends_the_selectors_one_hot_and_the_policy_rebuilds_it
                                              "hyperparams.batch_size=8"]), tmp_path)
     row = run_episode(f"sb3:{tmp_path / 'model.zip'}", "static", 0, get_suite("static").seeds(1)[0])
     assert row["steps"] > 0
+    from train.evaluate import evaluate, selector_agreement
+
+    decisions = []
+    evaluate(str(tmp_path / "model.zip"), ["static"], 2, decisions)
+    assert decisions and selector_agreement(decisions) == np.mean([d["chosen"] == d["selector"] for d in decisions])
+    assert selector_agreement([{"chosen": 3, "selector": 3}, {"chosen": 1, "selector": 4}]) == 0.5
+    assert selector_agreement([]) is None
 
 
 def test_seed_spread_learning_curve(tmp_path):

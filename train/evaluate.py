@@ -5,7 +5,8 @@ ablations and model selection — never on the benchmark's seeds.
                              [--out runs/NAME/ablation.csv]
 
 Episodes are ``baselines.benchmark.run_episode`` rows on the suites' env settings, seeded from
-``EVAL_SEEDS[EVAL_OFFSET + 1000 × suite index + i]`` (past the training callback's fixed seeds).
+``EVAL_SEEDS[EVAL_OFFSET + 1000 × suite index + i]`` (past the training callback's fixed seeds). For a
+candidate-action model it also prints how often its choice was the cost selector's (``selector_agreement``).
 """
 
 from __future__ import annotations
@@ -26,9 +27,10 @@ def eval_seed(suite: str, episode: int) -> int:
     return EVAL_SEEDS[EVAL_OFFSET + 1000 * get_suite(suite).index + episode]
 
 
-def evaluate(model: str, suites=SUITES, episodes: int = 50) -> list[dict]:
+def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | None = None) -> list[dict]:
     """``run_episode`` rows of ``model`` (a zip, an ``sb3:`` spec or a built-in policy name such as
-    ``paper``) on each suite's evaluation seeds."""
+    ``paper``) on each suite's evaluation seeds; a candidate model's decision records (``SB3Policy.decisions``)
+    are appended to ``decisions`` when it is given."""
     import gymnasium as gym
 
     from baselines.benchmark import run_episode
@@ -44,7 +46,14 @@ def evaluate(model: str, suites=SUITES, episodes: int = 50) -> list[dict]:
         for i in range(episodes):
             rows.append(run_episode(spec, name, i, eval_seed(name, i), policy=policy, env=env))
         env.close()
+        if decisions is not None:
+            decisions.extend(getattr(policy, "decisions", []))
     return rows
+
+
+def selector_agreement(decisions: list[dict]) -> float | None:
+    """Share of decision records whose ``chosen`` candidate is the cost selector's; None without any."""
+    return sum(d["chosen"] == d["selector"] for d in decisions) / len(decisions) if decisions else None
 
 
 def summary(rows: list[dict]) -> dict[str, float]:
@@ -71,9 +80,13 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(str(error))
     if not 1 <= args.episodes <= 1000:
         parser.error(f"--episodes must be in [1, 1000], got {args.episodes}")
-    rows = evaluate(args.model, suites, args.episodes)
+    decisions: list[dict] = []
+    rows = evaluate(args.model, suites, args.episodes, decisions)
     rates = summary(rows)
     print(" ".join(f"{k}={v:.2f}" for k, v in rates.items()), f"mean={sum(rates.values()) / len(rates):.3f}")
+    agreement = selector_agreement(decisions)
+    if agreement is not None:
+        print(f"selector agreement={agreement:.3f} over {len(decisions)} decisions")
     if args.out:
         tmp = args.out.with_name(args.out.name + ".partial")
         with open(tmp, "w", newline="") as f:
