@@ -332,3 +332,18 @@ def test_a_suite_mix_trains_each_copy_on_every_suite_and_evaluates_on_the_first(
     assert np.array_equal(first, mixer.reset(seed=11)[0])  # a seed names one (suite, episode)
     with pytest.raises(ValueError, match="must share their spaces"):
         SuiteMix([gym.make(ENV_ID), gym.make(ENV_ID, lidar_rays=4)])
+
+
+def test_a_candidate_model_over_paper_multi_flies_paper_multis_loop_in_the_benchmark(tmp_path):
+    from baselines.paper_multi import MultiThreatPilot
+    from train.trainer import train
+
+    train(tiny("ppo", "candidate", 8, extra=["wrapper.pilot=paper-multi", "wrapper.observe_choice=true",
+                                             "env_suite=multi", "hyperparams.n_steps=8",
+                                             "hyperparams.batch_size=8"]), tmp_path)
+    suite = get_suite("multi")
+    env = gym.make(ENV_ID, **suite.env_kwargs(0))
+    policy = SB3Policy(tmp_path / "model.zip", env)
+    assert isinstance(policy.pilot, MultiThreatPilot) and policy.metadata["wrapper"]["pilot"] == "paper-multi"
+    row = run_episode(f"sb3:{tmp_path / 'model.zip'}", "multi", 0, suite.seeds(1)[0], policy=policy, env=env)
+    assert row["steps"] > 0 and len(policy.decisions) > 1  # paper-multi re-plans: more than one decision
