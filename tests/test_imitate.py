@@ -44,6 +44,7 @@ def test_a_short_run_writes_a_model_the_benchmark_flies_and_learns_the_labels(tm
     env = gym.make(ENV_ID, **suite.env_kwargs(0))
     policy = SB3Policy(args.out / "model.zip", env)
     assert policy.action_type == "continuous" and policy.obs_stats is not None
+    assert not any(name.startswith("_imitation") for name in vars(policy.model))  # the zip holds no optimiser
     row = run_episode(f"sb3:{args.out / 'model.zip'}", "static", 0, suite.seeds(1)[0], policy=policy, env=env)
     assert row["steps"] > 0
 
@@ -63,7 +64,8 @@ def test_fitting_lowers_the_regression_loss():
     with torch.no_grad():
         before = torch.nn.functional.mse_loss(model.policy.get_distribution(torch.as_tensor(x)).distribution.mean,
                                               torch.as_tensor(y)).item()
-    after = imitate.fit(model, x, y, epochs=30, batch_size=64, lr=3e-3, rng=rng)
+    after = imitate.fit(model, x, y, epochs=30, batch_size=64,
+                        optimiser=torch.optim.Adam(model.policy.parameters(), lr=3e-3), rng=rng)
     assert after < 0.5 * before
 
 

@@ -67,16 +67,15 @@ class ExpertStream:
         return np.asarray(observations, dtype=np.float32), np.asarray(labels, dtype=np.float32)
 
 
-def fit(model, observations: np.ndarray, labels: np.ndarray, epochs: int, batch_size: int, lr: float,
+def fit(model, observations: np.ndarray, labels: np.ndarray, epochs: int, batch_size: int, optimiser,
         rng: np.random.Generator) -> float:
-    """Regress the policy's mean action on ``labels`` for ``epochs`` passes; returns the last epoch's mean loss."""
+    """Regress the policy's mean action on ``labels`` for ``epochs`` passes with ``optimiser`` (over the
+    policy's parameters; kept by the caller, not on the model, whose zip would carry it); returns the last
+    epoch's mean loss."""
     import torch
 
     policy = model.policy
     policy.set_training_mode(True)
-    optimiser = getattr(model, "_imitation_optimiser", None)
-    if optimiser is None:
-        optimiser = model._imitation_optimiser = torch.optim.Adam(policy.parameters(), lr=lr)
     x, y = torch.as_tensor(observations), torch.as_tensor(labels)
     loss_sum = 0.0
     for _ in range(epochs):
@@ -143,6 +142,8 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
                                                "epochs": epochs, "batch_size": batch_size, "lr": lr}},
                  version_info)
 
+    optimiser = torch.optim.Adam(model.policy.parameters(), lr=lr)
+
     def act(obs):
         return model.predict(venv.normalize_obs(obs), deterministic=True)[0]
 
@@ -156,7 +157,8 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
         observations, labels = np.concatenate([observations, new_obs]), np.concatenate([labels, new_labels])
         venv.obs_rms.update(new_obs.astype(np.float64))
         eval_env.obs_rms = venv.obs_rms
-        loss = fit(model, venv.normalize_obs(observations).astype(np.float32), labels, epochs, batch_size, lr, rng)
+        loss = fit(model, venv.normalize_obs(observations).astype(np.float32), labels, epochs, batch_size, optimiser,
+                   rng)
         returns, lengths, successes = evaluate(model, eval_env, config["eval"]["episodes"])
         for key, value in zip(log, (len(observations), returns, lengths, successes)):
             log[key].append(value)
