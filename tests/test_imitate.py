@@ -90,3 +90,44 @@ def test_an_existing_run_is_not_overwritten(tmp_path, capsys):
     with pytest.raises(SystemExit):
         imitate.parse_args(["--out", str(tmp_path / "run")])
     assert "already holds a run" in capsys.readouterr().err
+
+
+def test_a_run_can_start_from_an_imitation_model(tmp_path):
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from baselines.sb3_policy import load_vecnormalize
+    from train.config import resolve
+    from train.envs import make_venv
+    from train.model import build_model, start_from
+
+    args = imitate.parse_args(["--expert", "paper", "--iterations", "1", "--steps", "100", "--epochs", "1",
+                               "--out", str(tmp_path / "dagger"), *[f"--set={s}" for s in TINY]])
+    imitate.imitate(args.config, args.out, args.expert, args.iterations, args.steps, args.epochs)
+    source = tmp_path / "dagger" / "model.zip"
+    config = resolve("ppo", "continuous", sets=[*TINY, "policy_kwargs.log_std_init=-2", f"init_from={source}"])
+    model = build_model(config, VecNormalize(make_venv("continuous", {}, {}, 1, 0)))
+    start_from(model, config["init_from"])
+    trained = SB3Policy(source, gym.make(ENV_ID)).model.policy.state_dict()
+    for name, value in model.policy.state_dict().items():
+        if name == "log_std":
+            assert torch.all(value == -2.0)  # the run's own exploration noise
+        else:
+            assert torch.equal(value, trained[name]), name
+    saved = load_vecnormalize(tmp_path / "dagger" / "model.vecnormalize.pkl").obs_rms
+    assert np.array_equal(model.get_vec_normalize_env().obs_rms.mean, saved.mean)
+
+
+@pytest.mark.parametrize("value, fragment", [
+    ("nowhere.zip", "init_from:"),
+    ("models/ppo_candidate.zip", "is a ppo / candidate model; this run trains ppo / continuous"),
+    ("models/dagger_paper_multi.zip", "has another network than this run's policy_kwargs"),
+])
+def test_a_bad_init_from_exits_2_before_training(value, fragment, tmp_path, capsys):
+    from train.__main__ import parse_args
+
+    with pytest.raises(SystemExit) as exit_info:
+        parse_args(["--algo", "ppo", "--action", "continuous", "--set", f"init_from={value}",
+                    "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2 and fragment in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

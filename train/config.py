@@ -19,6 +19,8 @@ episode one of them, ``train.envs.SuiteMix``; evaluation on the first), then ``e
 | eval | ``freq`` (timesteps, 0: off) and ``episodes`` of the fixed evaluation suite (seeds from EVAL_SEEDS) |
 | checkpoint | ``freq`` (timesteps, 0: only the final one) and ``keep_replay_buffers`` (newest kept) |
 | torch_threads | torch CPU threads (1 is fastest for small nets on a shared 2-core machine) |
+| init_from | null, or a model zip of the same algo, action type and network (e.g. from ``train.imitate``) whose
+policy weights (all but ``log_std``) and VecNormalize statistics the run starts from |
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ DEFAULTS: dict[str, Any] = {
     "eval": {"freq": 20_000, "episodes": 20},
     "checkpoint": {"freq": 50_000, "keep_replay_buffers": 1},
     "torch_threads": 1,
+    "init_from": None,
 }
 #: Keywords the trainer sets itself; a config may not pass them as hyperparameters.
 RESERVED = ("policy", "env", "seed", "device", "verbose", "tensorboard_log", "policy_kwargs", "_init_setup_model")
@@ -243,6 +246,26 @@ def validate(config: dict) -> None:
     if activation is not None and activation not in ACTIVATIONS:
         raise ConfigError(f"policy_kwargs.activation_fn must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     _check_hyperparams(config)
+    _check_init_from(config)
+
+
+def _check_init_from(config: dict) -> None:
+    """ConfigError unless ``init_from`` is null or a model zip of the run's algo and action type."""
+    source = config["init_from"]
+    if source is None:
+        return
+    from baselines.sb3_policy import check_model
+
+    if not isinstance(source, str):
+        raise ConfigError(f"init_from must be null or the path of a model zip, got {source!r}")
+    try:
+        metadata = check_model(source)
+    except (FileNotFoundError, ValueError) as error:
+        raise ConfigError(f"init_from: {error}") from None
+    for key in ("algo", "action"):
+        if metadata[key] != config[key]:
+            raise ConfigError(f"init_from {source!r} is a {metadata['algo']} / {metadata['action']} model; this run "
+                              f"trains {config['algo']} / {config['action']}")
 
 
 #: Range rules of the hyperparameters, by name (the same meaning in every algorithm that takes it).

@@ -4,6 +4,7 @@ threads it runs on, and a dry build that checks what only SB3 knows before anyth
 from __future__ import annotations
 
 import inspect
+from pathlib import Path
 
 import numpy as np
 
@@ -77,9 +78,44 @@ def check_buildable(config: dict) -> None:
         dry = {**config, "hyperparams": {**config["hyperparams"], "buffer_size": 1}}
         if "buffer_size" not in inspect.signature(algo_class(config["algo"]).__init__).parameters:
             dry["hyperparams"].pop("buffer_size")
-        build_model(dry, venv, verbose=0)
+        model = build_model(dry, venv, verbose=0)
     except (TypeError, ValueError, AssertionError, KeyError) as error:
         raise ConfigError(f"{ALGOS[config['algo']]} cannot be built with these policy, policy_kwargs and "
                           f"hyperparams settings: {type(error).__name__}: {error}") from error
+    try:
+        if config["init_from"] is not None:
+            start_from(model, config["init_from"])
     finally:
         venv.close()
+
+
+#: Policy parameters ``start_from`` leaves at the new model's initial values: the exploration noise is the
+#: run's own choice (``policy_kwargs.log_std_init``), not the source's.
+NOT_COPIED = ("log_std",)
+
+
+def start_from(model, path: str) -> None:
+    """Copy the policy weights (all but ``NOT_COPIED``) of the model zip ``path`` into ``model``, and its
+    VecNormalize observation statistics into ``model``'s VecNormalize env when both have one; ConfigError
+    when the networks differ."""
+    from baselines.sb3_policy import check_model, load_vecnormalize
+
+    source = algo_class(model_algo(model)).load(path, device="cpu")
+    weights = {k: v for k, v in source.policy.state_dict().items() if k not in NOT_COPIED}
+    try:
+        missing, unexpected = model.policy.load_state_dict(weights, strict=False)
+    except RuntimeError as error:
+        raise ConfigError(f"init_from {path!r} has another network than this run's policy_kwargs: "
+                          f"{str(error).splitlines()[-1].strip()}") from None
+    if set(missing) - set(NOT_COPIED) or unexpected:
+        raise ConfigError(f"init_from {path!r} has another network than this run's policy_kwargs: missing "
+                          f"{sorted(set(missing) - set(NOT_COPIED))}, unexpected {sorted(unexpected)}")
+    stats = check_model(path).get("vecnormalize")
+    normalizer = model.get_vec_normalize_env()
+    if stats is not None and normalizer is not None:
+        normalizer.obs_rms = load_vecnormalize(Path(path).parent / stats).obs_rms
+
+
+def model_algo(model) -> str:
+    """The ``ALGOS`` key of ``model``'s class."""
+    return next(key for key in ALGOS if algo_class(key) is type(model))

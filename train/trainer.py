@@ -27,7 +27,7 @@ from baselines.sb3_policy import FORMAT, METADATA_KEY, algo_class
 from train.callbacks import RolloutCheckpointCallback, SuiteEvalCallback, checkpoint_stem, checkpoints
 from train.config import ConfigError, env_kwargs, training_env_kwargs
 from train.envs import eval_seeds, make_venv
-from train.model import build_model, set_torch_threads
+from train.model import build_model, set_torch_threads, start_from
 
 MODEL = "model.zip"
 VECNORMALIZE_SUFFIX = ".vecnormalize.pkl"
@@ -128,6 +128,7 @@ def read_config(out: Path) -> dict:
         raise ConfigError(f"--resume: {str(path)!r} is not a run configuration")
     for derived in ("versions", "env_kwargs"):
         config.pop(derived, None)
+    config.setdefault("init_from", None)  # runs from before 0.4 have no init_from
     return config
 
 
@@ -242,6 +243,8 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
         model.set_random_seed(stream_seed(config["seed"], start_steps))
     else:
         model = build_model(config, venv, seed=config["seed"], verbose=verbose)
+        if config["init_from"] is not None:
+            start_from(model, config["init_from"])
     setattr(model, METADATA_KEY, model_metadata(config, wrapper_settings, version_info))
     if model.num_timesteps >= config["n_timesteps"]:
         message = (f"--resume: nothing is left to train: checkpoint {checkpoint} is at {model.num_timesteps} "
