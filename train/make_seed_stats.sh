@@ -17,6 +17,8 @@ for spec in ppo_continuous=ppo-continuous:0 seeds/ppo_continuous_s1=ppo-continuo
             seeds/ppo_candidate_multi_s2=ppo-candidate-multi:2 \
             dagger_paper_multi=dagger-paper-multi:0 seeds/dagger_paper_multi_s1=dagger-paper-multi:1 \
             seeds/dagger_paper_multi_s2=dagger-paper-multi:2 \
+            ppo_dagger_finetune=ppo-dagger-finetune:0 seeds/ppo_dagger_finetune_s1=ppo-dagger-finetune:1 \
+            seeds/ppo_dagger_finetune_s2=ppo-dagger-finetune:2 \
             ppo_candidate=ppo-candidate:0; do
   file=${spec%%=*}
   M="$M --model sb3:models/$file.zip=${spec#*=}"
@@ -31,4 +33,5 @@ $PY -m train.learning_curve \
   --group "PPO raw control, v1 obs, suite mix, 2.5 M steps, seeds 0-2=$C/ppo_lidar_mix_s0/eval/evaluations.npz,$C/ppo_lidar_mix_s1/eval/evaluations.npz,$C/ppo_lidar_mix_s2/eval/evaluations.npz" \
   --group "PPO candidate choice over paper-multi's clusters, seeds 0-2=$C/ppo_candidate_multi_s0/eval/evaluations.npz,$C/ppo_candidate_multi_s1/eval/evaluations.npz,$C/ppo_candidate_multi_s2/eval/evaluations.npz" \
   --group "DAgger from paper-multi (raw control), seeds 0-2=$C/dagger_paper_multi_s0/eval/evaluations.npz,$C/dagger_paper_multi_s1/eval/evaluations.npz,$C/dagger_paper_multi_s2/eval/evaluations.npz" \
-  --xlabel "env steps" --xlabel "decisions" --xlabel "labelled env steps" --baseline paper --out docs/learning_curve_seeds_0_4.png
+  --group "PPO fine-tuning of the DAgger policy (raw control), seeds 0-2=$C/ppo_dagger_finetune_s0/eval/evaluations.npz,$C/ppo_dagger_finetune_s1/eval/evaluations.npz,$C/ppo_dagger_finetune_s2/eval/evaluations.npz" \
+  --xlabel "env steps" --xlabel "decisions" --xlabel "labelled env steps" --xlabel "env steps" --baseline paper --out docs/learning_curve_seeds_0_4.png
