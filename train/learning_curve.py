@@ -68,6 +68,7 @@ def plot(runs: list[tuple[str, str]], out: str | Path, xlabels: list[str] | None
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import EngFormatter
 
     fig, axes = plt.subplots(1, len(runs), figsize=(5.2 * len(runs), 3.8), squeeze=False)
     for i, (ax, (path, label)) in enumerate(zip(axes[0], runs)):
@@ -80,6 +81,7 @@ def plot(runs: list[tuple[str, str]], out: str | Path, xlabels: list[str] | None
                        label=f"{baseline} on the same episodes")
         ax.set_ylim(0, 1.02)
         ax.set_xlabel(xlabels[i] if xlabels else "timesteps")
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 200k, 1.5M: raw counts overlap
         ax.set_ylabel(f"eval success rate ({curve['episodes']} fixed episodes)")
         ax.set_title(label)
         ax.grid(alpha=0.3)
@@ -112,6 +114,7 @@ def plot_groups(groups: list[tuple[str, list[str]]], out: str | Path, xlabels: l
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import EngFormatter
 
     fig, axes = plt.subplots(1, len(groups), figsize=(5.2 * len(groups), 3.8), squeeze=False)
     for i, (ax, (label, paths)) in enumerate(zip(axes[0], groups)):
@@ -127,6 +130,7 @@ def plot_groups(groups: list[tuple[str, list[str]]], out: str | Path, xlabels: l
                        label=f"{baseline} on the same episodes")
         ax.set_ylim(0, 1.02)
         ax.set_xlabel(xlabels[i] if xlabels else "timesteps")
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 200k, 1.5M: raw counts overlap
         ax.set_ylabel(f"eval success rate ({curves['episodes']} fixed episodes)")
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
