@@ -107,7 +107,7 @@ def test_a_run_can_start_from_an_imitation_model(tmp_path):
     source = tmp_path / "dagger" / "model.zip"
     config = resolve("ppo", "continuous", sets=[*TINY, "policy_kwargs.log_std_init=-2", f"init_from={source}"])
     model = build_model(config, VecNormalize(make_venv("continuous", {}, {}, 1, 0)))
-    start_from(model, config["init_from"])
+    start_from(model, "ppo", config["init_from"])
     trained = SB3Policy(source, gym.make(ENV_ID)).model.policy.state_dict()
     for name, value in model.policy.state_dict().items():
         if name == "log_std":

@@ -115,13 +115,13 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
     """DAgger per the module docstring into ``out``; returns the summary written to ``out/summary.yaml``."""
     import torch
     import yaml
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from baselines.sb3_policy import METADATA_KEY
     from train.config import env_kwargs, training_env_kwargs
     from train.envs import build_env, eval_seeds, make_venv
     from train.model import build_model, set_torch_threads
-    from train.trainer import _write_text, model_metadata, save_model, versions, write_config
+    from train.trainer import _atomic, _write_text, model_metadata, save_model, versions, write_config
 
     started = time.perf_counter()
     set_torch_threads(config)
@@ -130,14 +130,15 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
     normalize = {k: v for k, v in (config["normalize"] or {}).items() if k != "norm_reward"}
     env = build_env("continuous", training_env_kwargs(config), {})
     env.reset(seed=config["seed"])  # starts TrainSeeds' episode stream
-    venv = VecNormalize(make_venv("continuous", env_kwargs(config), {}, 1, config["seed"]), training=False,
-                        norm_reward=False, **normalize)
+    # the model's VecEnv: never stepped (ExpertStream flies env), it carries the observation statistics
+    venv = VecNormalize(DummyVecEnv([lambda: env]), training=False, norm_reward=False, **normalize)
     model = build_model(config, venv, seed=config["seed"])
     version_info = versions()
     setattr(model, METADATA_KEY, model_metadata(config, None, version_info))
     eval_env = VecNormalize(make_venv("continuous", env_kwargs(config), {}, 1, None, "dummy",
                                       seeds=eval_seeds(config["eval"]["episodes"])),
                             training=False, norm_reward=False, **normalize)
+    eval_env.obs_rms = venv.obs_rms  # one statistics object, refitted in place
     write_config(out, {**config, "imitation": {"expert": expert, "iterations": iterations, "steps": steps,
                                                "epochs": epochs, "batch_size": batch_size, "lr": lr}},
                  version_info)
@@ -156,15 +157,13 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
         new_obs, new_labels = stream.collect(act, steps, 0.5 ** i, rng)
         observations, labels = np.concatenate([observations, new_obs]), np.concatenate([labels, new_labels])
         venv.obs_rms.update(new_obs.astype(np.float64))
-        eval_env.obs_rms = venv.obs_rms
         loss = fit(model, venv.normalize_obs(observations).astype(np.float32), labels, epochs, batch_size, optimiser,
                    rng)
         returns, lengths, successes = evaluate(model, eval_env, config["eval"]["episodes"])
         for key, value in zip(log, (len(observations), returns, lengths, successes)):
             log[key].append(value)
         save_model(model, out / "model")
-        np.savez(out / "eval" / "evaluations.partial.npz", **{k: np.asarray(v) for k, v in log.items()})
-        (out / "eval" / "evaluations.partial.npz").replace(out / "eval" / "evaluations.npz")
+        _atomic(out / "eval" / "evaluations.npz", lambda tmp: _save_npz(tmp, log))
         iterations_done.append({"iteration": i, "beta": 0.5 ** i, "samples": int(len(observations)),
                                 "episodes": stream.episodes, "loss": round(loss, 6),
                                 "eval_success_rate": float(np.mean(successes))})
@@ -173,10 +172,15 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
         _write_text(out / "summary.yaml", yaml.safe_dump(summary, sort_keys=False))
         print(f"iteration {i}: {len(observations)} samples, loss {loss:.4f}, eval success "
               f"{np.mean(successes):.2f}", file=sys.stderr)
-    env.close()
-    venv.close()
+    venv.close()  # and env
     eval_env.close()
     return summary
+
+
+def _save_npz(path: str, arrays: dict) -> None:
+    """``np.savez`` to exactly ``path`` (given a name, it would append ``.npz``)."""
+    with open(path, "wb") as f:
+        np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
 
 
 def parse_args(argv: list[str] | None = None):

@@ -84,7 +84,7 @@ def check_buildable(config: dict) -> None:
                           f"hyperparams settings: {type(error).__name__}: {error}") from error
     try:
         if config["init_from"] is not None:
-            start_from(model, config["init_from"])
+            start_from(model, config["algo"], config["init_from"])
     finally:
         venv.close()
 
@@ -94,13 +94,13 @@ def check_buildable(config: dict) -> None:
 NOT_COPIED = ("log_std",)
 
 
-def start_from(model, path: str) -> None:
-    """Copy the policy weights (all but ``NOT_COPIED``) of the model zip ``path`` into ``model``, and its
+def start_from(model, algo: str, path: str) -> None:
+    """Copy the policy weights (all but ``NOT_COPIED``) of the ``algo`` model zip ``path`` into ``model``, and its
     VecNormalize observation statistics into ``model``'s VecNormalize env when both have one; ConfigError
     when the networks differ."""
     from baselines.sb3_policy import check_model, load_vecnormalize
 
-    source = algo_class(model_algo(model)).load(path, device="cpu")
+    source = algo_class(algo).load(path, device="cpu")
     weights = {k: v for k, v in source.policy.state_dict().items() if k not in NOT_COPIED}
     try:
         missing, unexpected = model.policy.load_state_dict(weights, strict=False)
@@ -114,8 +114,3 @@ def start_from(model, path: str) -> None:
     normalizer = model.get_vec_normalize_env()
     if stats is not None and normalizer is not None:
         normalizer.obs_rms = load_vecnormalize(Path(path).parent / stats).obs_rms
-
-
-def model_algo(model) -> str:
-    """The ``ALGOS`` key of ``model``'s class."""
-    return next(key for key in ALGOS if algo_class(key) is type(model))

@@ -244,7 +244,7 @@ def train(config: dict, out: str | Path, *, resume: bool = False, progress_bar: 
     else:
         model = build_model(config, venv, seed=config["seed"], verbose=verbose)
         if config["init_from"] is not None:
-            start_from(model, config["init_from"])
+            start_from(model, config["algo"], config["init_from"])
     setattr(model, METADATA_KEY, model_metadata(config, wrapper_settings, version_info))
     if model.num_timesteps >= config["n_timesteps"]:
         message = (f"--resume: nothing is left to train: checkpoint {checkpoint} is at {model.num_timesteps} "
