@@ -4,13 +4,20 @@ suites with the paper figures, ``tests/data/behaviour_snapshot.json``; what 0.3 
 ``tests/data/behaviour_snapshot_0_3.json``); ``--check`` reruns every part in full and lists every difference;
 the test suite checks a prefix of each.
 
-Benchmark rows keep every column but the timing ones (``benchmark.TIMING_COLUMNS``); floats are compared exactly.
+Benchmark rows keep every column but the timing ones (``benchmark.TIMING_COLUMNS``). What the code computes
+exactly on every CPU is compared exactly: outcomes, collision kinds, step counts, seeds, chosen candidates,
+feasibility flags (ints, bools, strings, None). Floats are compared with a relative tolerance that fits their
+source (``float_tolerance``): numpy, scipy and pymunk give the same floats up to the last bits of their vectorised
+kernels on another CPU (seen: 1.6e-15 relative on an episode return), torch's CPU kernels differ more (seen:
+3.4e-6 relative on a policy's ``min_clearance``). A behaviour change moves floats far more than that
+(``tests/test_behaviour_snapshot.py`` shows a 1e-6 change of the controller's look-ahead caught).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -105,22 +112,45 @@ def load(part: str = "0.2") -> dict:
     return json.loads(PARTS[part][0].read_text())
 
 
-def differences(expected, actual, where: str = "") -> list[str]:
-    """Paths at which two JSON-like values differ (floats exactly, NaN equal to NaN)."""
+#: Relative tolerance (and absolute, for values near 0) of floats computed by numpy, scipy and pymunk: six orders
+#: of magnitude above the cross-CPU differences seen, and below any change of a constant or a term.
+NUMPY_RTOL = 1e-9
+#: The same for rows of policies that run a torch network (``sb3:`` models): torch's CPU kernels (BLAS, SIMD
+#: width) differ by ~1e-6 relative across machines, and the closed loop carries that into the trajectory.
+TORCH_RTOL = 1e-3
+
+
+def float_tolerance(row: dict) -> float:
+    """The relative tolerance for the floats of one benchmark row: by who computed its actions."""
+    return TORCH_RTOL if str(row.get("policy", "")).startswith("sb3:") else NUMPY_RTOL
+
+
+def differences(expected, actual, where: str = "", rtol: float = NUMPY_RTOL) -> list[str]:
+    """Paths at which two JSON-like values differ: floats within ``rtol`` (relative, and absolute near 0; NaN
+    equal to NaN), everything else exactly and of the same type. Benchmark rows take their own tolerance
+    (``float_tolerance``)."""
     if isinstance(expected, dict) and isinstance(actual, dict):
+        if "policy" in expected and "episode" in expected:
+            rtol = float_tolerance(expected)
         out = [f"{where}/{k}: missing" for k in expected if k not in actual]
         out += [f"{where}/{k}: unexpected" for k in actual if k not in expected]
         for k in expected:
             if k in actual:
-                out += differences(expected[k], actual[k], f"{where}/{k}")
+                out += differences(expected[k], actual[k], f"{where}/{k}", rtol)
         return out
     if isinstance(expected, list) and isinstance(actual, list):
         if len(expected) != len(actual):
             return [f"{where}: length {len(expected)} != {len(actual)}"]
-        return [d for i, (e, a) in enumerate(zip(expected, actual)) for d in differences(e, a, f"{where}[{i}]")]
-    if isinstance(expected, float) and isinstance(actual, float) and np.isnan(expected) and np.isnan(actual):
+        return [d for i, (e, a) in enumerate(zip(expected, actual))
+                for d in differences(e, a, f"{where}[{i}]", rtol)]
+    if isinstance(expected, float) and isinstance(actual, float):
+        if np.isnan(expected) and np.isnan(actual):
+            return []
+        if math.isclose(expected, actual, rel_tol=rtol, abs_tol=rtol):
+            return []
+    elif expected == actual and type(expected) is type(actual):
         return []
-    return [] if expected == actual and type(expected) is type(actual) else [f"{where}: {expected!r} != {actual!r}"]
+    return [f"{where}: {expected!r} != {actual!r}"]
 
 
 def main(argv=None) -> int:
@@ -138,7 +168,7 @@ def main(argv=None) -> int:
         print(f"wrote {path} ({len(data['benchmark'])} episodes)")
         return 0
     diffs = [f"{part}: {d}" for part in PARTS for d in differences(load(part), json.loads(_json(snapshot(part))))]
-    print("\n".join(diffs[:50]) or "identical", f"\n{len(diffs)} differences")
+    print("\n".join(diffs[:50]) or "identical (floats within their tolerances)", f"\n{len(diffs)} differences")
     return 1 if diffs else 0
 
 
