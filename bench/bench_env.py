@@ -9,8 +9,8 @@ Prints, as medians over repeats:
   ratio of ours to each;
 * steps/s of ``env.step`` alone (actions drawn beforehand, resets excluded), the env's own cost;
 * init + first reset (``benchmark_init``) and the median ``reset()`` time;
-* the cost of one step with 10, 100 and 1000 known obstacles (map area scaled to keep density) and the
-  default threats, flown by the route-follower so episodes last.
+* the cost of one step with 10, 100 and 500 known obstacles (500: the most ``EnvConfig`` allows; map area
+  scaled to keep density) and the default threats, flown by the route-follower so episodes last.
 """
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ def main() -> None:
     env.close()
 
     print("step cost vs known obstacles (default density, route-follower flying, 1 static + 1 moving threat):")
-    for n in (10, 100, 1000):
+    for n in (10, 100, 500):  # EnvConfig bounds num_obstacles to [0, 500]
         print(f"  {n:5d} obstacles: {median_of(lambda n=n: step_cost_us(n), args.repeats):7.1f} us/step")
 
 

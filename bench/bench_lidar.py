@@ -2,9 +2,10 @@
 ``Space.segment_query_first`` (one query per ray), on the same 13 inflated circles; checks they agree, then
 prints each one's median time and the ratio (repeats in the same run).
 
-    python bench/bench_lidar.py
+    python bench/bench_lidar.py [--repeat N]
 """
 
+import argparse
 import statistics
 import timeit
 
@@ -17,6 +18,11 @@ RAYS, RANGE, UAV_RADIUS = 32, 40.0, 0.5
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=7, help="timed batches of 200 scans (median reported, >= 1)")
+    args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error(f"--repeat must be >= 1, got {args.repeat}")
     rng = np.random.default_rng(0)
     circles = np.column_stack([rng.uniform(0, 100, 13), rng.uniform(0, 100, 13), rng.uniform(2, 7, 13)])
     space = pymunk.Space()
@@ -35,7 +41,7 @@ def main() -> None:
 
     if not np.allclose(with_pymunk(), with_numpy(), atol=1e-6):
         raise SystemExit("the two scans disagree")
-    times = {f.__name__: statistics.median(t / 200 for t in timeit.repeat(f, number=200, repeat=7))
+    times = {f.__name__: statistics.median(t / 200 for t in timeit.repeat(f, number=200, repeat=args.repeat))
              for f in (with_pymunk, with_numpy)}
     for name, t in times.items():
         print(f"{name}: {t * 1e6:.1f} us per {RAYS}-ray scan")

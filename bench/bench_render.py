@@ -84,9 +84,10 @@ def static_layer_ms(n: int = 20) -> float:
     env = gym.make(ENV_ID, render_mode="rgb_array")
     env.reset(seed=0)
     renderer = Renderer(env.unwrapped.config, "rgb_array")
+    view, log = env.unwrapped.planner_view(), env.unwrapped.episode_log()
     start = time.perf_counter()
     for _ in range(n):
-        renderer._draw_static(env.unwrapped.world)
+        renderer._draw_static(view, log)
     env.close()
     return 1e3 * (time.perf_counter() - start) / n
 

@@ -4,9 +4,10 @@ Maps: world 100 m, resolution 2 m (a 50 x 50 grid), 12 circles of radius 3-8 m k
 clearance 1.5 m, start near (5, 5) m and goal near (95, 95) m. Each figure is the median (and 90th
 percentile) over N_MAPS seeded maps, one timed call per map; `project` is timed as a UAV 1 m left of the
 route moving 0.1 m per call, the hint being the index returned by the previous call.
-Run: .venv/bin/python bench/bench_route.py
+Run: .venv/bin/python bench/bench_route.py [--maps N]
 """
 
+import argparse
 import collections
 import math
 import time
@@ -48,10 +49,15 @@ def report(name: str, seconds: list[float]) -> None:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--maps", type=int, default=N_MAPS, help=f"seeded maps timed (>= 1, default {N_MAPS})")
+    args = parser.parse_args()
+    if args.maps < 1:
+        parser.error(f"--maps must be >= 1, got {args.maps}")
     inflation = CLEARANCE + RESOLUTION * math.sqrt(2.0) / 2
     times = collections.defaultdict(list)
     smoothing = collections.Counter()
-    for seed in range(N_MAPS):
+    for seed in range(args.maps):
         obstacles, start, goal = default_map(np.random.default_rng(seed))
         times["occupancy_grid"].append(per_call(occupancy_grid, [(obstacles, WORLD, RESOLUTION, inflation)]))
         grid = occupancy_grid(obstacles, WORLD, RESOLUTION, inflation)
@@ -72,7 +78,7 @@ def main() -> None:
             hint = route.project(q, hint)[2]
         times["Route.project with hint (window 8)"].append((time.perf_counter() - t0) / len(queries))
         times["Route.project without hint"].append(per_call(route.project, [(q,) for q in queries[::10]]))
-    print(f"{N_MAPS} maps; smoothing used: {dict(smoothing)}")
+    print(f"{args.maps} maps; smoothing used: {dict(smoothing)}")
     for name, seconds in times.items():
         report(name, seconds)
 

@@ -1,0 +1,52 @@
+"""Every script in ``bench/`` runs as written: ``--help``, then a run at its smallest size, each in its own process
+from the repository root (as the README and ``make bench`` run them). The figures they print are not checked
+(speed is measured, never asserted); that they finish, exit 0 and print their headline is.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+BENCH = ROOT / "bench"
+
+#: script -> (the smallest run's arguments, a string its output must contain)
+SMOKE = {
+    "bench_candidate.py": (["--steps", "3", "--repeats", "1"], "env steps per agent step"),
+    "bench_env.py": (["--duration", "0.02", "--repeats", "1"], "500 obstacles"),
+    "bench_lidar.py": (["--repeat", "1"], "pymunk / numpy"),
+    "bench_route.py": (["--maps", "2"], "2 maps"),
+    "bench_render.py": (["--duration", "0.02", "--repeats", "1"], "frames/s"),
+    "bench_reset.py": (["--repeats", "1", "--duration", "0.02", "--resets", "3"], "reset"),
+    "bench_replan.py": (["--repeats", "200", "--warmup", "1"], "evaluate_cluster"),
+    "bench_policies.py": (["--episodes", "1", "--repeats", "1"], "paper"),
+    "bench_decision_time.py": (["--episodes", "1", "--policies", "paper,dwa"], "dwa"),
+    "bench_ray.py": (["--policies", "route-follow", "--episodes", "2", "--workers", "1", "--repeats", "1"],
+                     "ray"),
+    "bench_train.py": (["--timesteps", "128", "--repeats", "1", "--envs", "1", "--vec-envs", "dummy"], "dummy"),
+    "bench_vector.py": (["--envs", "1,2", "--steps", "3", "--repeats", "1", "--no-ppo"], "steps/s"),
+    "tune_reactive.py": (["dwa", "--grid", "speed_samples=3,5", "--suites", "static", "--episodes", "1"],
+                         "speed_samples"),
+}
+
+
+def test_every_bench_script_has_a_smoke_run():
+    assert sorted(SMOKE) == sorted(p.name for p in BENCH.glob("*.py"))
+
+
+def _run(args: list[str], timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                          env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
+
+
+@pytest.mark.parametrize("script", sorted(SMOKE))
+def test_bench_script_runs_as_written(script):
+    helped = _run([f"bench/{script}", "--help"])
+    assert helped.returncode == 0, helped.stderr
+    assert "usage:" in helped.stdout
+    args, headline = SMOKE[script]
+    done = _run([f"bench/{script}", *args])
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert headline.lower() in done.stdout.lower(), done.stdout[-3000:]
