@@ -1,0 +1,137 @@
+"""Mutation check of the rule tests (not collected by pytest): apply each one-line change of ``MUTATIONS`` to
+the library in this checkout, run the tests that should catch it, and restore the file with ``git checkout``.
+
+    PYTHONPATH=$PWD python tests/mutation_check.py [--module NAME ...] [--list] [--out tests/data/mutations.md]
+
+A mutation is caught when its tests fail (any non-zero pytest exit). The script refuses to start when a file it
+mutates has uncommitted changes (``git checkout`` restores the committed copy), and restores every file it
+touched on exit, Ctrl-C included. Prints a table per module and the score; ``--out`` writes it as Markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class Mutation:
+    module: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+    why: str
+
+
+def m(module, path, old, new, tests, why):
+    return Mutation(module, path, old, new, tuple(tests.split()), why)
+
+
+P = "tests/test_env_properties.py"
+MUTATIONS = [
+    # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
+    m("env", "uav_threat_env/physics.py", "return max(1, math.ceil(relative_speed * dt / uav_radius))",
+      "return 1", P, "one physics sub-step per step: fast UAVs tunnel"),
+    m("env", "uav_threat_env/physics.py", "return max(1, math.ceil(relative_speed * dt / uav_radius))",
+      "return max(1, math.ceil(relative_speed * dt / (4 * uav_radius)))", P, "sub-steps 4 UAV radii apart"),
+    m("env", "uav_threat_env/env.py", "reward = sum(rewards.values())",
+      "reward = sum(rewards.values()) - rewards['control']", P, "a term left out of the reward"),
+    m("env", "uav_threat_env/env.py", "self.cumulative_reward += reward", "self.cumulative_reward = reward", P,
+      "episode return not accumulated"),
+    m("env", "uav_threat_env/physics.py",
+      "threats = [(i, tuple(self._threat_bodies[i].position), v, r) for i, _, v, r in self._threats]",
+      "threats = list(self._threats)", P, "a pickled env's threats restart where they appeared"),
+    m("env", "uav_threat_env/physics.py", '        state["_threats"] = threats\n', "", P,
+      "pickling keeps no threat positions (same as above, other line)"),
+    m("env", "uav_threat_env/env.py", "if not (-1.0 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):",
+      "if not (-1.5 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):", P, "an action below -1 accepted"),
+    m("env", "uav_threat_env/env.py", 'if a.dtype.kind not in "iuf":', 'if a.dtype.kind not in "iufb":', P,
+      "bool actions accepted"),
+    m("env", "uav_threat_env/vector.py", "elif a.dtype.kind not in \"iuf\":", "elif a.dtype.kind not in \"iufb\":",
+      P, "(vector) bool actions accepted"),
+    m("env", "uav_threat_env/env.py", "self.physics.add_threat(i, spawn, velocity, schedule.radius[i])",
+      "pass", P, "threats never enter the physics: hits unreported"),
+]
+
+
+def dirty(paths: set[str]) -> list[str]:
+    out = subprocess.run(["git", "status", "--porcelain", "--", *sorted(paths)], cwd=ROOT, capture_output=True,
+                         text=True, check=True).stdout
+    return [line[3:] for line in out.splitlines()]
+
+
+def restore(path: str) -> None:
+    subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
+
+
+def run(mutation: Mutation, timeout: float) -> tuple[str, float]:
+    """'caught', 'survived', 'timeout' or 'not applicable' (the old text is not in the file exactly once)."""
+    path = ROOT / mutation.path
+    text = path.read_text()
+    if text.count(mutation.old) != 1:
+        return "not applicable", 0.0
+    path.write_text(text.replace(mutation.old, mutation.new))
+    start = time.perf_counter()
+    try:
+        result = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                                 *mutation.tests], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+        status = "caught" if result.returncode != 0 else "survived"
+    except subprocess.TimeoutExpired:
+        status = "timeout"
+    finally:
+        restore(mutation.path)
+    return status, time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--module", action="append", help="only these modules (repeatable)")
+    parser.add_argument("--list", action="store_true", help="list the mutations and exit")
+    parser.add_argument("--timeout", type=float, default=600.0, help="seconds per mutation's test run")
+    parser.add_argument("--out", type=Path, help="write the results as a Markdown table")
+    args = parser.parse_args(argv)
+    chosen = [x for x in MUTATIONS if not args.module or x.module in args.module]
+    if args.module and not chosen:
+        modules = sorted({x.module for x in MUTATIONS})
+        parser.error(f"no mutations for {args.module}; modules: {', '.join(modules)}")
+    if args.list:
+        for x in chosen:
+            print(f"{x.module:14} {x.path}: {x.why}")
+        return 0
+    touched = {x.path for x in chosen}
+    if dirty(touched):
+        parser.error(f"uncommitted changes in {', '.join(dirty(touched))}: commit or stash them first")
+    rows = []
+    try:
+        for k, x in enumerate(chosen, 1):
+            status, seconds = run(x, args.timeout)
+            rows.append((x, status))
+            print(f"[{k}/{len(chosen)}] {status:14} {seconds:6.1f}s  {x.module}: {x.why}", flush=True)
+    finally:
+        for path in touched:
+            restore(path)
+    lines = ["| module | tried | caught | survived |", "|---|---|---|---|"]
+    for module in dict.fromkeys(x.module for x, _ in rows):
+        got = [s for x, s in rows if x.module == module and s != "not applicable"]
+        lines.append(f"| {module} | {len(got)} | {got.count('caught')} | {len(got) - got.count('caught')} |")
+    lines += ["", "| module | file | change | why | result |", "|---|---|---|---|---|"]
+    for x, status in rows:
+        change = f"`{x.old.strip()}` → `{x.new.strip() or '(deleted)'}`".replace("|", "\\|").replace("\n", " ")
+        lines.append(f"| {x.module} | {x.path} | {change} | {x.why} | {status} |")
+    report = "\n".join(lines)
+    print(report)
+    if args.out:
+        args.out.write_text("# Mutation check\n\nMeasured by `PYTHONPATH=$PWD python tests/mutation_check.py "
+                            f"--out {args.out}`.\n\n{report}\n")
+    return 0 if all(s in ("caught", "not applicable") for _, s in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
