@@ -11,6 +11,7 @@ touched on exit, Ctrl-C included. Prints a table per module and the score; ``--o
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -35,6 +36,7 @@ def m(module, path, old, new, tests, why):
 
 
 P = "tests/test_env_properties.py"
+R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
     m("env", "uav_threat_env/physics.py", "return max(1, math.ceil(relative_speed * dt / uav_radius))",
@@ -54,10 +56,54 @@ MUTATIONS = [
       "if not (-1.5 <= accel <= 1.0 and -1.0 <= yaw <= 1.0):", P, "an action below -1 accepted"),
     m("env", "uav_threat_env/env.py", 'if a.dtype.kind not in "iuf":', 'if a.dtype.kind not in "iufb":', P,
       "bool actions accepted"),
-    m("env", "uav_threat_env/vector.py", "elif a.dtype.kind not in \"iuf\":", "elif a.dtype.kind not in \"iufb\":",
-      P, "(vector) bool actions accepted"),
+    m("env", "uav_threat_env/vector.py", "if (np.minimum(path, w - path).min() < cfg.uav_radius + 1e-6):",
+      "if (np.minimum(path, w - path).min() < cfg.uav_radius - 1e-6):", P, "(batched) edge test skipped near it"),
+    m("env", "uav_threat_env/vector.py", "taken = np.where(touched, first + 1, np.where(stepped, substeps, 0))",
+      "taken = np.where(touched, first, np.where(stepped, substeps, 0))", P, "(batched) stops a sub-step early"),
     m("env", "uav_threat_env/env.py", "self.physics.add_threat(i, spawn, velocity, schedule.radius[i])",
       "pass", P, "threats never enter the physics: hits unreported"),
+    # --- baselines.reactive, dwa, vo (tests/test_rules_reactive.py) ------------------------------------------
+    m("reactive", "baselines/reactive.py", "<= reach + view.uav_radius + margin]", "<= reach + margin]", R,
+      "discs' reach leaves out the UAV's radius"),
+    m("reactive", "baselines/reactive.py", "rows[:, 4] += view.uav_radius + margin", "rows[:, 4] += margin", R,
+      "discs not inflated by the UAV's radius"),
+    m("reactive", "baselines/reactive.py", "heading = view.uav_heading + dt * np.cumsum(yaw_rates, axis=1)",
+      "heading = view.uav_heading + dt * (np.cumsum(yaw_rates, axis=1) - yaw_rates)", R,
+      "rollout moves before turning"),
+    m("reactive", "baselines/reactive.py", "t = view.dt * np.arange(1, positions.shape[1] + 1)",
+      "t = view.dt * np.arange(positions.shape[1])", R, "threats predicted one step early"),
+    m("reactive", "baselines/reactive.py", "edge -= view.uav_radius + edge_margin", "edge -= edge_margin", R,
+      "the edge not inset by the UAV's radius"),
+    m("reactive", "baselines/reactive.py", "target = min(s + lookahead, c.length)", "target = min(lookahead, c.length)",
+      R, "look-ahead from the route's start"),
+    m("dwa", "baselines/dwa.py", "admissible[retry] = brake_min[retry] >= p.margin",
+      "admissible[retry] = False", R, "no braking rollout"),
+    m("dwa", "baselines/dwa.py", "stop = max(math.ceil(vr.max() / (a_max * dt)) + 1, steps)",
+      "stop = math.ceil(vr.max() / (a_max * dt)) + 1", R, "a stopped UAV not checked until the horizon"),
+    m("dwa", "baselines/dwa.py", "vb = np.maximum(vr[:, None] - a_max * dt * np.arange(stop), 0.0)",
+      "vb = np.maximum(vr[:, None] - 2 * a_max * dt * np.arange(stop), 0.0)", R, "braking twice as hard"),
+    m("dwa", "baselines/dwa.py", "heading = 1.0 - np.abs(wrap(bearing - held_heading[:, -1])) / math.pi",
+      "heading = 1.0 - np.abs(wrap(bearing - view.uav_heading)) / math.pi", R, "heading scored at the start"),
+    m("dwa", "baselines/dwa.py", "carrot, _ = self.tracker.lookahead_point(view, v_hi * steps * dt + p.lookahead)",
+      "carrot, _ = self.tracker.lookahead_point(view, p.lookahead)", R, "carrot not past the longest arc"),
+    m("dwa", "baselines/dwa.py", "end = held[:, -1]", "end = held[:, 0]", R, "bearing from the arc's first point"),
+    m("dwa", "baselines/dwa.py", "chosen = int(np.argmax(np.maximum(held_min, brake_min)))",
+      "chosen = int(np.argmax(held_min))", R, "fallback ignores braking"),
+    m("dwa", "baselines/dwa.py", "chosen = int(np.argmax(np.maximum(held_min, brake_min)))",
+      "chosen = int(np.argmin(np.maximum(held_min, brake_min)))", R, "fallback takes the worst"),
+    m("dwa", "baselines/dwa.py", "-np.abs(v1 - view.cruise_speed))", "v1)", R, "speed term rewards the maximum"),
+    m("vo", "baselines/vo.py", "chosen = int(np.argmin(p.penalty_weight / np.maximum(tc, 1e-6) + error))",
+      "chosen = int(np.argmin(p.penalty_weight / np.maximum(tc, 1e-6)))", R, "all-blocked choice ignores the error"),
+    m("vo", "baselines/vo.py", "chosen = int(np.argmin(p.penalty_weight / np.maximum(tc, 1e-6) + error))",
+      "chosen = int(np.argmax(tc))", R, "all-blocked choice: latest contact only"),
+    m("vo", "baselines/vo.py", "c.lookahead_time * max(view.uav_speed, view.cruise_speed))",
+      "c.lookahead_time * view.cruise_speed)", R, "look-ahead ignores speed"),
+    m("vo", "baselines/vo.py", "pref_speed = min(max(math.hypot(*preferred), speed[0]), speed[-1])",
+      "pref_speed = math.hypot(*preferred)", R, "preferred speed not clipped to reach"),
+    m("vo", "baselines/vo.py", "turn = min(w_max * p.reach_time, math.pi)", "turn = min(w_max * p.horizon, math.pi)",
+      R, "headings reachable over the horizon"),
+    m("vo", "baselines/vo.py", "speeds = np.concatenate([np.repeat(speed, len(head)), [pref_speed, 0.0]])",
+      "speeds = np.concatenate([np.repeat(speed, len(head)), [pref_speed, speed[0]]])", R, "no full stop"),
 ]
 
 
@@ -81,7 +127,8 @@ def run(mutation: Mutation, timeout: float) -> tuple[str, float]:
     start = time.perf_counter()
     try:
         result = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-                                 *mutation.tests], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+                                 *mutation.tests], cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                                env={**os.environ, "HYPOTHESIS_PROFILE": "mutation"})
         status = "caught" if result.returncode != 0 else "survived"
     except subprocess.TimeoutExpired:
         status = "timeout"
