@@ -1,11 +1,13 @@
 """Mutation check of the rule tests (not collected by pytest): apply each one-line change of ``MUTATIONS`` to
-the library in this checkout, run the tests that should catch it, and restore the file with ``git checkout``.
+the library in this checkout, run the tests that should catch it, and write the file's own text back.
 
     PYTHONPATH=$PWD python tests/mutation_check.py [--module NAME ...] [--list] [--out tests/data/mutations.md]
 
-A mutation is caught when its tests fail (any non-zero pytest exit). The script refuses to start when a file it
-mutates has uncommitted changes (``git checkout`` restores the committed copy), and restores every file it
-touched on exit, Ctrl-C included. Prints a table per module and the score; ``--out`` writes it as Markdown.
+A mutation is caught when its tests fail (any non-zero pytest exit). In a git checkout the script refuses to
+start when a file it mutates has uncommitted changes; it restores every file it touched on exit, Ctrl-C
+included. The library is mutated in place while it runs, so run it in a scratch copy when you keep working
+(``rsync -a --exclude .git ./ /tmp/mut/ && cd /tmp/mut && PYTHONPATH=$PWD python tests/mutation_check.py``).
+Prints a table per module and the score; ``--out`` writes it as Markdown.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+#: The unmutated text of each file touched, written back after each mutation and on exit.
+ORIGINALS: dict[str, str] = {}
 
 
 @dataclass(frozen=True)
@@ -36,6 +40,7 @@ def m(module, path, old, new, tests, why):
 
 
 P = "tests/test_env_properties.py"
+S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options.py tests/test_observation.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
@@ -104,23 +109,56 @@ MUTATIONS = [
       R, "headings reachable over the horizon"),
     m("vo", "baselines/vo.py", "speeds = np.concatenate([np.repeat(speed, len(head)), [pref_speed, 0.0]])",
       "speeds = np.concatenate([np.repeat(speed, len(head)), [pref_speed, speed[0]]])", R, "no full stop"),
+    # --- uav_threat_env.lidar, threats (tests/test_rules_sensing.py) -----------------------------------------
+    m("lidar", "uav_threat_env/lidar.py", "    tcpa = np.maximum(tcpa, 0.0)\n", "", S,
+      "a receding threat's time to closest approach negative"),
+    m("lidar", "uav_threat_env/lidar.py", "hit = (disc >= 0.0) & (along > 0.0)", "hit = disc >= 0.0", S,
+      "circles behind a ray count"),
+    m("lidar", "uav_threat_env/lidar.py", "        t = np.where(inside <= 0.0, 0.0, t)\n", "", S,
+      "overlap not 0"),
+    m("lidar", "uav_threat_env/lidar.py", "reach = circles[:, 2] + uav_radius", "reach = circles[:, 2]", S,
+      "ranges to the centre, not the UAV boundary"),
+    m("lidar", "uav_threat_env/lidar.py", "order = clearance.argsort(kind=\"stable\")[:count]",
+      "order = np.hypot(offset[:, 0], offset[:, 1]).argsort(kind=\"stable\")[:count]", S,
+      "nearest by centre distance"),
+    m("lidar", "uav_threat_env/lidar.py", "out[: len(order), 0] = np.minimum(tcpa / horizon, 1.0)",
+      "out[: len(order), 0] = tcpa / horizon", S, "time slot not saturated"),
+    m("lidar", "uav_threat_env/lidar.py", "angles = 2.0 * math.pi * np.arange(n_rays) / n_rays",
+      "angles = -2.0 * math.pi * np.arange(n_rays) / n_rays", S, "rays clockwise"),
+    m("lidar", "uav_threat_env/lidar.py", "world = directions @ np.array(((c, s), (-s, c)))",
+      "world = directions @ np.array(((c, -s), (s, c)))", S, "body frame rotated the wrong way"),
+    m("lidar", "uav_threat_env/lidar.py", "np.where(world > 0.0, world_size - uav_radius, uav_radius)",
+      "np.where(world > 0.0, world_size, 0.0)", S, "edge not inset by the UAV's radius"),
+    m("threats", "uav_threat_env/threats.py", "angle = low if low == high else rng.uniform(low, high)",
+      "angle = rng.uniform(low, high)", S, "a fixed crossing angle drawn (default stream changes)"),
+    m("threats", "uav_threat_env/threats.py", "side = 1.0 if rng.random() < 0.5 else -1.0",
+      "side = 1.0 if rng.random() > 0.5 else -1.0", S, "sides swapped"),
+    m("threats", "uav_threat_env/threats.py", "lateral = side * rng.uniform(0.2, 0.6) * (radius + cfg.uav_radius)",
+      "lateral = side * rng.uniform(0.2, 0.6) * radius", S, "along offset of the threat's radius only"),
+    m("threats", "uav_threat_env/threats.py", 'dynamic.append("along" if rng.random() < 0.5 else "crossing")',
+      'dynamic.append("crossing" if rng.random() < 0.5 else "along")', S, "mixed kinds swapped"),
+    m("threats", "uav_threat_env/threats.py", "velocity = -spec.speed * (spec.side * normal)",
+      "velocity = spec.speed * (spec.side * normal)", S, "perpendicular crossers fly away from the route"),
+    m("threats", "uav_threat_env/threats.py", "return meet - velocity * (spec.distance / cruise_speed), velocity",
+      "return meet - velocity * (spec.distance / cruise_speed) * 0.9, velocity", S, "threat arrives early"),
+    m("threats", "uav_threat_env/threats.py", "- math.sin(spec.angle) * spec.side * normal)",
+      "+ math.sin(spec.angle) * spec.side * normal)", S, "angled crossers from the other side"),
 ]
 
 
 def dirty(paths: set[str]) -> list[str]:
+    """Files of ``paths`` with uncommitted changes (none outside a git checkout, e.g. a scratch copy)."""
+    if not (ROOT / ".git").exists():
+        return []
     out = subprocess.run(["git", "status", "--porcelain", "--", *sorted(paths)], cwd=ROOT, capture_output=True,
                          text=True, check=True).stdout
     return [line[3:] for line in out.splitlines()]
 
 
-def restore(path: str) -> None:
-    subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
-
-
 def run(mutation: Mutation, timeout: float) -> tuple[str, float]:
     """'caught', 'survived', 'timeout' or 'not applicable' (the old text is not in the file exactly once)."""
     path = ROOT / mutation.path
-    text = path.read_text()
+    text = ORIGINALS.setdefault(mutation.path, path.read_text())
     if text.count(mutation.old) != 1:
         return "not applicable", 0.0
     path.write_text(text.replace(mutation.old, mutation.new))
@@ -133,7 +171,7 @@ def run(mutation: Mutation, timeout: float) -> tuple[str, float]:
     except subprocess.TimeoutExpired:
         status = "timeout"
     finally:
-        restore(mutation.path)
+        path.write_text(text)
     return status, time.perf_counter() - start
 
 
@@ -162,8 +200,8 @@ def main(argv: list[str] | None = None) -> int:
             rows.append((x, status))
             print(f"[{k}/{len(chosen)}] {status:14} {seconds:6.1f}s  {x.module}: {x.why}", flush=True)
     finally:
-        for path in touched:
-            restore(path)
+        for path, text in ORIGINALS.items():
+            (ROOT / path).write_text(text)
     lines = ["| module | tried | caught | survived |", "|---|---|---|---|"]
     for module in dict.fromkeys(x.module for x, _ in rows):
         got = [s for x, s in rows if x.module == module and s != "not applicable"]

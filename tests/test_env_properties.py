@@ -182,6 +182,34 @@ def test_an_env_pickled_mid_episode_continues_identically(overrides, seed, actio
         assert _same(x, y)
 
 
+HEAD_ON = dict(num_static_threats=0, num_dynamic_threats=2, dynamic_mode="mixed", trigger_progress_range=(0.1, 0.3))
+
+
+@budget(6)
+@given(seed=st.integers(0, 10**6), after=st.integers(1, 15))
+def test_a_pickled_env_meets_moving_threats_where_the_original_does(seed, after):
+    """Pickled ``after`` steps past a moving threat's appearance, the copy's physics must hold the threat where
+    it has moved to: a route follower (who flies into most moving threats) ends both episodes alike."""
+    from baselines.policies import RouteFollowPolicy
+
+    env = gym.make(ENV_ID, **HEAD_ON)
+    env.reset(seed=seed)
+    policy = RouteFollowPolicy(env)
+    while not len(env.unwrapped.threat_states()):  # until the first threat appears
+        result = env.step(policy.predict(None)[0])
+        assume(not (result[2] or result[3]))
+    for _ in range(after):
+        result = env.step(policy.predict(None)[0])
+        assume(not (result[2] or result[3]))
+    twin = pickle.loads(pickle.dumps(env))
+    for _ in range(400):
+        action = policy.predict(None)[0]
+        a, b = env.step(action), twin.step(action)
+        assert _same(a, b)
+        if a[2] or a[3]:
+            break
+
+
 # --- batched == sync ----------------------------------------------------------------------------------
 def _same_vector(a, b, path="result"):
     if isinstance(a, dict):
