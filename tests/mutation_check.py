@@ -1,3 +1,4 @@
+# ruff: noqa: E501  (the mutation table holds source lines verbatim)
 """Mutation check of the rule tests (not collected by pytest): apply each one-line change of ``MUTATIONS`` to
 the library in this checkout, run the tests that should catch it, and write the file's own text back.
 
@@ -6,7 +7,8 @@ the library in this checkout, run the tests that should catch it, and write the 
 A mutation is caught when its tests fail (any non-zero pytest exit). In a git checkout the script refuses to
 start when a file it mutates has uncommitted changes; it restores every file it touched on exit, Ctrl-C
 included. The library is mutated in place while it runs, so run it in a scratch copy when you keep working
-(``rsync -a --exclude .git ./ /tmp/mut/ && cd /tmp/mut && PYTHONPATH=$PWD python tests/mutation_check.py``).
+(``mkdir /tmp/mut && git archive HEAD | tar -x -C /tmp/mut && cd /tmp/mut && PYTHONPATH=$PWD python
+tests/mutation_check.py``).
 Prints a table per module and the score; ``--out`` writes it as Markdown.
 """
 
@@ -41,6 +43,7 @@ def m(module, path, old, new, tests, why):
 
 P = "tests/test_env_properties.py"
 S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options.py tests/test_observation.py"
+PM = "tests/test_rules_paper_multi.py tests/test_paper_multi.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
@@ -143,6 +146,53 @@ MUTATIONS = [
       "return meet - velocity * (spec.distance / cruise_speed) * 0.9, velocity", S, "threat arrives early"),
     m("threats", "uav_threat_env/threats.py", "- math.sin(spec.angle) * spec.side * normal)",
       "+ math.sin(spec.angle) * spec.side * normal)", S, "angled crossers from the other side"),
+    # --- baselines.paper_multi (tests/test_rules_paper_multi.py) ----------------------------------------------
+    m("paper_multi", "baselines/paper_multi.py", 'target = self._first_conflict(view, view.uav_radius + self.margin) if new else None',
+      'target = self._first_conflict(view, view.uav_radius) if new else None', PM, 'near misses inside the buffer never re-plan'),
+    m("paper_multi", "baselines/paper_multi.py", 'target = self._first_conflict(view, view.uav_radius)',
+      'target = self._first_conflict(view, view.uav_radius + self.margin)', PM, 'every near miss re-plans, new or not'),
+    m("paper_multi", "baselines/paper_multi.py", 'if old is None or np.hypot(*(row[2:4] - old)) > REPLAN_VELOCITY_CHANGE:',
+      'if old is None:', PM, 'a changed velocity is not new'),
+    m("paper_multi", "baselines/paper_multi.py", 'times = (s - s_here) / view.cruise_speed',
+      'times = (s - s_here) / view.uav_speed', PM, 'conflicts timed at the current speed'),
+    m("paper_multi", "baselines/paper_multi.py", '                if k[row] < first:',
+      '                if True:', PM, 'an obstacle conflict wins over an earlier threat'),
+    m("paper_multi", "baselines/paper_multi.py", 'if found is None or np.hypot(*(found[1] - view.uav_position)) <= found[2] + view.uav_radius:',
+      'if found is None:', PM, 'plans around a conflict the UAV is on top of'),
+    m("paper_multi", "baselines/paper_multi.py", 'ends = [origin + END_FACTOR * s * (centre - origin) for s in self.stretches]',
+      'ends = [origin + s * (centre - origin) for s in self.stretches]', PM, "the paper's A at the threat, not 1.5 beyond"),
+    m("paper_multi", "baselines/paper_multi.py", 'i = min(int(np.searchsorted(arc, s_c + d)), len(route) - 1)',
+      'i = min(int(np.searchsorted(arc, d)), len(route) - 1)', PM, "route ends from the route's start"),
+    m("paper_multi", "baselines/paper_multi.py", 'normal = np.array([-tangent[1], tangent[0]]) / max(np.hypot(*tangent), 1e-9)',
+      'normal = np.array([tangent[1], -tangent[0]]) / max(np.hypot(*tangent), 1e-9)', PM, 'lateral offsets to the right'),
+    m("paper_multi", "baselines/paper_multi.py", '/ END_FACTOR > unit]',
+      '/ END_FACTOR > 2 * unit]', PM, 'pruning twice as wide'),
+    m("paper_multi", "baselines/paper_multi.py", 'if not self._passes(view, screen, tiers[0]).any():',
+      'if True:', PM, "every cluster screened even when the paper's passes"),
+    m("paper_multi", "baselines/paper_multi.py", 'chosen = 0 if ok[0].any() else int(np.argmin(np.where(ok, screen[4], np.inf).min(axis=1)))',
+      'chosen = int(np.argmin(np.where(ok, screen[4], np.inf).min(axis=1)))', PM, "the paper's cluster not kept"),
+    m("paper_multi", "baselines/paper_multi.py", 'chosen = 0 if ok[0].any() else int(np.argmin(np.where(ok, screen[4], np.inf).min(axis=1)))',
+      'chosen = 0 if ok[0].any() else int(np.argmax(np.where(ok, screen[4], -np.inf).max(axis=1)))', PM, 'the longest cluster, not the shortest'),
+    m("paper_multi", "baselines/paper_multi.py", 'chosen = int(np.argmax(screen[0].max(axis=1)))',
+      'chosen = 0', PM, "fallback: the paper's cluster"),
+    m("paper_multi", "baselines/paper_multi.py", 'passing = screen[0][chosen] == screen[0][chosen].max()',
+      'passing = screen[0][chosen] == screen[0][chosen].min()', PM, 'fallback: the candidate nearest to everything'),
+    m("paper_multi", "baselines/paper_multi.py", 'half = buffer + self.clearance / 2',
+      'half = buffer + self.clearance', PM, 'no middle tier'),
+    m("paper_multi", "baselines/paper_multi.py", '(buffer, -np.inf, False)]',
+      '(buffer, buffer, False)]', PM, 'last tier checks the continuation'),
+    m("paper_multi", "baselines/paper_multi.py", 'ok = (gap > tier[0]) & (after > tier[1])',
+      'ok = gap > tier[0]', PM, 'continuation not screened'),
+    m("paper_multi", "baselines/paper_multi.py", 'ok &= (kappa <= self.curvature_limit * view.max_yaw_rate / view.cruise_speed) & (turn <= self.turn_limit)',
+      'ok &= turn <= self.turn_limit', PM, 'too-curved candidates pass'),
+    m("paper_multi", "baselines/paper_multi.py", 'ok = evaluation.feasible & (evaluation.collision == 0) & passing',
+      'ok = evaluation.feasible & (evaluation.collision == 0)', PM, 'choice ignores the screen'),
+    m("paper_multi", "baselines/paper_multi.py", '            ok = passing  #',
+      '            return evaluation  #', PM, 'no least-bad passing candidate'),
+    m("paper_multi", "baselines/paper_multi.py", 'if clearance(view, braking, rows, 0.0).min() >= self.margin:',
+      'if False:', PM, 'guard: braking arc ignored'),
+    m("paper_multi", "baselines/paper_multi.py", 'vb = np.maximum(speed - view.max_acceleration * dt * np.arange(stop), 0.0)[None]',
+      'vb = np.maximum(speed - 0.5 * view.max_acceleration * dt * np.arange(stop), 0.0)[None]', PM, 'guard brakes at half the limit'),
 ]
 
 
