@@ -44,6 +44,7 @@ def m(module, path, old, new, tests, why):
 P = "tests/test_env_properties.py"
 S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options.py tests/test_observation.py"
 PM = "tests/test_rules_paper_multi.py tests/test_paper_multi.py"
+OR = "tests/test_rules_oracle.py tests/test_oracle.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
@@ -193,6 +194,35 @@ MUTATIONS = [
       'if False:', PM, 'guard: braking arc ignored'),
     m("paper_multi", "baselines/paper_multi.py", 'vb = np.maximum(speed - view.max_acceleration * dt * np.arange(stop), 0.0)[None]',
       'vb = np.maximum(speed - 0.5 * view.max_acceleration * dt * np.arange(stop), 0.0)[None]', PM, 'guard brakes at half the limit'),
+    # --- baselines.oracle (tests/test_rules_oracle.py) ------------------------------------------------------
+    m("oracle", "baselines/oracle.py", 'if i and self.limits.react_after_appearance and not node._next_threat:',
+      'if False:', OR, 'swerves tried before any threat appeared'),
+    m("oracle", "baselines/oracle.py", '            return env.steps  # nothing to react to: no repair',
+      '            return 0  # nothing to react to: no repair', OR, 'a failure before any threat is repaired'),
+    m("oracle", "baselines/oracle.py", '        return round(appeared[which] / env.config.dt)',
+      '        return round(appeared[which] / env.config.dt) - 5', OR, 'branches 5 steps before the appearance'),
+    m("oracle", "baselines/oracle.py", 'cuts = [cut for cut in cuts if cut > earliest] + [earliest]',
+      'cuts = [cut for cut in cuts if cut > earliest]', OR, 'never branches at the appearance itself'),
+    m("oracle", "baselines/oracle.py", 'cuts = [cut for cut in cuts if cut > earliest] + [earliest]',
+      'cuts = cuts + [earliest]', OR, 'branches before the appearance'),
+    m("oracle", "baselines/oracle.py", 'if result.fail_s > threshold + self.limits.progress:',
+      'if result.fail_s > threshold - self.limits.progress:', OR, 'repairs failures that got no further'),
+    m("oracle", "baselines/oracle.py", 'for fail_s, i, result in failed[: self.limits.top]:',
+      'for fail_s, i, result in failed[: self.limits.top + 1]:', OR, 'one more failure repaired than top'),
+    m("oracle", "baselines/oracle.py", '        if depth >= self.limits.max_depth:',
+      '        if depth > self.limits.max_depth:', OR, 'one repair deeper than max_depth'),
+    m("oracle", "baselines/oracle.py", '            if i == 0 and in_pursuit:',
+      '            if False:', OR, 'route-follower repeated at every branch'),
+    m("oracle", "baselines/oracle.py", '        if self.rollouts >= self.limits.max_rollouts:',
+      '        if self.rollouts > self.limits.max_rollouts:', OR, 'one rollout over the budget'),
+    m("oracle", "baselines/oracle.py", '            SearchLimits(max_rollouts=2 * max_rollouts, top=6, backtrack=(2, 4, 6, 8, 10, 15, 20, 30)))',
+      '            SearchLimits(max_rollouts=max_rollouts, top=6, backtrack=(2, 4, 6, 8, 10, 15, 20, 30)))', OR, 'wide stage without twice the rollouts'),
+    m("oracle", "baselines/oracle.py", 'rollouts, steps = rollouts + solver.rollouts, steps + solver.steps',
+      'rollouts, steps = solver.rollouts, steps + solver.steps', OR, "stages' rollouts not summed"),
+    m("oracle", "baselines/oracle.py", '    for yaw, steps in ((0.5, 10), (1.0, 10), (1.0, 5), (0.5, 20), (1.0, 20)):',
+      '    for yaw, steps in ((1.0, 10), (0.5, 10), (1.0, 5), (0.5, 20), (1.0, 20)):', OR, 'harder swerves first'),
+    m("oracle", "baselines/oracle.py", 'shares = {status: sum(r["status"] == status for r in group) / n for status in STATUSES}',
+      'shares = {status: sum(r["status"] == status for r in group) / len(rows) for status in STATUSES}', OR, 'shares over all suites'),
 ]
 
 
