@@ -45,6 +45,7 @@ P = "tests/test_env_properties.py"
 S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options.py tests/test_observation.py"
 PM = "tests/test_rules_paper_multi.py tests/test_paper_multi.py"
 OR = "tests/test_rules_oracle.py tests/test_oracle.py"
+IM = "tests/test_rules_imitate.py tests/test_imitate.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
@@ -223,6 +224,25 @@ MUTATIONS = [
       '    for yaw, steps in ((1.0, 10), (0.5, 10), (1.0, 5), (0.5, 20), (1.0, 20)):', OR, 'harder swerves first'),
     m("oracle", "baselines/oracle.py", 'shares = {status: sum(r["status"] == status for r in group) / n for status in STATUSES}',
       'shares = {status: sum(r["status"] == status for r in group) / len(rows) for status in STATUSES}', OR, 'shares over all suites'),
+    # --- train.imitate (tests/test_rules_imitate.py) --------------------------------------------------------
+    m("imitate", "train/imitate.py", 'action = label if rng.random() < beta else act(self.obs)',
+      'action = label if rng.random() > beta else act(self.obs)', IM, 'the learner flies with probability beta'),
+    m("imitate", "train/imitate.py", 'new_obs, new_labels = stream.collect(act, steps, 0.5 ** i, rng)',
+      'new_obs, new_labels = stream.collect(act, steps, 0.5 ** (i + 1), rng)', IM, 'the learner already mixed in at iteration 0'),
+    m("imitate", "train/imitate.py", 'observations, labels = np.concatenate([observations, new_obs]), np.concatenate([labels, new_labels])',
+      'observations, labels = new_obs, new_labels', IM, 'dataset not aggregated'),
+    m("imitate", "train/imitate.py", '"eval_success_rate": float(np.mean(successes))}',
+      '"eval_success_rate": float(np.mean(successes[-1:]))}', IM, 'success rate of the last episode only'),
+    m("imitate", "train/imitate.py", 'successes.append(float(local["info"].get("is_success", False)))',
+      'successes.append(float(local["done"]))', IM, 'every finished episode a success'),
+    m("imitate", "train/imitate.py", '    eval_env.env_method("rewind")\n',
+      '', IM, 'evaluation not rewound'),
+    m("imitate", "train/imitate.py", 'for key, value in zip(log, (len(observations), returns, lengths, successes)):',
+      'for key, value in zip(log, (len(new_obs), returns, lengths, successes)):', IM, 'timesteps of the iteration, not cumulative'),
+    m("imitate", "train/imitate.py", 'self.obs, self.episodes = None, self.episodes + 1',
+      'self.obs, self.episodes = None, self.episodes', IM, 'episodes not counted'),
+    m("imitate", "train/imitate.py", '        venv.obs_rms.update(new_obs.astype(np.float64))\n',
+      '', IM, 'observation statistics not refitted'),
 ]
 
 
