@@ -46,6 +46,7 @@ S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options
 PM = "tests/test_rules_paper_multi.py tests/test_paper_multi.py"
 OR = "tests/test_rules_oracle.py tests/test_oracle.py"
 IM = "tests/test_rules_imitate.py tests/test_imitate.py"
+SM = "tests/test_rules_small.py tests/test_benchmark.py tests/test_ray_benchmark.py tests/test_rl_levers.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
@@ -243,6 +244,43 @@ MUTATIONS = [
       'self.obs, self.episodes = None, self.episodes', IM, 'episodes not counted'),
     m("imitate", "train/imitate.py", '        venv.obs_rms.update(new_obs.astype(np.float64))\n',
       '', IM, 'observation statistics not refitted'),
+    # --- benchmark, ray_backend, seed_stats, model (tests/test_rules_small.py) ------------------------------
+    m('benchmark', 'baselines/benchmark.py', 'centre = (p + z * z / (2 * n)) / (1 + z * z / n)',
+      'centre = (p + z * z / (2 * n)) / (1 + z * z)', SM, "Wilson centre's denominator"),
+    m('benchmark', 'baselines/benchmark.py', 'low = np.where(counts == 0, 0.0, np.maximum(0.0, centre - half))',
+      'low = np.maximum(0.0, centre - half)', SM, 'low bound not exactly 0 at no successes'),
+    m('benchmark', 'baselines/benchmark.py', 'for lo in range(0, episodes, chunk):',
+      'for lo in range(0, episodes - 1, chunk):', SM, 'last chunk dropped'),
+    m('benchmark', 'baselines/benchmark.py', '"curvature_sq": float(np.sum(kappa ** 2 * ds)),',
+      '"curvature_sq": float(np.sum(kappa ** 2)),', SM, '∫κ² without ds'),
+    m('benchmark', 'baselines/benchmark.py', '"obstacle_boundary_collision_rate": sum(r["collision"] in ("obstacle", "boundary") for r in group) / n,',
+      '"obstacle_boundary_collision_rate": sum(r["collision"] == "obstacle" for r in group) / n,', SM, 'boundary collisions not counted'),
+    m('benchmark', 'baselines/benchmark.py', '"episodes": n, "complete": requested is None or n == requested,',
+      '"episodes": n, "complete": requested is None or n >= 1,', SM, 'incomplete groups marked complete'),
+    m('ray_backend', 'baselines/ray_backend.py', 'if path.is_file() and path.stat().st_size == len(data):',
+      'if path.is_file():', SM, 'a truncated copy is kept'),
+    m('ray_backend', 'baselines/ray_backend.py', '            spec += f":{folder / self.spec_stats}"',
+      '            spec += f":{self.spec_stats}"', SM, 'spec statistics path not in the folder'),
+    m('ray_backend', 'baselines/ray_backend.py', 'if not sep or not host or not port.isdigit() or address.startswith("ray://"):',
+      'if not sep or not host or not port.isdigit():', SM, 'ray:// addresses probed'),
+    m('seed_stats', 'train/seed_stats.py', 'return float(stats.trim_mean(np.ravel(values), 0.25))',
+      'return float(stats.trim_mean(np.ravel(values), 0.1))', SM, 'IQM trims 10 %'),
+    m('seed_stats', 'train/seed_stats.py', '"collision_rate": round(float(np.mean([row["outcome"] == "collision" for row in rows])), 4),',
+      '"collision_rate": round(float(np.mean([row["outcome"] != "success" for row in rows])), 4),', SM, 'timeouts counted as collisions'),
+    m('seed_stats', 'train/seed_stats.py', 'for (policy, suite), rows in sorted(groups.items(), key=lambda item: (models[item[0][0]], suite_order[item[0][1]])):',
+      'for (policy, suite), rows in groups.items():', SM, 'rows in episode order'),
+    m('seed_stats', 'train/seed_stats.py', 'low, high = (point, point) if len(matrix) < 2 else _bootstrap(rows, statistic)',
+      'low, high = _bootstrap(rows, statistic)', SM, 'one seed bootstrapped'),
+    m('seed_stats', 'train/seed_stats.py', 'spec, sep, rest = text.rpartition("=")',
+      'spec, sep, rest = text.partition("=")', SM, 'spec split at the first ='),
+    m('model', 'train/model.py', 'return LinearSchedule(float(value[4:]), 0.0, 1.0)',
+      'return LinearSchedule(float(value[4:]), 0.0, 0.5)', SM, 'schedule reaches 0 half-way'),
+    m('model', 'train/model.py', 'value = NormalActionNoise(np.zeros(action_shape), sigma * np.ones(action_shape))',
+      'value = NormalActionNoise(np.zeros(action_shape), np.ones(action_shape))', SM, 'noise sigma ignored'),
+    m('model', 'train/model.py', 'elif key == "train_freq" and isinstance(value, list):',
+      'elif key == "train_freq" and isinstance(value, tuple):', SM, 'train_freq lists stay lists'),
+    m('model', 'train/model.py', '"gelu": nn.GELU, "silu": nn.SiLU}[kwargs["activation_fn"]]',
+      '"gelu": nn.GELU, "silu": nn.ReLU}[kwargs["activation_fn"]]', SM, 'silu built as ReLU'),
 ]
 
 

@@ -13,7 +13,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -351,14 +351,25 @@ _small_env = []
 
 @budget(60)
 @given(seed=st.integers(0, 20), action=bad_actions)
+@example(seed=0, action=np.array([-1.0000001, 0.0]))  # just outside each bound
+@example(seed=0, action=np.array([0.0, 1.0000001]))
+@example(seed=0, action=[1.0000001, 0.0])
+@example(seed=0, action=(0.0, -1.0000001))
+@example(seed=0, action=np.array([np.nan, 0.0]))
+@example(seed=0, action=np.array([True, False]))
+@example(seed=0, action=np.array([1, -1], dtype=np.int8))  # integers are real numbers: valid
 def test_actions_raise_only_the_documented_errors_and_change_nothing(seed, action):
     if not _small_env:
         _small_env.append(gym.make(ENV_ID, **SMALL))
     env = _small_env[0]
     expected = _documented_error(action)
-    assume(expected is not None)
     good = np.array([0.3, -0.2], dtype=np.float32)
     env.reset(seed=seed)
+    if expected is None:  # a valid action of another form: taken as its float64 values
+        taken = env.step(action)
+        env.reset(seed=seed)
+        assert _same(taken, env.step(np.asarray(action, dtype=np.float64)))
+        return
     untouched = env.step(good)
     env.reset(seed=seed)
     with pytest.raises(expected):
