@@ -45,8 +45,8 @@ P = "tests/test_env_properties.py"
 S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options.py tests/test_observation.py"
 PM = "tests/test_rules_paper_multi.py tests/test_paper_multi.py"
 OR = "tests/test_rules_oracle.py tests/test_oracle.py"
-IM = "tests/test_rules_imitate.py tests/test_imitate.py"
-SM = "tests/test_rules_small.py tests/test_benchmark.py tests/test_ray_benchmark.py tests/test_rl_levers.py"
+IM = "tests/test_rules_imitate.py"
+SM = "tests/test_rules_small.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
 MUTATIONS = [
     # --- the env's invariants (tests/test_env_properties.py) -------------------------------------------------
