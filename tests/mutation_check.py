@@ -68,7 +68,7 @@ MUTATIONS = [
     m("env", "uav_threat_env/env.py", 'if a.dtype.kind not in "iuf":', 'if a.dtype.kind not in "iufb":', P,
       "bool actions accepted"),
     m("env", "uav_threat_env/vector.py", "if (np.minimum(path, w - path).min() < cfg.uav_radius + 1e-6):",
-      "if (np.minimum(path, w - path).min() < cfg.uav_radius - 1e-6):", P, "(batched) edge test skipped near it"),
+      "if (np.minimum(path, w - path).min() < 0.0):", P, "(batched) edge contact only once the centre is outside"),
     m("env", "uav_threat_env/vector.py", "taken = np.where(touched, first + 1, np.where(stepped, substeps, 0))",
       "taken = np.where(touched, first, np.where(stepped, substeps, 0))", P, "(batched) stops a sub-step early"),
     m("env", "uav_threat_env/env.py", "self.physics.add_threat(i, spawn, velocity, schedule.radius[i])",

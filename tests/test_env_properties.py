@@ -229,17 +229,31 @@ def _same_vector(a, b, path="result"):
        actions=st.lists(st.lists(st.tuples(component, component), min_size=3, max_size=3), min_size=1,
                         max_size=50))
 def test_the_batched_env_equals_the_sync_env(overrides, seed, n, actions):
-    cfg = make_config(overrides)
+    _compare_batched(make_config(overrides), seed, n, actions)
+
+
+def test_the_batched_env_equals_the_sync_env_into_the_map_edge():
+    """No obstacles, no threats, 0.5 s steps: straight on reaches the goal (the route is straight), then
+    after the autoreset the copies fly on past it, turn and leave the map: episodes end at the map edge."""
+    cfg = EnvConfig(num_obstacles=0, num_static_threats=0, dt=0.5, uav_radius=0.3)
+    plan = [[(0.0, 0.0)] * 3] * 40 + [[(1.0, 1.0)] * 3] * 10 + [[(1.0, 0.0)] * 3] * 30
+    assert _compare_batched(cfg, 11, 3, plan) >= 6
+
+
+def _compare_batched(cfg, seed, n, actions):
     sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", config=cfg)
     batched = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", config=cfg)
     _same_vector(sync.reset(seed=seed), batched.reset(seed=seed))
+    ends = 0
     for step in actions:
         act = np.array(step[:n], dtype=np.float32)
         x, y = sync.step(act), batched.step(act)
         for k, (u, v) in enumerate(zip(x, y)):
             _same_vector(u, v, f"step result {k}")
+        ends += int(x[2].sum())
     sync.close()
     batched.close()
+    return ends
 
 
 # --- no tunnelling ------------------------------------------------------------------------------------
@@ -298,7 +312,7 @@ def test_no_obstacle_threat_or_edge_is_passed_through_undetected(overrides, seed
         _, _, terminated, truncated, info = env.step(np.array(a, dtype=np.float32))
         end = np.asarray(u.planner_view().uav_position)
         after = u.threat_states()[: len(threats)]
-        collision = info["collision"]
+        collision = info["collision"] if info["collision"] in ("obstacle", "threat", "boundary") else None
         (d_o, r_o), (d_t, r_t), d_b = _depths(end[None], after[None, :, :2], obstacles, threats, uav_r, world)
         if collision:  # the UAV stopped in contact with something of the reported kind
             depth = {"obstacle": d_o, "threat": d_t, "boundary": d_b[:, None]}[collision]
