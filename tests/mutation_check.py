@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -43,8 +44,8 @@ def m(module, path, old, new, tests, why):
 
 P = "tests/test_env_properties.py"
 S = "tests/test_rules_sensing.py tests/test_threats.py tests/test_threat_options.py tests/test_observation.py"
-PM = "tests/test_rules_paper_multi.py tests/test_paper_multi.py"
-OR = "tests/test_rules_oracle.py tests/test_oracle.py"
+PM = "tests/test_rules_paper_multi.py"
+OR = "tests/test_rules_oracle.py"
 IM = "tests/test_rules_imitate.py"
 SM = "tests/test_rules_small.py"
 R = "tests/test_rules_reactive.py tests/test_dwa.py tests/test_vo.py tests/test_reactive.py"
@@ -332,6 +333,7 @@ def main(argv: list[str] | None = None) -> int:
     if dirty(touched):
         parser.error(f"uncommitted changes in {', '.join(dirty(touched))}: commit or stash them first")
     rows = []
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # restore the files on kill too
     try:
         for k, x in enumerate(chosen, 1):
             status, seconds = run(x, args.timeout)
