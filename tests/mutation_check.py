@@ -2,7 +2,8 @@
 """Mutation check of the rule tests (not collected by pytest): apply each one-line change of ``MUTATIONS`` to
 the library in this checkout, run the tests that should catch it, and write the file's own text back.
 
-    PYTHONPATH=$PWD python tests/mutation_check.py [--module NAME ...] [--list] [--out tests/data/mutations.md]
+    PYTHONPATH=$PWD python tests/mutation_check.py [--module NAME ...] [--match TEXT ...] [--list]
+                                                   [--out tests/data/mutations.md]
 
 A mutation is caught when its tests fail (any non-zero pytest exit). In a git checkout the script refuses to
 start when a file it mutates has uncommitted changes; it restores every file it touched on exit, Ctrl-C
@@ -317,11 +318,13 @@ def run(mutation: Mutation, timeout: float) -> tuple[str, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--module", action="append", help="only these modules (repeatable)")
+    parser.add_argument("--match", action="append", help="only mutations whose description holds this text")
     parser.add_argument("--list", action="store_true", help="list the mutations and exit")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per mutation's test run")
     parser.add_argument("--out", type=Path, help="write the results as a Markdown table")
     args = parser.parse_args(argv)
-    chosen = [x for x in MUTATIONS if not args.module or x.module in args.module]
+    chosen = [x for x in MUTATIONS if (not args.module or x.module in args.module)
+              and (not args.match or any(text in x.why for text in args.match))]
     if args.module and not chosen:
         modules = sorted({x.module for x in MUTATIONS})
         parser.error(f"no mutations for {args.module}; modules: {', '.join(modules)}")
