@@ -92,6 +92,9 @@ def test_no_repair_branches_before_the_threat_it_dodges_appeared():
     # failure repaired (30 + progress 1): infeasible, after the route-follower and 3 maneuvers
     result = search(Corridor(appear=27, wall=30), _limits())
     assert result.status == "infeasible" and result.rollouts == 4 and result.depth == -1
+    # simulated: the root's 30 steps, the replay to step 27 and 3 x 3 steps from there; no other branch point
+    # was replayed
+    assert result.steps == 30 + 27 + 9
     # free to move before the threat appears, the oracle swerves from the start and gets through
     free = search(Corridor(appear=27, wall=30), _limits(react_after_appearance=False))
     assert free.status == "feasible" and free.depth == 0
@@ -109,7 +112,7 @@ def test_before_any_threat_appears_only_the_route_follower_is_flown():
 def test_a_failure_before_any_threat_appeared_is_not_repaired():
     # an obstacle-like failure at step 30 with the threat still to appear (step 60): nothing to react to
     result = search(Corridor(appear=60, wall=30, kind="obstacle"), _limits())
-    assert result.status == "infeasible" and result.rollouts == 1
+    assert result.status == "infeasible" and result.rollouts == 1 and result.steps == 30  # nothing replayed
 
 
 def test_an_obstacle_failure_branches_after_the_first_threats_appearance():
