@@ -1,7 +1,8 @@
 """uav-threat-bench: which avoidance policy is better, and by how much, on frozen seed suites.
 
     uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip,module:Class] [--suites static,...]
-                     [--episodes N] [--workers K] [--torch-threads T] [--out DIR] [--seed-offset S]
+                     [--episodes N] [--split test|validation|train] [--workers K] [--torch-threads T]
+                     [--out DIR] [--seed-offset S]
                      [--backend local|ray [--address auto|HOST:PORT]]
 
 An SB3 model is ``sb3:PATH.zip[:ALGO][:STATS.pkl]``: a zip from ``python -m train`` needs nothing more; a
@@ -9,6 +10,10 @@ zip from plain SB3 or rl-zoo3 needs ``:ALGO`` when its policy class is shared (p
 ``:STATS.pkl`` for VecNormalize statistics (rl-zoo3's ``DIR/UAVSuddenThreat-v0/vecnormalize.pkl`` next
 to ``DIR/MODEL.zip`` is used without it, as rl-zoo3's ``enjoy`` does). Models are loaded and checked
 against every suite's env before any episode.
+
+Episodes come from the suites' ``--split`` (``baselines.suites``: ``test`` by default, the sealed seeds of
+the published tables; ``validation`` for development; ``train`` for what training and tuning see); the
+``split`` column says which.
 
 Writes ``DIR/results.csv`` (one row per policy × suite), ``DIR/episodes.csv`` (one row per episode, so
 anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, each atomically, and prints a Markdown
@@ -44,19 +49,20 @@ import uav_threat_env  # noqa: F401
 from baselines import policies
 from baselines.policies import POLICIES, make_policy, policy_names
 from baselines.sb3_policy import LOADABLE
-from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
+from baselines.suites import DEFAULT_SUITES, SPLITS, SUITES, check_split, get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.progress import progress_bar
 from uav_threat_env.route import distance_to_polyline
 
-EPISODE_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return",
+EPISODE_COLUMNS = ("policy", "suite", "split", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
                    "route_deviation", "rms_jerk", "decision_ms_p50", "decision_ms_p99", "decision_ms_max",
                    "decision_ms_mean", "episode_s")
 #: Columns that measure time: they vary between runs, everything else is fixed by the seeds.
 TIMING_COLUMNS = ("decision_ms_p50", "decision_ms_p99", "decision_ms_max", "decision_ms_mean", "episode_s")
-RESULT_COLUMNS = ("policy", "suite", "episodes", "complete", "success_rate", "success_ci_low", "success_ci_high",
-                  "collision_rate", "threat_collision_rate", "obstacle_boundary_collision_rate", "timeout_rate",
+RESULT_COLUMNS = ("policy", "suite", "split", "episodes", "complete", "success_rate", "success_ci_low",
+                  "success_ci_high", "collision_rate", "threat_collision_rate", "obstacle_boundary_collision_rate",
+                  "timeout_rate",
                   "mean_min_clearance", "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq",
                   "mean_max_curvature", "mean_route_deviation", "mean_rms_jerk", "mean_episode_cost",
                   "decision_ms_p50", "decision_ms_p99")
@@ -175,7 +181,19 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
            "decision_ms_p99": float(np.percentile(decisions_ms, 99)), "decision_ms_max": float(decisions_ms.max()),
            "decision_ms_mean": float(decisions_ms.mean()), "episode_s": episode_s}
     row.update(_path_metrics(np.array(positions), np.array(headings), np.array(velocities), view.dt, route))
+    row.update(_protocol_columns(suite, seed))
     return row
+
+
+# --- protocol columns (the split; see baselines.suites) -----------------------------------------------
+def _protocol_columns(suite, seed: int) -> dict:
+    """The split ``seed`` belongs to in ``suite`` (``baselines.suites.SPLITS``; "" for none)."""
+    return {"split": suite.split_of(seed) or ""}
+
+
+def _split_of_group(group: list[dict]) -> str:
+    """The split of a (policy, suite) group's episodes, "+"-joined when they mix."""
+    return "+".join(dict.fromkeys(r.get("split", "") for r in group))
 
 
 def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
@@ -196,11 +214,11 @@ def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
 
 
 def make_tasks(policies: list[str], suites: list[str], episodes: int, seed_offset: int, chunk: int,
-               torch_threads: int | None = 1) -> list[Task]:
+               torch_threads: int | None = 1, split: str = "test") -> list[Task]:
     tasks = []
     for policy in policies:
         for name in suites:
-            seeds = get_suite(name).seeds(episodes, seed_offset)
+            seeds = get_suite(name).seeds(episodes, seed_offset, split)
             for lo in range(0, episodes, chunk):
                 ids = tuple(range(lo, min(lo + chunk, episodes)))
                 tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids), torch_threads))
@@ -223,15 +241,16 @@ def sort_rows(rows: list[dict], policies: list[str], suites: list[str]) -> None:
 
 def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
                   seed_offset: int = 0, progress: bool = True, torch_threads: int | None = 1,
-                  rows: list[dict] | None = None, executor: Executor | None = None) -> list[dict]:
-    """All episodes, sorted by (policy order, suite order, episode): independent of ``workers`` and of the
-    executor (default: ``LocalExecutor(workers)``; an executor's own ``workers`` then sets the chunking).
-    On an exception or Ctrl-C the episodes finished so far are in ``rows`` (when given), sorted, before it
-    propagates."""
+                  rows: list[dict] | None = None, executor: Executor | None = None,
+                  split: str = "test") -> list[dict]:
+    """All episodes (the suites' ``split`` seeds), sorted by (policy order, suite order, episode): independent
+    of ``workers`` and of the executor (default: ``LocalExecutor(workers)``; an executor's own ``workers`` then
+    sets the chunking). On an exception or Ctrl-C the episodes finished so far are in ``rows`` (when given),
+    sorted, before it propagates."""
     rows = [] if rows is None else rows
     executor = LocalExecutor(workers) if executor is None else executor
     chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * executor.workers))))
-    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads)
+    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads, check_split(split))
     bar = _progress(len(policies) * len(suites) * episodes, progress)
     try:
         executor.run(tasks, rows, bar)
@@ -374,7 +393,8 @@ def aggregate(rows: list[dict], requested: int | None = None) -> list[dict]:
 
         decisions = np.array([r["decision_ms_p50"] for r in group])
         results.append({
-            "policy": policy, "suite": suite, "episodes": n, "complete": requested is None or n == requested,
+            "policy": policy, "suite": suite, "split": _split_of_group(group), "episodes": n,
+            "complete": requested is None or n == requested,
             "success_rate": successes / n, "success_ci_low": lo, "success_ci_high": hi,
             "collision_rate": outcomes.count("collision") / n,
             "threat_collision_rate": sum(r["collision"] == "threat" for r in group) / n,
@@ -544,15 +564,15 @@ def plot_latency(rows: list[dict], path: Path) -> None:
 
 
 # --- command line ------------------------------------------------------------------------------------
-def parse_suites(text: str, episodes: int, seed_offset: int) -> list[str]:
-    """``--suites`` as a list of known suites whose ``episodes`` seeds after ``seed_offset`` exist;
-    BenchmarkError naming what is wrong."""
+def parse_suites(text: str, episodes: int, seed_offset: int, split: str = "test") -> list[str]:
+    """``--suites`` as a list of known suites whose ``episodes`` seeds after ``seed_offset`` exist in
+    ``split``; BenchmarkError naming what is wrong."""
     suites = [s for s in text.split(",") if s]
     if not suites:
         raise BenchmarkError(f"--suites is empty; valid: {', '.join(SUITES)}")
     for suite in suites:
         try:
-            get_suite(suite).seeds(episodes, seed_offset)
+            get_suite(suite).seeds(episodes, seed_offset, check_split(split))
         except ValueError as error:
             raise BenchmarkError(str(error)) from error
     return suites
@@ -575,6 +595,14 @@ def check_out(out: Path) -> None:
             pass
 
 
+def add_split_option(parser: argparse.ArgumentParser, default: str = "test") -> None:
+    """``--split``: which seeds of each suite (``baselines.suites.SPLITS``); an unknown one exits 2 naming
+    the valid choices."""
+    parser.add_argument("--split", default=default, choices=SPLITS,
+                        help=f"seeds of each suite: {', '.join(SPLITS)} (default {default}; test: the sealed seeds "
+                             "of the published tables)")
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="uav-threat-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -582,6 +610,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help=f"comma-separated: {', '.join(policy_names())} (ALGO: {', '.join(LOADABLE)})")
     parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
     parser.add_argument("--episodes", type=int, default=100, help="episodes per policy × suite (>= 1)")
+    add_split_option(parser)
     parser.add_argument("--workers", type=int, default=None,
                         help="processes (>= 1, default min(2, CPUs); more than the CPUs available are capped, "
                              "with a warning); with --address: tasks at once (default: the cluster's CPUs)")
@@ -612,7 +641,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         args.policies = [p for p in args.policies.split(",") if p]
         if not args.policies:
             raise BenchmarkError(f"--policies is empty; valid: {', '.join(policy_names())}")
-        args.suites = parse_suites(args.suites, args.episodes, args.seed_offset)
+        args.suites = parse_suites(args.suites, args.episodes, args.seed_offset, args.split)
         for policy in args.policies:
             check_policy(policy, tuple(args.suites))
         check_out(args.out)
@@ -646,7 +675,7 @@ def run(argv: list[str] | None = None) -> list[dict]:
     try:
         run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
                       progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows,
-                      executor=executor)
+                      executor=executor, split=args.split)
     except (KeyboardInterrupt, Exception) as error:
         stopped = error
     finally:
@@ -658,7 +687,8 @@ def run(argv: list[str] | None = None) -> list[dict]:
         print(f"\nSpeed per worker process ({executor.describe()}, torch threads {args.torch_threads}):\n")
         print(speed_table(rows))
     total = len(args.policies) * len(args.suites) * args.episodes
-    print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/"
+    print(f"\n{len(rows)} of {total} episodes ({args.split} split) in {time.perf_counter() - start:.1f} s; "
+          f"wrote {args.out}/"
           + ", ".join(OUTPUTS))
     if isinstance(stopped, KeyboardInterrupt):
         print(f"uav-threat-bench: interrupted; {args.out}/results.csv has the {len(rows)} episodes finished "

@@ -1,7 +1,7 @@
 """Feasibility oracle: does *some* flight reach the goal in a suite's episode? NOT a policy.
 
     python -m baselines.oracle [--suites crossing,fast,...] [--episodes N] [--workers K] [--out DIR]
-                               [--seed-offset S] [--max-rollouts R]
+                               [--seed-offset S] [--split test|validation|train] [--max-rollouts R]
 
 It answers whether an episode can be solved at all, so that a planner's failures on a suite are the
 planner's and not impossible scenes. It has full knowledge, which no policy may have: it searches by
@@ -51,7 +51,15 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import BenchmarkError, _ignore_sigint, available_cpus, check_out, parse_suites, write_csv
+from baselines.benchmark import (
+    BenchmarkError,
+    _ignore_sigint,
+    add_split_option,
+    available_cpus,
+    check_out,
+    parse_suites,
+    write_csv,
+)
 from baselines.control import PurePursuit
 from baselines.suites import SUITES, get_suite
 from uav_threat_env import ENV_ID
@@ -330,11 +338,12 @@ def markdown(results: list[dict]) -> str:
 
 
 def run_oracle(suites: list[str], episodes: int, workers: int = 1, seed_offset: int = 0,
-               limits=None, rows: list[dict] | None = None) -> list[dict]:
-    """Every episode's row, sorted by (suite order, episode); on Ctrl-C or an exception the finished ones are in
-    ``rows`` (when given) before it propagates."""
+               limits=None, rows: list[dict] | None = None, split: str = "test") -> list[dict]:
+    """Every episode's row (the suites' ``split`` seeds), sorted by (suite order, episode); on Ctrl-C or an
+    exception the finished ones are in ``rows`` (when given) before it propagates."""
     rows = [] if rows is None else rows
-    jobs = [(name, i, seed) for name in suites for i, seed in enumerate(get_suite(name).seeds(episodes, seed_offset))]
+    jobs = [(name, i, seed) for name in suites
+            for i, seed in enumerate(get_suite(name).seeds(episodes, seed_offset, split))]
     order = {get_suite(name).versioned_name: j for j, name in enumerate(suites)}
     try:
         if workers == 1:
@@ -367,6 +376,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--workers", type=int, default=1, help="processes (>= 1, at most the CPUs available)")
     parser.add_argument("--out", type=Path, default=Path("bench/out/oracle"), help="output folder")
     parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
+    add_split_option(parser)
     parser.add_argument("--max-rollouts", type=int, default=SearchLimits.max_rollouts,
                         help="rollouts of the narrow search (the wide one gets twice as many) before an episode "
                              "is 'unknown' (>= 1)")
@@ -379,7 +389,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                  f"got {args.workers}")
         if args.max_rollouts < 1:
             raise BenchmarkError(f"--max-rollouts must be >= 1, got {args.max_rollouts}")
-        args.suites = parse_suites(args.suites, args.episodes, args.seed_offset)
+        args.suites = parse_suites(args.suites, args.episodes, args.seed_offset, args.split)
         check_out(args.out)
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
@@ -394,7 +404,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     stopped: BaseException | None = None
     try:
         run_oracle(args.suites, args.episodes, args.workers, args.seed_offset,
-                   stages(args.max_rollouts), rows)
+                   stages(args.max_rollouts), rows, args.split)
     except (KeyboardInterrupt, Exception) as error:
         stopped = error
     write_csv(args.out / "oracle.csv", rows, COLUMNS)

@@ -22,10 +22,16 @@ SNAPSHOT = ROOT / "tests" / "data" / "behaviour_snapshot.json"
 POLICIES = ("random", "route-follow", "paper", "paper-literal", "sb3:models/ppo_continuous.zip",
             "sb3:models/ppo_candidate.zip")
 EPISODES = 20
+#: The episode columns the snapshot holds (``benchmark.EPISODE_COLUMNS`` of 0.4, less its timing columns).
+RECORDED_COLUMNS = ("policy", "suite", "episode", "seed", "outcome", "collision", "steps", "return", "min_clearance",
+                    "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature", "route_deviation",
+                    "rms_jerk")
 
 
-#: The suites the 0.2 snapshot was recorded on.
+#: The suites the 0.2 snapshot was recorded on. Every suite was at v1 then (``paper`` and ``dense`` now mean v2:
+#: ``benchmark_rows`` flies the v1 of each), and the seeds were offsets 0.. of each block: today's validation split.
 SUITES = ("clear", "static", "dynamic", "mixed", "multi", "paper")
+SPLIT = "validation"
 #: What 0.3 added: its policies and models on every suite, and the 0.2 policies on its suites.
 POLICIES_0_3 = ("paper-multi", "dwa", "vo", "sb3:models/ppo_lidar.zip", "sb3:models/ppo_candidate_choice.zip")
 SUITES_0_3 = ("crossing", "fast", "dense")
@@ -43,16 +49,18 @@ def _suites() -> list[str]:
 
 
 def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2, suites=SUITES) -> list[dict]:
-    """Every non-timing column of ``run_benchmark`` for ``policies`` × ``suites``."""
+    """Every non-timing column of ``run_benchmark`` for ``policies`` × ``suites`` that the snapshot was recorded
+    with (``RECORDED_COLUMNS``: columns added since are not part of it)."""
     from baselines.benchmark import TIMING_COLUMNS, run_benchmark
 
     cwd = os.getcwd()
     os.chdir(ROOT)  # the model paths are relative to the repository
     try:
-        rows = run_benchmark(list(policies), list(suites), episodes, workers=workers, progress=False)
+        rows = run_benchmark(list(policies), [f"{name}-v1" for name in suites], episodes, workers=workers,
+                             progress=False, split=SPLIT)
     finally:
         os.chdir(cwd)
-    return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
+    return [{k: v for k, v in row.items() if k in RECORDED_COLUMNS and k not in TIMING_COLUMNS} for row in rows]
 
 
 def _floats(values) -> list[float]:

@@ -1,4 +1,4 @@
-"""The suites that separate planners (crossing, fast, dense): their episodes are what their names promise."""
+"""The suites: sealed seed splits, frozen versioned definitions, and episodes that are what their names promise."""
 
 import math
 
@@ -7,7 +7,16 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401
-from baselines.suites import BENCHMARK_SEED_BASE, SEEDS_PER_SUITE, SUITES, get_suite
+from baselines.suites import (
+    BENCHMARK_SEED_BASE,
+    EVAL_SEEDS,
+    SEEDS_PER_SUITE,
+    SPLITS,
+    SUITE_VERSIONS,
+    SUITES,
+    TRAIN_SEEDS,
+    get_suite,
+)
 from uav_threat_env import ENV_ID
 
 EPISODES = 8
@@ -58,9 +67,108 @@ def test_new_suites_have_their_own_indices_and_disjoint_seeds():
     indices = [suite.index for suite in SUITES.values()]
     assert len(set(indices)) == len(indices)
     assert {get_suite(n).index for n in ("crossing", "fast", "dense")} == {6, 7, 8}
-    spans = sorted((suite.seeds(1)[0], suite.seeds(1, SEEDS_PER_SUITE - 1)[0]) for suite in SUITES.values())
+    spans = sorted((suite.block("validation").start, suite.block("test").stop - 1) for suite in SUITES.values())
     assert spans[0][0] == BENCHMARK_SEED_BASE
     assert all(last < first for (_, last), (first, _) in zip(spans, spans[1:]))
+
+
+#: Every suite version's definition, pinned: a change to one fails here until it gets a new version (and a new
+#: line), the old line staying as it is.
+FROZEN = {
+    "clear-v1": "d86dc4bdb736cbd8",
+    "static-v1": "c79477931a4d64dc",
+    "dynamic-v1": "c9eb4a181c7c4e8e",
+    "mixed-v1": "58a5655c377afb66",
+    "multi-v1": "f580ea21de1916cb",
+    "paper-v1": "d94dcb17bf53c899",
+    "paper-v2": "92cac6a08caddcbd",
+    "crossing-v1": "43bdbe5c72b86562",
+    "fast-v1": "c0598c7c63276f53",
+    "dense-v1": "0c84fa0ff127865f",
+    "dense-v2": "06e62ffecb216157",
+}
+
+
+def test_every_suite_definition_is_frozen_under_its_version():
+    assert {name: suite.fingerprint() for name, suite in SUITE_VERSIONS.items()} == FROZEN
+
+
+def test_a_changed_definition_changes_the_fingerprint():
+    import dataclasses
+
+    suite = get_suite("multi")
+    changed = dataclasses.replace(suite, overrides={**suite.overrides, "num_static_threats": 3})
+    assert changed.fingerprint() != suite.fingerprint()
+    assert dataclasses.replace(suite, description="reworded").fingerprint() == suite.fingerprint()
+
+
+def test_base_names_mean_the_newest_version_and_old_versions_stay():
+    assert get_suite("paper").versioned_name == "paper-v2" and get_suite("dense").versioned_name == "dense-v2"
+    assert get_suite("paper-v1").scenarios and get_suite("dense-v1").overrides == get_suite("dense-v2").overrides
+    assert get_suite("static") is get_suite("static-v1")
+    with pytest.raises(ValueError, match=r"unknown suite 'paper-v3'; valid: clear, .* paper-v1, paper-v2"):
+        get_suite("paper-v3")
+
+
+@pytest.mark.parametrize("name", sorted(SUITE_VERSIONS))
+def test_the_three_splits_are_disjoint_and_apart_from_training_and_evaluation(name):
+    suite = get_suite(name)
+    blocks = {split: suite.block(split) for split in SPLITS}
+    assert blocks["train"] == TRAIN_SEEDS
+    validation, test = blocks["validation"], blocks["test"]
+    assert validation.stop == test.start and len(validation) == len(test) == SEEDS_PER_SUITE // 2
+    assert validation.start == BENCHMARK_SEED_BASE + suite.index * SEEDS_PER_SUITE
+    for block in (validation, test):
+        assert block.start >= EVAL_SEEDS.stop > TRAIN_SEEDS.stop
+    # the published 0.4 seeds (offsets 0-99 of each block) and later checks are validation seeds
+    assert suite.seeds(100) == list(range(validation.start, validation.start + 100))
+    assert suite.seeds(3, split="test") == [test.start, test.start + 1, test.start + 2]
+    assert [suite.split_of(seed) for seed in (5, validation.start + 5009, test.start, test.stop)] == \
+        ["train", "validation", "test", None]
+    others = [s for s in SUITES.values() if s.index != suite.index]
+    assert all(not set(suite.seeds(50, split="test")) & set(o.seeds(50, split="test")) for o in others)
+
+
+def test_seeds_reject_an_unknown_split_and_a_range_past_the_split():
+    suite = get_suite("static")
+    with pytest.raises(ValueError, match=r"unknown split 'holdout'; valid: train, validation, test"):
+        suite.seeds(1, split="holdout")
+    with pytest.raises(ValueError, match="50000 seeds of the suite's test split"):
+        suite.seeds(2, offset=SEEDS_PER_SUITE // 2 - 1, split="test")
+    assert len(suite.seeds(1, offset=len(TRAIN_SEEDS) - 1, split="train")) == 1
+
+
+def _obstacles(name, seeds):
+    suite = get_suite(name)
+    out = []
+    for i, seed in enumerate(seeds):
+        env = gym.make(ENV_ID, **suite.env_kwargs(i)).unwrapped
+        env.reset(seed=seed)
+        out.append((env.world.obstacles.round(6).tobytes(), env.schedule.spawn.round(6).tobytes()))
+        env.close()
+    return out
+
+
+def test_paper_v1_has_six_episodes_whatever_the_seed_and_v2_draws_one_per_seed():
+    v1 = get_suite("paper-v1")
+    assert v1.distinct_episodes == 6 and get_suite("paper-v2").distinct_episodes is None
+    # episode i of training seed 7 is episode i of the test split: the seed changes nothing
+    assert _obstacles("paper-v1", [7] * 6) == _obstacles("paper-v1", v1.seeds(6, split="test"))
+    assert len(set(_obstacles("paper-v1", v1.seeds(12)))) == 6
+    drawn = _obstacles("paper-v2", get_suite("paper-v2").seeds(6, split="test"))
+    assert len(set(drawn)) == 6 and not set(drawn) & set(_obstacles("paper-v2", get_suite("paper-v2").seeds(6)))
+
+
+def test_paper_v2_episodes_hold_the_papers_setting():
+    env = gym.make(ENV_ID, **get_suite("paper-v2").env_kwargs(0)).unwrapped
+    for seed in get_suite("paper-v2").seeds(8, split="test"):
+        env.reset(seed=seed)
+        assert len(env.world.obstacles) == 8 and env.schedule.kind in (("static", "along"), ("along", "static"))
+        static = env.schedule.kind.index("static")
+        assert env.schedule.specs[static].lateral == 0.0  # centred on the route
+        assert np.linalg.norm(env.world.goal - env.world.start) >= 100.0
+        speed = np.linalg.norm(env.schedule.velocity[1 - static])
+        assert 3.0 <= speed <= 5.0
 
 
 @pytest.mark.parametrize("name", ["crossing", "fast", "dense"])
