@@ -218,11 +218,13 @@ def test_seed_stats_iqm_and_intervals():
     low, high = result["mean"][1:]
     assert min(rows_means) <= low < result["mean"][0] < high <= max(rows_means)
     assert np.mean(np.array(rows_means) < low) == pytest.approx(0.025, abs=0.03)
-    # pooled (seed, episode) outcomes of suite s: 27 of 30; the interval against the normal approximation
+    # suite s, 27 of 30 over three seeds of the same 10 episodes: the two-level interval is never narrower than
+    # the exact one of 9 of 10 (the pooled iid one, 0.9 -+ 1.96 sqrt(0.09 / 30), was)
+    from baselines.stats import success_interval
+
     mean, lo, hi = seed_stats.suite_interval([9, 8, 10], [10, 10, 10])
-    se = math.sqrt(0.9 * 0.1 / 30)
-    assert mean == pytest.approx(0.9) and lo == pytest.approx(0.9 - 1.96 * se, abs=0.04)
-    assert hi == pytest.approx(1.0, abs=0.001)  # capped by the data
+    exact = success_interval(9, 10)
+    assert mean == pytest.approx(0.9) and lo <= exact[0] < 0.9 - 1.96 * math.sqrt(0.09 / 30) and hi >= exact[1]
     text = seed_stats.table(rows)
     assert "| A | s-v1 | 3 | 30 | 0.900 [" in text and "0.90 / 0.80 / 1.00" in text
 

@@ -7,11 +7,12 @@
 ``seeds`` turns benchmark episode rows (``baselines.benchmark``'s ``episodes.csv``) into one row per
 (configuration, training seed, suite): episodes, successes, success, collision rate, mean minimum
 clearance, mean ∫κ². ``table`` writes Markdown: per configuration and suite the mean success over seeds
-and episodes with a 95 % bootstrap interval over the pooled (seed, episode) outcomes, the per-seed
-rates, and per configuration the interquartile mean (IQM, Agarwal et al. 2021) and mean of the
-(seed × suite) success rates with 95 % bootstrap intervals over seeds. Bootstraps are
-``scipy.stats.bootstrap`` (percentile, seeded); rliable's would do the same but its ``arch`` dependency
-does not import with this project's pandas.
+and episodes with a 95 % two-level bootstrap interval (training seeds resampled, then each drawn seed's
+episodes; never narrower than the exact interval of one seed's episodes at that rate: the seeds fly the same
+episodes), the per-seed rates, and per configuration the interquartile mean (IQM, Agarwal et al. 2021) and
+mean of the (seed × suite) success rates with 95 % intervals resampling seeds and, within each drawn seed,
+each suite's episodes (rliable's stratified bootstrap, written out in ``baselines.stats``: rliable's ``arch``
+dependency does not import with this project's pandas). Every bootstrap is seeded.
 """
 
 from __future__ import annotations
@@ -25,15 +26,15 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from baselines.stats import iqm, seeds_success_interval
+
 SEED_COLUMNS = ("configuration", "training_seed", "model", "suite", "episodes", "successes", "success_rate",
                 "collision_rate", "mean_min_clearance", "mean_curvature_sq")
 RESAMPLES = 9999
 RANDOM_SEED = 0
 
 
-def iqm(values) -> float:
-    """Interquartile mean: the mean of the middle 50 % (``scipy.stats.trim_mean`` cutting 25 % each end)."""
-    return float(stats.trim_mean(np.ravel(values), 0.25))
+__all__ = ["aggregate", "iqm", "seed_rows", "suite_interval", "table"]
 
 
 def seed_rows(episodes: list[dict], models: dict[str, tuple[str, int]]) -> list[dict]:
@@ -61,38 +62,34 @@ def seed_rows(episodes: list[dict], models: dict[str, tuple[str, int]]) -> list[
     return out
 
 
-def _bootstrap(data: np.ndarray, statistic) -> tuple[float, float]:
-    """95 % percentile interval of vectorised ``statistic(sample, axis=-1)`` over resamples of ``data``."""
-    if np.all(data == data.flat[0]):  # no spread: every resample gives the point estimate
-        value = float(statistic(data, axis=-1))
-        return value, value
-    result = stats.bootstrap((data,), statistic, n_resamples=RESAMPLES, method="percentile", vectorized=True,
-                             rng=np.random.default_rng(RANDOM_SEED))
-    return float(result.confidence_interval.low), float(result.confidence_interval.high)
-
-
 def suite_interval(successes: list[int], episodes: list[int]) -> tuple[float, float, float]:
-    """(mean success, 95 % low, high) over the pooled (seed, episode) outcomes of one configuration and
-    suite: seed i contributes ``successes[i]`` of ``episodes[i]``."""
-    outcomes = np.concatenate([np.r_[np.ones(s), np.zeros(n - s)] for s, n in zip(successes, episodes)])
-    low, high = _bootstrap(outcomes, np.mean)
-    return float(outcomes.mean()), low, high
+    """(mean success over seeds, 95 % low, high) of one configuration and suite, seed i having ``successes[i]``
+    of ``episodes[i]``: the two-level bootstrap (seeds, then each drawn seed's episodes), widened to the exact
+    interval of one seed's episodes at that rate (``baselines.stats.seeds_success_interval``)."""
+    per_seed = [np.r_[np.ones(s), np.zeros(n - s)] for s, n in zip(successes, episodes)]
+    return seeds_success_interval(per_seed, shared_episodes=False)
 
 
-def aggregate(matrix: np.ndarray) -> dict[str, tuple[float, float, float]]:
-    """IQM and mean of a (seeds × suites) success-rate matrix, each (point, 95 % low, high) with the
-    interval from resampling seeds (whole rows)."""
+def aggregate(matrix: np.ndarray, episodes: np.ndarray | None = None) -> dict[str, tuple[float, float, float]]:
+    """IQM and mean of a (seeds × suites) success-rate matrix, each (point, 95 % low, high): resampling seeds
+    (whole rows) and, with ``episodes`` (the matrix's episode counts, or one count for every cell), each drawn
+    seed's episodes of every suite (a binomial draw at the cell's rate: rliable's stratified bootstrap)."""
     matrix = np.asarray(matrix, dtype=float)
+    rng = np.random.default_rng(RANDOM_SEED)
+    rows = rng.integers(len(matrix), size=(RESAMPLES, len(matrix)))
+    drawn = matrix[rows]  # (B, seeds, suites)
+    if episodes is not None:
+        n = np.broadcast_to(np.asarray(episodes, dtype=np.int64), matrix.shape)[rows]
+        drawn = rng.binomial(n, drawn) / n
     out = {}
     for name, func in (("iqm", lambda v, axis: stats.trim_mean(v, 0.25, axis=axis)), ("mean", np.mean)):
-        def statistic(index, axis=-1, func=func):
-            picked = matrix[np.asarray(index, dtype=int)]  # (..., resampled seeds, suites)
-            return func(picked.reshape(*picked.shape[:-2], -1), axis=-1)
-
         point = float(func(matrix.ravel(), axis=-1))
-        rows = np.arange(len(matrix))
-        low, high = (point, point) if len(matrix) < 2 else _bootstrap(rows, statistic)
-        out[name] = (point, low, high)
+        if len(matrix) < 2 and episodes is None:
+            out[name] = (point, point, point)
+            continue
+        samples = func(drawn.reshape(RESAMPLES, -1), axis=-1)
+        low, high = np.quantile(samples, [0.025, 0.975])
+        out[name] = (point, min(float(low), point), max(float(high), point))
     return out
 
 
@@ -126,7 +123,9 @@ def table(rows: list[dict]) -> str:
                                                   for g in suites.values())]
         matrix = np.array([[next(float(r["success_rate"]) for r in suites[suite] if int(r["training_seed"]) == seed)
                             for suite in suites] for seed in complete])
-        result = aggregate(matrix)
+        counts = np.array([[next(int(r["episodes"]) for r in suites[suite] if int(r["training_seed"]) == seed)
+                            for suite in suites] for seed in complete])
+        result = aggregate(matrix, counts)
         cells = [f"{p:.3f} [{lo:.3f}, {hi:.3f}]" for p, lo, hi in (result["iqm"], result["mean"])]
         summary.append(f"| {configuration} | {', '.join(suites)} | {len(complete)} | {cells[0]} | {cells[1]} |")
     return "\n".join(lines) + "\n\n" + "\n".join(summary) + "\n"
