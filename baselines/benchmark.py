@@ -57,15 +57,20 @@ from uav_threat_env.route import distance_to_polyline
 EPISODE_COLUMNS = ("policy", "suite", "split", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
                    "route_deviation", "rms_jerk", "decision_ms_p50", "decision_ms_p99", "decision_ms_max",
-                   "decision_ms_mean", "episode_s")
+                   "decision_ms_mean", "episode_s", "decision_cpu_ms_p50", "decision_cpu_ms_p99")
 #: Columns that measure time: they vary between runs, everything else is fixed by the seeds.
-TIMING_COLUMNS = ("decision_ms_p50", "decision_ms_p99", "decision_ms_max", "decision_ms_mean", "episode_s")
+TIMING_COLUMNS = ("decision_ms_p50", "decision_ms_p99", "decision_ms_max", "decision_ms_mean", "episode_s",
+                  "decision_cpu_ms_p50", "decision_cpu_ms_p99", "decision_cpu_ms", "decision_cpu_ms_p99_pooled",
+                  "decision_cpu_ms_p99_episode_median")
+#: ``median_success_*``: these episode metrics as medians over the successful episodes (failed ones are cut short).
+SUCCESS_MEDIANS = ("curvature_sq", "path_length_ratio", "min_clearance", "max_curvature", "rms_jerk")
 RESULT_COLUMNS = ("policy", "suite", "split", "episodes", "complete", "success_rate", "success_ci_low",
                   "success_ci_high", "collision_rate", "threat_collision_rate", "obstacle_boundary_collision_rate",
                   "timeout_rate",
                   "mean_min_clearance", "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq",
                   "mean_max_curvature", "mean_route_deviation", "mean_rms_jerk", "mean_episode_cost",
-                  "decision_ms_p50", "decision_ms_p99")
+                  "decision_ms_p50", "decision_ms_p99", *("median_success_" + m for m in SUCCESS_MEDIANS),
+                  "decision_cpu_ms_p50", "decision_cpu_ms_p99_pooled", "decision_cpu_ms_p99_episode_median")
 OUTPUTS = ("episodes.csv", "results.csv", "summary.png", "latency.png")
 
 
@@ -150,12 +155,13 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
     view = unwrapped.planner_view()
     route = np.asarray(view.route)
     positions, headings, velocities = [view.uav_position], [view.uav_heading], [view.uav_velocity]
-    decisions, total, cost, clearance, steps = [], 0.0, 0.0, info["min_clearance"], 0
+    decisions, cpu, total, cost, clearance, steps = [], [], 0.0, 0.0, info["min_clearance"], 0
     state, episode_start = None, True
     while True:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         action, state = policy.predict(obs, state=state, episode_start=np.array([episode_start]),
                                        deterministic=True)
+        cpu.append(time.thread_time() - c0)
         decisions.append(time.perf_counter() - t0)
         episode_start = False
         obs, reward, terminated, truncated, info = env.step(action)
@@ -182,6 +188,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
            "decision_ms_mean": float(decisions_ms.mean()), "episode_s": episode_s}
     row.update(_path_metrics(np.array(positions), np.array(headings), np.array(velocities), view.dt, route))
     row.update(_protocol_columns(suite, seed))
+    row.update(_cpu_columns(cpu))
     return row
 
 
@@ -189,6 +196,38 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
 def _protocol_columns(suite, seed: int) -> dict:
     """The split ``seed`` belongs to in ``suite`` (``baselines.suites.SPLITS``; "" for none)."""
     return {"split": suite.split_of(seed) or ""}
+
+
+def _cpu_columns(seconds: list[float]) -> dict:
+    """An episode's decision times as CPU time of the deciding thread (``time.thread_time``: what other
+    processes on the machine do not add to), in ms: p50, p99 and every sample (``decision_cpu_ms``, a list kept
+    in memory for the pooled p99 of ``aggregate``; not written to episodes.csv)."""
+    ms = 1e3 * np.asarray(seconds)
+    return {"decision_cpu_ms_p50": float(np.percentile(ms, 50)), "decision_cpu_ms_p99": float(np.percentile(ms, 99)),
+            "decision_cpu_ms": np.round(ms, 4).tolist()}
+
+
+
+def _protocol_aggregates(group: list[dict]) -> dict:
+    """A (policy, suite) group's ``median_success_*`` (NaN without a success) and CPU decision times: p50 and
+    p99 of every decision pooled (NaN when the rows do not carry their samples, as rows read back from CSV),
+    and the median over episodes of each episode's p99."""
+    won = [r for r in group if r["outcome"] == "success"]
+    out = {f"median_success_{m}": float(np.median([float(r[m]) for r in won])) if won else math.nan
+           for m in SUCCESS_MEDIANS}
+    samples = [r["decision_cpu_ms"] for r in group if len(r.get("decision_cpu_ms", ()))]
+    pooled = np.concatenate(samples) if len(samples) == len(group) and samples else None
+    out["decision_cpu_ms_p50"] = (float(np.percentile(pooled, 50)) if pooled is not None
+                                  else _median_column(group, "decision_cpu_ms_p50"))
+    out["decision_cpu_ms_p99_pooled"] = float(np.percentile(pooled, 99)) if pooled is not None else math.nan
+    out["decision_cpu_ms_p99_episode_median"] = _median_column(group, "decision_cpu_ms_p99")
+    return out
+
+
+def _median_column(group: list[dict], key: str) -> float:
+    """The median of ``key`` over the rows; NaN when some row lacks it (an episodes.csv from before it)."""
+    values = [r.get(key, "") for r in group]
+    return math.nan if any(v == "" for v in values) else float(np.median([float(v) for v in values]))
 
 
 def _split_of_group(group: list[dict]) -> str:
@@ -406,6 +445,7 @@ def aggregate(rows: list[dict], requested: int | None = None) -> list[dict]:
             "mean_rms_jerk": mean("rms_jerk"), "mean_episode_cost": mean("episode_cost"),
             "decision_ms_p50": float(np.median(decisions)),
             "decision_ms_p99": float(np.percentile([r["decision_ms_p99"] for r in group], 99)),
+            **_protocol_aggregates(group),
         })
     return results
 
