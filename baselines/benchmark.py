@@ -57,7 +57,7 @@ from uav_threat_env.route import distance_to_polyline
 EPISODE_COLUMNS = ("policy", "suite", "split", "episode", "seed", "outcome", "collision", "steps", "return",
                    "min_clearance", "episode_cost", "path_length_ratio", "curvature_sq", "max_curvature",
                    "route_deviation", "rms_jerk", "decision_ms_p50", "decision_ms_p99", "decision_ms_max",
-                   "decision_ms_mean", "episode_s", "decision_cpu_ms_p50", "decision_cpu_ms_p99")
+                   "decision_ms_mean", "episode_s", "decision_cpu_ms_p50", "decision_cpu_ms_p99", "guard_steps")
 #: Columns that measure time: they vary between runs, everything else is fixed by the seeds.
 TIMING_COLUMNS = ("decision_ms_p50", "decision_ms_p99", "decision_ms_max", "decision_ms_mean", "episode_s",
                   "decision_cpu_ms_p50", "decision_cpu_ms_p99", "decision_cpu_ms", "decision_cpu_ms_p99_pooled",
@@ -70,7 +70,8 @@ RESULT_COLUMNS = ("policy", "suite", "split", "episodes", "complete", "success_r
                   "mean_min_clearance", "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq",
                   "mean_max_curvature", "mean_route_deviation", "mean_rms_jerk", "mean_episode_cost",
                   "decision_ms_p50", "decision_ms_p99", *("median_success_" + m for m in SUCCESS_MEDIANS),
-                  "decision_cpu_ms_p50", "decision_cpu_ms_p99_pooled", "decision_cpu_ms_p99_episode_median")
+                  "decision_cpu_ms_p50", "decision_cpu_ms_p99_pooled", "decision_cpu_ms_p99_episode_median",
+                  "guard_share")
 OUTPUTS = ("episodes.csv", "results.csv", "summary.png", "latency.png")
 
 
@@ -149,6 +150,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
         policy = make_policy(policy_spec, env, seed, torch_threads)
     if hasattr(policy, "reset"):
         policy.reset(seed)  # an episode's result must not depend on the episodes run before it
+    guarded = _guard_steps(policy)
     start = time.perf_counter()
     obs, info = env.reset(seed=seed)
     unwrapped = env.unwrapped
@@ -189,6 +191,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
     row.update(_path_metrics(np.array(positions), np.array(headings), np.array(velocities), view.dt, route))
     row.update(_protocol_columns(suite, seed))
     row.update(_cpu_columns(cpu))
+    row["guard_steps"] = "" if guarded is None else _guard_steps(policy) - guarded
     return row
 
 
@@ -221,7 +224,21 @@ def _protocol_aggregates(group: list[dict]) -> dict:
                                   else _median_column(group, "decision_cpu_ms_p50"))
     out["decision_cpu_ms_p99_pooled"] = float(np.percentile(pooled, 99)) if pooled is not None else math.nan
     out["decision_cpu_ms_p99_episode_median"] = _median_column(group, "decision_cpu_ms_p99")
+    out["guard_share"] = _guard_share(group)
     return out
+
+
+def _guard_steps(policy) -> int | None:
+    """Steps so far on which a hybrid policy flew another planner's command (``paper-multi``'s DWA step guard:
+    ``MultiThreatPilot.guard_steps``); None for a policy without one."""
+    steps = getattr(getattr(policy, "pilot", None), "guard_steps", None)
+    return None if steps is None else int(steps)
+
+
+def _guard_share(group: list[dict]) -> float | str:
+    """The share of a group's steps flown by the guard ("" for a policy without one)."""
+    counted = [r for r in group if r.get("guard_steps", "") != ""]
+    return sum(int(r["guard_steps"]) for r in counted) / sum(int(r["steps"]) for r in counted) if counted else ""
 
 
 def _median_column(group: list[dict], key: str) -> float:

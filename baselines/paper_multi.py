@@ -1,4 +1,5 @@
-"""``MultiThreatSplinePolicy`` (``paper-multi``): the paper's cluster planner against every visible threat at once.
+"""``MultiThreatSplinePolicy`` (``paper-multi``): the paper's cluster planner against every visible threat at once,
+with a DWA step guard (6. below) - a hybrid; ``paper-multi-noguard`` is the cluster planner alone (``guard=0``).
 
 ``MultiThreatPilot`` is a ``ClusterPilot`` (decision loop, commit, path following, overlay, records) that keeps
 the paper's candidate family (eqs. (1)-(7)) and its costs and selector (``evaluate_cluster``, eqs. (8)-(21)) but
@@ -397,7 +398,9 @@ class MultiThreatPilot(ClusterPilot):
 
 
 class MultiThreatSplinePolicy(PaperSplinePolicy):
-    """``paper-multi``: ``PaperSplinePolicy`` flying a ``MultiThreatPilot`` (moving threats predicted in R)."""
+    """``paper-multi``: ``PaperSplinePolicy`` flying a ``MultiThreatPilot`` (moving threats predicted in R), with
+    the DWA step guard; ``guard=0`` (``paper-multi-noguard``) flies the cluster planner's commands only. The
+    benchmark reports the guard's steps (``pilot.guard_steps``) per episode and its share per suite."""
 
     def __init__(self, env: gym.Env, n_candidates: int = 17, overlay: bool = True, **options) -> None:
         pilot_options = {k: options.pop(k) for k in PILOT_OPTIONS if k in options}

@@ -52,8 +52,24 @@ POLICIES = {
     "paper": lambda env, seed=None: _paper(env),
     "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current", total_sum="printed"),
     "paper-multi": lambda env, seed=None: importlib.import_module("baselines.paper_multi").MultiThreatSplinePolicy(env),
+    "paper-multi-noguard": lambda env, seed=None: importlib.import_module(
+        "baselines.paper_multi").MultiThreatSplinePolicy(env, guard=0.0),
     "dwa": lambda env, seed=None: DynamicWindowPolicy(env),
     "vo": lambda env, seed=None: VelocityObstaclePolicy(env),
+}
+
+
+#: What each built-in policy does, in one line (for tables and ``--help``).
+DESCRIPTIONS = {
+    "random": "uniform random actions (a floor)",
+    "route-follow": "pure pursuit of the A* route, blind to threats (fails every threat suite by design)",
+    "paper": "the paper's spline-cluster planner, moving threats tested where they will be (our extension)",
+    "paper-literal": "the paper's planner as printed: moving threats tested where they are",
+    "paper-multi": "a hybrid: the cluster planner against every visible threat, plus a step guard that flies DWA's "
+                   "command when the plan's next 1.5 s would break the buffer (guard_share in results.csv)",
+    "paper-multi-noguard": "paper-multi's cluster planner alone (guard=0): every command is the cluster planner's",
+    "dwa": "the Dynamic Window Approach (Fox, Burgard, Thrun 1997)",
+    "vo": "velocity obstacles (Fiorini, Shiller 1998)",
 }
 
 

@@ -116,3 +116,24 @@ def test_decision_time_columns_count_cpu_time_of_the_deciding_thread():
     assert row["decision_ms_p50"] >= 20.0  # the sleep is in the wall time
     assert row["decision_cpu_ms_p50"] < 10.0  # but costs no CPU
     assert len(row["decision_cpu_ms"]) == row["steps"] and "decision_cpu_ms" not in benchmark.EPISODE_COLUMNS
+
+
+# --- honest names: paper-multi's guard ---------------------------------------------------------------
+def test_paper_multi_reports_its_guard_steps_per_episode_and_noguard_never_uses_it():
+    from baselines.policies import DESCRIPTIONS, POLICIES
+
+    assert "paper-multi-noguard" in POLICIES and set(DESCRIPTIONS) == set(POLICIES)
+    seeds = tuple(get_suite("crossing").seeds(2))
+    # one policy object over both episodes (as a worker flies them): the counts are per episode
+    rows = benchmark.run_task(benchmark.Task("paper-multi", "crossing", (0, 1), seeds))
+    alone = benchmark.run_episode("paper-multi", "crossing", 1, seeds[1])
+    assert rows[1]["guard_steps"] == alone["guard_steps"] > 0 and rows[0]["guard_steps"] > 0
+    bare = benchmark.run_task(benchmark.Task("paper-multi-noguard", "crossing", (0, 1), seeds))
+    assert [r["guard_steps"] for r in bare] == [0, 0]
+    # on crossing's first validation episode the guard is what keeps the hybrid clear
+    assert rows[0]["outcome"] == "success" and bare[0]["outcome"] == "collision"
+    shares = {r["policy"]: r["guard_share"] for r in benchmark.aggregate(rows + bare)}
+    assert shares["paper-multi"] == pytest.approx(sum(r["guard_steps"] for r in rows) / sum(r["steps"] for r in rows))
+    assert shares["paper-multi-noguard"] == 0.0
+    (plain,) = benchmark.aggregate([benchmark.run_episode("route-follow", "crossing", 0, seeds[0])])
+    assert plain["guard_share"] == ""  # no guard to count
