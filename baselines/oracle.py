@@ -1,13 +1,20 @@
-"""Feasibility oracle: does *some* flight reach the goal in a suite's episode? NOT a policy.
+"""Feasibility oracles: does *some* flight reach the goal in a suite's episode? NOT policies.
 
-    python -m baselines.oracle [--suites crossing,fast,...] [--episodes N] [--workers K] [--out DIR]
+    python -m baselines.oracle [--suites crossing,fast,...] [--episodes N]
+                               [--oracles oracle-foresight,oracle-causal] [--workers K] [--out DIR]
                                [--seed-offset S] [--split test|validation|train] [--max-rollouts R]
 
-It answers whether an episode can be solved at all, so that a planner's failures on a suite are the
-planner's and not impossible scenes. It has full knowledge, which no policy may have: it searches by
-simulation on copies of the env (``copy.deepcopy(env.unwrapped)``). A copy holds the whole threat schedule,
-so a rollout in it meets the threats that have not appeared yet, where and when they will appear; it also
-reads the UAV's state from the env's internals (``physics``, ``route_s``, ``steps``).
+They answer whether an episode can be solved, so that a planner's failures on a suite are the planner's and
+not impossible scenes. Both search by simulation on copies of the env (``copy.deepcopy(env.unwrapped)``) and
+read the UAV's state from the env's internals (``physics``, ``route_s``, ``steps``), which no policy may:
+
+* ``oracle-foresight`` (``search``) knows the future: a copy holds the whole threat schedule, so a rollout
+  meets the threats that have not appeared yet, where and when they will appear, and the search keeps the
+  manoeuvres that miss them. Its feasible share bounds what is solvable *with foreknowledge*.
+* ``oracle-causal`` (``causal_search``) does not: at each node it searches a copy in which no further threat
+  appears, flies what it finds until a new threat appears, keeps that flight (no backtracking past an
+  appearance) and searches again. It still knows the appeared threats' motion exactly; its share bounds what a
+  causal planner with a perfect model of what it has seen can solve.
 
 The search (rollout and repair, depth first):
 
@@ -19,10 +26,9 @@ The search (rollout and repair, depth first):
   along the route first); a node's rollouts are kept only if they fail further along the route than the
   rollout it was cut from (by ``SearchLimits.progress`` m), so the tree is finite;
 * a repair branches no earlier than the threat it dodges appeared (``SearchLimits.react_after_appearance``;
-  the first threat's appearance for a failure on an obstacle or the map edge), so the oracle reacts when a
-  planner could — it only flies better than one because it knows every threat's motion, and the threats
-  still to appear, exactly. Without this rule it would leave the route before a threat exists and solve
-  scenes no planner can (a threat crossing the UAV's way at a low angle may appear close to contact);
+  the first threat's appearance for a failure on an obstacle or the map edge): it does not leave the route
+  before a threat exists (a threat crossing the UAV's way at a low angle may appear close to contact). The
+  foresight oracle's branches are still screened against the threats still to appear; the causal one's not;
 * a solution is replayed from the episode's start before it counts;
 * the search runs in two stages (``stages()``): the narrow tree, then, where it found no flight, a wider one.
 
@@ -66,7 +72,7 @@ from uav_threat_env import ENV_ID
 from uav_threat_env.route import arc_lengths
 
 STATUSES = ("feasible", "infeasible", "unknown")
-COLUMNS = ("suite", "episode", "seed", "status", "rollouts", "steps", "depth", "seconds")
+COLUMNS = ("oracle", "suite", "episode", "seed", "status", "rollouts", "steps", "depth", "seconds")
 
 
 @dataclass(frozen=True)
@@ -134,6 +140,9 @@ class Result:
     """Repairs in the solution (feasible), else -1."""
     actions: tuple = ()
     """The solution's actions from the episode's start (feasible only)."""
+    flown: tuple = ()
+    """``causal_search`` only: the actions it committed from the episode's start, up to where it stopped (the
+    solution when feasible)."""
 
 
 @dataclass
@@ -296,59 +305,129 @@ def search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] | None 
     return Result(status, rollouts, steps, -1)
 
 
-def run_episode(suite_name: str, episode: int, seed: int, limits=None) -> dict:
-    """One suite episode through the oracle; its ``COLUMNS`` row."""
+def _blind(env):
+    """A copy of ``env`` in which no threat appears after this step: the world as a planner here knows it (the
+    threats that have appeared, moving on as they do; none of those still to come)."""
+    belief = copy.deepcopy(env)
+    belief._next_trigger = math.inf  # the env's next trigger never fires: its later threats never appear
+    return belief
+
+
+def causal_search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] | None = None) -> Result:
+    """``search`` without foresight (``oracle-causal``): from each node it searches a copy of the world holding
+    only the threats that have appeared (``_blind``), flies the flight it finds until a new threat appears,
+    keeps every action up to that appearance (no backtracking past it) and searches again from there. It still
+    knows the appeared threats' motion exactly (they move at constant velocity) and may try many manoeuvres
+    in simulation, so its feasible share bounds what a causal planner with a perfect model of the threats it
+    has seen can solve; ``search`` (``oracle-foresight``) bounds what foreknowledge can. The env is not stepped."""
+    start = env.unwrapped
+    if start.steps != 0:
+        raise ValueError(f"causal_search needs an env just reset, this one has taken {start.steps} steps")
+    max_steps = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else math.inf
+    stage_list = stages() if limits is None else (limits,) if isinstance(limits, SearchLimits) else limits
+    state = copy.deepcopy(start)  # the flight so far, in the world as it is
+    committed: list = []
+    rollouts = steps = depth = 0
+    while True:
+        belief, found, status = _blind(state), None, "unknown"
+        for stage in stage_list:
+            solver = _Search(start, max_steps, stage)
+            try:
+                found = solver.solve(belief, -math.inf, 0)
+            except _BudgetSpent:
+                found, status = None, "unknown"
+            else:
+                status = "infeasible"
+            rollouts, steps = rollouts + solver.rollouts, steps + solver.steps
+            if found is not None:
+                break
+        flown = tuple(map(tuple, committed))
+        if found is None:
+            return Result(status, rollouts, steps, -1, flown=flown)
+        actions, repairs = found
+        depth += repairs
+        known = state._next_threat
+        for action in actions:
+            _, _, terminated, _, info = state.step(action)
+            steps += 1
+            committed.append(action)
+            if terminated or state._next_threat > known:
+                break
+        if terminated:
+            if not info["is_success"]:  # hit by a threat as it appeared: nothing left to search
+                return Result("infeasible", rollouts, steps, -1, flown=tuple(map(tuple, committed)))
+            replayed, info = _Search(start, max_steps, stage_list[0]).replay(start, committed)
+            if not (info and info["is_success"]):
+                raise RuntimeError("the causal oracle's flight does not reach the goal when replayed: the env is "
+                                   "not deterministic under deepcopy")
+            flown = tuple(map(tuple, committed))
+            return Result("feasible", rollouts, steps + len(committed), depth, flown, flown)
+        if state.steps >= max_steps:
+            return Result("infeasible", rollouts, steps, -1, flown=tuple(map(tuple, committed)))
+
+
+#: The oracles, named for what they know: the whole threat schedule, or only the threats already appeared.
+ORACLES = {"oracle-foresight": search, "oracle-causal": causal_search}
+
+
+def run_episode(suite_name: str, episode: int, seed: int, limits=None, oracle: str = "oracle-foresight") -> dict:
+    """One suite episode through ``oracle`` (one of ``ORACLES``); its ``COLUMNS`` row."""
     suite = get_suite(suite_name)
     env = gym.make(ENV_ID, **suite.env_kwargs(episode))
     env.reset(seed=seed)
     t0 = time.perf_counter()
-    result = search(env, limits)
+    result = ORACLES[oracle](env, limits)
     seconds = time.perf_counter() - t0
     env.close()
-    return {"suite": suite.versioned_name, "episode": episode, "seed": seed, "status": result.status,
-            "rollouts": result.rollouts, "steps": result.steps, "depth": result.depth, "seconds": seconds}
+    return {"oracle": oracle, "suite": suite.versioned_name, "episode": episode, "seed": seed,
+            "status": result.status, "rollouts": result.rollouts, "steps": result.steps, "depth": result.depth,
+            "seconds": seconds}
 
 
-def _run_batch(batch: list[tuple[str, int, int]], limits) -> list[dict]:
-    return [run_episode(name, episode, seed, limits) for name, episode, seed in batch]
+def _run_batch(batch: list[tuple[str, int, int, str]], limits) -> list[dict]:
+    return [run_episode(name, episode, seed, limits, oracle) for name, episode, seed, oracle in batch]
 
 
 def summary(rows: list[dict]) -> list[dict]:
-    """Per suite, in first-appearance order: episodes, the share of each status, mean seconds per episode."""
-    groups: dict[str, list[dict]] = {}
+    """Per (oracle, suite), in first-appearance order: episodes, the share of each status, mean seconds per
+    episode."""
+    groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
-        groups.setdefault(row["suite"], []).append(row)
+        groups.setdefault((row.get("oracle", "oracle-foresight"), row["suite"]), []).append(row)
     out = []
-    for name, group in groups.items():
+    for (oracle, name), group in groups.items():
         n = len(group)
         shares = {status: sum(r["status"] == status for r in group) / n for status in STATUSES}
-        out.append({"suite": name, "episodes": n, **shares,
+        out.append({"oracle": oracle, "suite": name, "episodes": n, **shares,
                     "seconds_mean": float(np.mean([r["seconds"] for r in group])),
                     "seconds_max": float(np.max([r["seconds"] for r in group]))})
     return out
 
 
 def markdown(results: list[dict]) -> str:
-    lines = ["| suite | episodes | feasible | infeasible | unknown | s per episode (mean / max) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| oracle | suite | episodes | feasible | infeasible | unknown | s per episode (mean / max) |",
+             "|---|---|---|---|---|---|---|"]
     for r in results:
-        lines.append(f"| {r['suite']} | {r['episodes']} | {r['feasible']:.2f} | {r['infeasible']:.2f} | "
-                     f"{r['unknown']:.2f} | {r['seconds_mean']:.2f} / {r['seconds_max']:.1f} |")
+        lines.append(f"| {r['oracle']} | {r['suite']} | {r['episodes']} | {r['feasible']:.2f} | "
+                     f"{r['infeasible']:.2f} | {r['unknown']:.2f} | {r['seconds_mean']:.2f} / {r['seconds_max']:.1f} |")
     return "\n".join(lines)
 
 
 def run_oracle(suites: list[str], episodes: int, workers: int = 1, seed_offset: int = 0,
-               limits=None, rows: list[dict] | None = None, split: str = "test") -> list[dict]:
-    """Every episode's row (the suites' ``split`` seeds), sorted by (suite order, episode); on Ctrl-C or an
-    exception the finished ones are in ``rows`` (when given) before it propagates."""
+               limits=None, rows: list[dict] | None = None, split: str = "test",
+               oracles: tuple[str, ...] = ("oracle-foresight",)) -> list[dict]:
+    """Every episode's row per oracle of ``oracles`` (the suites' ``split`` seeds), sorted by (oracle order, suite
+    order, episode); on Ctrl-C or an exception the finished ones are in ``rows`` (when given) before it
+    propagates."""
     rows = [] if rows is None else rows
-    jobs = [(name, i, seed) for name in suites
+    jobs = [(name, i, seed, oracle) for oracle in oracles for name in suites
             for i, seed in enumerate(get_suite(name).seeds(episodes, seed_offset, split))]
-    order = {get_suite(name).versioned_name: j for j, name in enumerate(suites)}
+    order = {(oracle, get_suite(name).versioned_name): (k, j)
+             for k, oracle in enumerate(oracles) for j, name in enumerate(suites)}
     try:
         if workers == 1:
-            for job in jobs:
-                rows.append(run_episode(*job, limits))
+            for name, episode, seed, oracle in jobs:
+                rows.append(run_episode(name, episode, seed, limits, oracle))
         else:
             import multiprocessing
 
@@ -364,7 +443,7 @@ def run_oracle(suites: list[str], episodes: int, workers: int = 1, seed_offset: 
                         future.cancel()
                     raise
     finally:
-        rows.sort(key=lambda r: (order[r["suite"]], r["episode"]))
+        rows.sort(key=lambda r: (*order[r["oracle"], r["suite"]], r["episode"]))
     return rows
 
 
@@ -373,6 +452,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--suites", default="crossing,fast,dense,multi", help="comma-separated: " + ", ".join(SUITES))
     parser.add_argument("--episodes", type=int, default=100, help="episodes per suite (>= 1)")
+    parser.add_argument("--oracles", default=",".join(ORACLES),
+                        help=f"comma-separated: {', '.join(ORACLES)} (default both: foresight knows every threat's "
+                             "future, causal only the threats already appeared)")
     parser.add_argument("--workers", type=int, default=1, help="processes (>= 1, at most the CPUs available)")
     parser.add_argument("--out", type=Path, default=Path("bench/out/oracle"), help="output folder")
     parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
@@ -390,6 +472,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if args.max_rollouts < 1:
             raise BenchmarkError(f"--max-rollouts must be >= 1, got {args.max_rollouts}")
         args.suites = parse_suites(args.suites, args.episodes, args.seed_offset, args.split)
+        args.oracles = tuple(o for o in args.oracles.split(",") if o)
+        unknown = [o for o in args.oracles if o not in ORACLES] or ([] if args.oracles else [""])
+        if unknown:
+            raise BenchmarkError(f"unknown oracle {unknown[0]!r}; valid: {', '.join(ORACLES)}")
         check_out(args.out)
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
@@ -404,14 +490,14 @@ def main(argv: list[str] | None = None) -> list[dict]:
     stopped: BaseException | None = None
     try:
         run_oracle(args.suites, args.episodes, args.workers, args.seed_offset,
-                   stages(args.max_rollouts), rows, args.split)
+                   stages(args.max_rollouts), rows, args.split, args.oracles)
     except (KeyboardInterrupt, Exception) as error:
         stopped = error
     write_csv(args.out / "oracle.csv", rows, COLUMNS)
     results = summary(rows)
     print(markdown(results))
-    print(f"\n{len(rows)} of {len(args.suites) * args.episodes} episodes in {time.perf_counter() - start:.1f} s; "
-          f"wrote {args.out}/oracle.csv")
+    total = len(args.oracles) * len(args.suites) * args.episodes
+    print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/oracle.csv")
     if isinstance(stopped, KeyboardInterrupt):
         print(f"python -m baselines.oracle: interrupted; {args.out}/oracle.csv has the {len(rows)} episodes "
               "finished", file=sys.stderr)
