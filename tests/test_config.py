@@ -33,6 +33,21 @@ def test_unknown_keyword_lists_valid_names():
         gym.make(ENV_ID, num_obstacle=3)
 
 
+def test_unknown_keywords_say_unexpected_keyword_argument_as_python_does_with_the_closest_field():
+    """Wrappers such as torchrl's GymEnv pass optional keywords (``frameskip``) and retry without them only on
+    Python's own message; the closest field helps a typo."""
+    with pytest.raises(TypeError) as error:
+        EnvConfig.from_kwargs(frameskip=1)
+    assert "got an unexpected keyword argument 'frameskip'; valid names: world_size," in str(error.value)
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'max_yawrate' \(did you mean 'max_yaw_rate'\?\), "
+                                        r"and 'zzz'; valid names"):
+        EnvConfig.from_kwargs(zzz=1, max_yawrate=1.0)
+
+
+def test_the_largest_yaw_rate_is_a_full_turn_per_second():
+    assert EnvConfig(max_yaw_rate=2 * math.pi).max_yaw_rate == 2 * math.pi
+
+
 @pytest.mark.parametrize(
     "field, value, fragment",
     [
@@ -49,6 +64,8 @@ def test_unknown_keyword_lists_valid_names():
         ("dt", 1.01, "<= 1"),
         ("dt", 1e5, "<= 1"),
         ("max_speed", 101.0, "<= 100"),
+        ("max_yaw_rate", 1e9, r"<= 2π = 6.28319 rad/s"),
+        ("max_yaw_rate", 6.3, r"<= 2π = 6.28319 rad/s"),
         ("grid_resolution", 0.19, "500 A\\* cells per side"),
         ("route_spacing", 0.019, "bounds the route's samples"),
         ("reward_control", -1e308, "reward stays finite"),

@@ -11,6 +11,7 @@ field docstrings).
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import numbers
 from dataclasses import dataclass, fields
@@ -32,6 +33,8 @@ START_GOAL_FRACTION = 0.8
 MAX_GRID_CELLS_PER_SIDE = 500
 #: Largest ``world_size / route_spacing``: bounds the route's samples (a route is a few map sides long).
 MAX_ROUTE_SAMPLES_PER_SIDE = 5000
+#: Largest ``max_yaw_rate`` (rad/s): a full turn per second, as ``max_speed`` <= 100 m/s bounds the speed.
+MAX_YAW_RATE = 2 * math.pi
 #: Largest absolute reward weight: every reward term, and their sum, stays finite (in float32 too).
 MAX_REWARD_WEIGHT = 1e6
 
@@ -74,7 +77,8 @@ class EnvConfig:
     max_acceleration: float = 4.0
     """Forward acceleration at action[0] = ±1 (m/s²)."""
     max_yaw_rate: float = 1.5
-    """Yaw rate at action[1] = ±1 (rad/s), positive counter-clockwise."""
+    """Yaw rate at action[1] = ±1 (rad/s), positive counter-clockwise, at most ``MAX_YAW_RATE`` (2π: a full turn
+    per second)."""
     dt: float = 0.1
     """Control period, one env step (s), in (0, 1]. With max_speed <= 100 m/s, threat speeds <= 50 m/s and
     uav_radius >= 0.05 m a step takes at most 3000 physics sub-steps."""
@@ -178,17 +182,30 @@ class EnvConfig:
 
     @classmethod
     def from_kwargs(cls, base: EnvConfig | None = None, **overrides: Any) -> EnvConfig:
-        """A config from keyword overrides; unknown names raise ``TypeError`` listing the valid ones."""
+        """A config from keyword overrides; unknown names raise ``TypeError`` (``unknown_fields_message``)."""
         valid = cls.field_names()
         unknown = sorted(set(overrides) - set(valid))
         if unknown:
-            raise TypeError(f"unknown EnvConfig field(s) {unknown}; valid names: {', '.join(valid)}")
+            raise TypeError(unknown_fields_message(unknown, valid))
         return dataclasses.replace(base or cls(), **overrides)
 
     @property
     def route_clearance(self) -> float:
         """Distance the route keeps from every obstacle boundary (m)."""
         return self.uav_radius + self.route_margin
+
+
+def unknown_fields_message(unknown: list[str], valid: list[str]) -> str:
+    """The ``TypeError`` message for keywords that are not fields: Python's own "got an unexpected keyword
+    argument 'name'" (the form wrappers such as torchrl's ``GymEnv`` match to drop an optional keyword and
+    retry), the closest field name of each, and every valid name."""
+    named = []
+    for name in unknown:
+        close = difflib.get_close_matches(name, valid, n=1)
+        named.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    also = f", and {', '.join(named[1:])}" if len(named) > 1 else ""
+    return (f"unknown EnvConfig field(s) {unknown}: got an unexpected keyword argument {named[0]}{also}; "
+            f"valid names: {', '.join(valid)}")
 
 
 _EXPECTED = {"int": "an integer", "float": "a real number", "str": "a string", "str | None": "a string or None",
@@ -244,12 +261,13 @@ def _check_range(cfg: EnvConfig, name: str, low: float, high: float, allowed: st
 def _validate(cfg: EnvConfig) -> None:
     positive = {"world_size": 1000.0, "grid_resolution": math.inf, "route_spacing": math.inf, "uav_radius": math.inf,
                 "cruise_speed": math.inf, "max_speed": 100.0, "max_acceleration": math.inf,
-                "max_yaw_rate": math.inf, "dt": 1.0, "goal_radius": math.inf, "sensor_range": math.inf,
+                "max_yaw_rate": MAX_YAW_RATE, "dt": 1.0, "goal_radius": math.inf, "sensor_range": math.inf,
                 "route_lookahead_spacing": math.inf}
     for name, high in positive.items():
         value = getattr(cfg, name)
+        bound = " and <= 2π = 6.28319 rad/s (a full turn per second)" if name == "max_yaw_rate" else f" and <= {high:g}"
         check_field(_finite(value) and 0 < value <= high, name, value,
-               "a finite number > 0" + (f" and <= {high:g}" if high < math.inf else ""))
+                    "a finite number > 0" + (bound if high < math.inf else ""))
     counts = {"num_obstacles": (0, 500), "num_static_threats": (0, 100), "num_dynamic_threats": (0, 100),
               "max_map_attempts": (1, 100), "route_lookahead_points": (1, 100),
               "observed_obstacles": (1, 500), "observed_threats": (1, 200), "lidar_rays": (0, 360),
