@@ -1,5 +1,6 @@
 """The RL levers: the optional observation slots (range scan, closest approach), the optional reward terms,
-``UAVSuddenThreat-v1``, residual control, and flying a model trained with them on an env built without."""
+``UAVSuddenThreatLidar-v0`` (and its deprecated id ``UAVSuddenThreat-v1``), residual control, and flying a
+model trained with them on an env built without."""
 
 import math
 
@@ -14,7 +15,7 @@ from baselines.policies import RouteFollowPolicy
 from baselines.sb3_policy import SB3Policy
 from baselines.suites import get_suite
 from tests.training import tiny
-from uav_threat_env import ENV_ID, ENV_ID_V1, V1_DEFAULTS, lidar
+from uav_threat_env import DEPRECATED_ENV_ID, ENV_ID, ENV_ID_LIDAR, LIDAR_DEFAULTS, lidar
 from uav_threat_env.env import REWARD_TERMS
 
 RANGE = 40.0
@@ -133,15 +134,29 @@ def test_clearance_term_is_zero_far_from_everything_and_negative_near():
         assert info["rewards"]["clearance"] == pytest.approx(-closeness)
 
 
-def test_v1_is_registered_checked_and_flies_v0_scenarios():
-    env = gym.make(ENV_ID_V1)
+def test_the_lidar_variant_is_registered_checked_and_flies_v0_scenarios():
+    env = gym.make(ENV_ID_LIDAR)
     check_env(env.unwrapped, skip_render_check=True)
-    for name, value in V1_DEFAULTS.items():
+    for name, value in LIDAR_DEFAULTS.items():
         assert getattr(env.unwrapped.config, name) == value
-    v0 = gym.make(ENV_ID, **V1_DEFAULTS)
+    v0 = gym.make(ENV_ID, **LIDAR_DEFAULTS)
     a, b = env.reset(seed=9)[0], v0.reset(seed=9)[0]
     assert np.array_equal(a, b) and np.array_equal(env.unwrapped.world.obstacles, v0.unwrapped.world.obstacles)
-    assert gym.make(ENV_ID_V1, lidar_rays=0, approach_threats=0).observation_space.shape == (62,)
+    assert gym.make(ENV_ID_LIDAR, lidar_rays=0, approach_threats=0).observation_space.shape == (62,)
+
+
+def test_the_old_v1_id_makes_the_lidar_variant_and_warns_that_it_is_deprecated():
+    with pytest.warns(FutureWarning, match=f"{DEPRECATED_ENV_ID} is deprecated: it was renamed {ENV_ID_LIDAR}"):
+        old = gym.make(DEPRECATED_ENV_ID, num_dynamic_threats=1)
+    new = gym.make(ENV_ID_LIDAR, num_dynamic_threats=1)
+    assert old.spec.id == DEPRECATED_ENV_ID and old.unwrapped.config == new.unwrapped.config
+    assert np.array_equal(old.reset(seed=3)[0], new.reset(seed=3)[0])
+    with pytest.warns(FutureWarning, match="V1_DEFAULTS is deprecated: use LIDAR_DEFAULTS"):
+        assert uav_threat_env.V1_DEFAULTS == LIDAR_DEFAULTS
+    with pytest.warns(FutureWarning, match="ENV_ID_V1 is deprecated: use ENV_ID_LIDAR"):
+        assert uav_threat_env.ENV_ID_V1 == ENV_ID_LIDAR
+    with pytest.raises(AttributeError, match="no attribute 'ENV_ID_V2'"):
+        uav_threat_env.ENV_ID_V2  # noqa: B018
 
 
 @pytest.fixture(scope="module")
@@ -243,8 +258,9 @@ def test_seed_rows_from_benchmark_episodes():
 def test_model_env_config_reads_the_env_id_and_overrides():
     from baselines.sb3_policy import model_env_config
 
-    config = model_env_config({"env_id": ENV_ID_V1, "env": {"num_dynamic_threats": 2}})
-    assert config.lidar_rays == V1_DEFAULTS["lidar_rays"] and config.num_dynamic_threats == 2
+    config = model_env_config({"env_id": ENV_ID_LIDAR, "env": {"num_dynamic_threats": 2}})
+    assert config.lidar_rays == LIDAR_DEFAULTS["lidar_rays"] and config.num_dynamic_threats == 2
+    assert model_env_config({"env_id": DEPRECATED_ENV_ID, "env": {}}).lidar_rays == LIDAR_DEFAULTS["lidar_rays"]
     assert model_env_config({"env": {}}).lidar_rays == 0  # zips from before env_id: v0
     assert model_env_config(None) is None
     with pytest.raises(ValueError, match="not registered"):
