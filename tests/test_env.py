@@ -20,21 +20,23 @@ MIXED = dict(num_static_threats=1, num_dynamic_threats=1)
 
 
 def test_gymnasium_check_env_passes_without_warnings():
-    env = gym.make(ENV_ID, **MIXED)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
+        warnings.simplefilter("error")  # gym.make included: no "v0 is out of date" (the lidar variant is no v1)
+        env = gym.make(ENV_ID, **MIXED)
         check_env(env.unwrapped, skip_render_check=True)
+        env.reset(seed=0)
+        env.step(env.action_space.sample())  # through gym.make's PassiveEnvChecker
     env.close()
 
 
 def test_sb3_check_env_passes_without_warnings():
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    env = gym.make(ENV_ID, **MIXED)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        sb3_check_env(env.unwrapped, warn=True)
-    env.close()
+        for env in (gym.make(ENV_ID, **MIXED), gym.make(ENV_ID).unwrapped):
+            sb3_check_env(env, warn=True)
+            env.close()
 
 
 def test_registered_with_time_limit_and_module_prefix():
@@ -153,6 +155,56 @@ def test_reset_options_are_rejected_by_name():
     env = gym.make(ENV_ID).unwrapped
     with pytest.raises(ValueError, match="scenario"):
         env.reset(seed=0, options={"scenario": 1})
+    with pytest.raises(TypeError, match=r"reset options must be None or a dict, got list: \[1, 2\]"):
+        env.reset(seed=0, options=[1, 2])
+
+
+def test_info_keys_keep_one_type_from_reset_through_collision_and_goal():
+    """Batched consumers stack info per key: each key has one type whatever happens (collision a name, ""
+    for none, never None)."""
+    types, kinds = {}, set()
+    for seed, overrides in [(4, dict(num_static_threats=0)), (0, MIXED), (3, MIXED)]:
+        env = gym.make(ENV_ID, **overrides)
+        policy = RouteFollowPolicy(env)
+        obs, info = env.reset(seed=seed)
+        infos = [info]
+        for _ in range(uav_threat_env.MAX_EPISODE_STEPS):
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            infos.append(info)
+            if terminated or truncated:
+                break
+        for info in infos:
+            terms = info.pop("rewards")
+            flat = {**info, **{"rewards/" + k: v for k, v in terms.items()}}
+            for key, value in flat.items():
+                assert types.setdefault(key, type(value)) is type(value), (key, value)
+        kinds.add("success" if info["is_success"] else info["collision"])
+    assert types["collision"] is str and types["visible_threats"] is int and types["is_success"] is bool
+    assert "success" in kinds and kinds - {"success"} and "" not in kinds - {"success"}
+
+
+def test_a_closed_env_refuses_to_step_or_reset():
+    env = gym.make(ENV_ID)
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(gym.error.ClosedEnvironmentError, match="closed"):
+        env.step(np.zeros(2))
+    with pytest.raises(gym.error.ClosedEnvironmentError, match="closed"):
+        env.reset(seed=0)
+    env.close()  # closing twice is allowed
+    assert env.unwrapped.planner_view().time == 0.0  # the last snapshot stays readable
+
+
+def test_version_comes_from_the_installed_distribution_and_py_typed_ships():
+    import importlib.metadata
+    from pathlib import Path
+
+    assert uav_threat_env.__version__ == importlib.metadata.version("uav-threat-env")
+    assert uav_threat_env._version("no-such-distribution-uav") == "0+unknown"
+    package = Path(uav_threat_env.__file__).parent
+    assert (package / "py.typed").is_file()
+    package_data = (package.parent / "pyproject.toml").read_text().split("[tool.setuptools.package-data]")[1]
+    assert 'uav_threat_env = ["py.typed"]' in package_data.split("\n[")[0]
 
 
 def test_info_and_reward_terms():
@@ -168,8 +220,8 @@ def test_info_and_reward_terms():
         if terminated:
             break
     assert terminated
-    assert info["collision"] in (None, "obstacle", "threat", "boundary")
-    assert info["is_success"] == (info["collision"] is None)
+    assert info["collision"] in ("", "obstacle", "threat", "boundary")
+    assert info["is_success"] == (info["collision"] == "")
 
 
 def test_planner_view_is_immutable_snapshot():

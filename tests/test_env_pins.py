@@ -63,7 +63,7 @@ def test_collision_and_goal_terms_and_their_signs():
         _, reward, terminated, _, info = env.step(policy.predict(None)[0])
         if terminated:
             break
-    assert info["is_success"] and info["collision"] is None
+    assert info["is_success"] and info["collision"] == ""
     assert info["rewards"]["goal"] == WEIGHTS["reward_goal"] and info["rewards"]["collision"] == 0.0
     assert reward == pytest.approx(sum(info["rewards"].values()), abs=1e-12) and reward > 0.0
 

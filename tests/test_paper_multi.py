@@ -115,7 +115,7 @@ def test_paper_multi_succeeds_on_a_multi_training_seed_where_paper_collides():
     env = gym.make(ENV_ID, **SUITES["multi"].overrides)
     paper = fly_episode(env, PaperSplinePolicy(env), seed)[0]
     multi = fly_episode(env, MultiThreatSplinePolicy(env), seed)[0]
-    assert paper["collision"] is not None and multi["is_success"]
+    assert paper["collision"] and multi["is_success"]
 
 
 def test_the_step_guard_flies_the_dynamic_window_only_when_the_plans_command_meets_a_threat():

@@ -37,7 +37,7 @@ def test_policy_never_raises_and_reports_decisions_with_many_threats():
     for seed in SEEDS:
         policy = PaperSplinePolicy(env)
         info = _episode(env, policy, seed)
-        assert info["collision"] in (None, "obstacle", "threat", "boundary")
+        assert info["collision"] in ("", "obstacle", "threat", "boundary")
         assert policy.diagnostics, "a threat that blocks the route must cause a decision"
         for d in policy.diagnostics:
             assert 0 <= d["chosen"] < 17 and np.all(np.isfinite(d["total"]))

@@ -85,7 +85,7 @@ def _run(sync, batched, steps, seed):
         ends["truncated"] += int(a[3].sum())
         ends["success"] += int(info["is_success"].sum())
         for kind in info["collision"][a[2]]:
-            if kind is not None:
+            if kind:
                 ends[kind] += 1
     return ends
 
@@ -265,7 +265,7 @@ def test_a_replayed_contact_is_the_one_pymunk_reports():
     rng = np.random.default_rng(21)
     while True:
         _, _, terminated, truncated, info = envs.step(rng.uniform(-1, 1, (3, 2)))
-        collided = np.flatnonzero(terminated & (info["collision"] != None))  # noqa: E711
+        collided = np.flatnonzero(terminated & (info["collision"] != ""))
         if len(collided):
             break
     i = int(collided[0])
@@ -308,10 +308,100 @@ def test_options_only_the_single_env_computes_are_refused_by_name(option):
         gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **option)
 
 
-def test_v1_vectorises_through_the_sync_env():
-    envs = gym.make_vec("UAVSuddenThreat-v1", num_envs=2)
-    single = gym.make("UAVSuddenThreat-v1")
+def test_the_lidar_variant_vectorises_through_the_sync_env():
+    envs = gym.make_vec("UAVSuddenThreatLidar-v0", num_envs=2)
+    single = gym.make("UAVSuddenThreatLidar-v0")
     assert isinstance(envs, gym.vector.SyncVectorEnv)
     assert envs.single_observation_space == single.observation_space
     envs.close()
     single.close()
+
+
+def test_info_arrays_hold_one_type_per_key_and_no_none():
+    """A vector info of Python objects with None breaks batched consumers: every key keeps its dtype at every
+    step, and ``collision`` holds names ("" for none), in the sync and the batched env alike."""
+    sync, batched = _pair(3, 5, **CONFIGS["multi"])
+    rng, obs = np.random.default_rng(5), sync.reset(seed=5)[0]
+    batched.reset(seed=5)
+    dtypes, kinds = {}, set()
+    for _ in range(150):
+        action = _actions(rng, obs)
+        for envs in (sync, batched):
+            obs, _, _, _, info = envs.step(action)
+            terms = info.pop("rewards")
+            flat = {**info, **{"rewards/" + k: v for k, v in terms.items()}}
+            for key, value in flat.items():
+                assert dtypes.setdefault(key, value.dtype) == value.dtype, key
+                assert value.dtype != object or key == "collision", key
+            assert all(type(kind) is str for kind in info["collision"])
+            kinds.update(info["collision"].tolist())
+    assert "" in kinds and len(kinds) > 1 and kinds <= {"", "obstacle", "threat", "boundary"}  # some collided
+
+
+def test_a_reset_that_raises_part_way_asks_for_a_reset_instead_of_crashing():
+    kwargs = dict(num_obstacles=30, max_map_attempts=1)  # seed 0 draws a map in one attempt, seed 1 does not
+    envs = UAVSuddenThreatVectorEnv(num_envs=2, **kwargs)
+    with pytest.raises(uav_threat_env.ScenarioError, match="max_map_attempts=1"):
+        envs.reset(seed=0)
+    for call, message in [(lambda: envs.step(np.zeros((2, 2))), "before step"),
+                          (lambda: envs.reset(options={"reset_mask": np.array([True, False])}), "without reset_mask"),
+                          (lambda: envs.planner_view(0), "before planner_view")]:
+        with pytest.raises(gym.error.ResetNeeded, match=rf"last reset\(\) raised part-way.*{message}"):
+            call()
+    obs = envs.reset(seed=4)[0]  # seeds 4 and 5 draw maps
+    assert np.array_equal(obs, UAVSuddenThreatVectorEnv(num_envs=2, **kwargs).reset(seed=4)[0])
+    assert envs.step(np.zeros((2, 2)))[0].shape == obs.shape
+
+
+@pytest.mark.parametrize("actions, copy", [([[0, 0], [0], [0, 0]], 1), ([[0, 0], [0, 0], [0, 0, 0]], 2),
+                                           ([[0, 0], [[0, 0]], [0]], 1)])
+def test_ragged_actions_get_the_sync_envs_message_naming_the_copy(actions, copy):
+    sync, batched = _pair(3, 2)
+    with pytest.raises(ValueError) as single:
+        sync.step(actions)
+    with pytest.raises(ValueError) as batch:
+        batched.step(actions)
+    assert str(batch.value) == str(single.value).replace("action must", f"action of env {copy} must")
+    assert not batched._steps.any()  # refused before any copy stepped
+
+
+@pytest.mark.parametrize("options", [[1, 2], ("speed",)])
+def test_reset_options_that_are_no_dict_are_refused_alike(options):
+    sync, batched = _pair(2, 0)
+    messages = []
+    for envs in (sync, batched):
+        with pytest.raises(TypeError, match="reset options must be None or a dict") as error:
+            envs.reset(options=options)
+        messages.append(str(error.value))
+    assert messages[0] == messages[1] and repr(options) in messages[0]
+
+
+def test_seed_true_is_seed_one_in_the_sync_and_the_batched_env():
+    sync, batched = _pair(2, True)  # _pair compares the two resets
+    _assert_same(batched.reset(seed=True), batched.reset(seed=1))
+
+
+def test_steps_and_resets_after_close_are_refused():
+    sync, batched = _pair(2, 0)
+    for envs in (sync, batched):
+        envs.close()
+        with pytest.raises(gym.error.ClosedEnvironmentError, match="closed"):
+            envs.step(np.zeros((2, 2)))
+        with pytest.raises(gym.error.ClosedEnvironmentError, match="closed"):
+            envs.reset(seed=0)
+        envs.close()  # closing twice is allowed
+
+
+def test_make_vec_with_wrappers_works_in_sync_mode_and_the_batched_env_takes_vector_wrappers():
+    """gymnasium refuses ``wrappers=`` for a vector entry point (the default); the documented ways work."""
+    with pytest.raises(gym.error.Error, match="Cannot use `vector_entry_point` vectorization mode with the wrappers"):
+        gym.make_vec(ENV_ID, num_envs=2, wrappers=[gym.wrappers.RecordEpisodeStatistics])
+    sync = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="sync",
+                        wrappers=[lambda env: gym.wrappers.TransformReward(env, lambda r: 2.0 * r)])
+    batched = gym.wrappers.vector.TransformReward(gym.make_vec(ENV_ID, num_envs=2), lambda r: 2.0 * r)
+    plain = gym.make_vec(ENV_ID, num_envs=2)
+    for envs in (sync, batched, plain):
+        envs.reset(seed=3)
+    action = np.full((2, 2), 0.1)
+    rewards = [envs.step(action)[1] for envs in (sync, batched, plain)]
+    assert np.array_equal(rewards[0], rewards[1]) and np.array_equal(rewards[1], 2.0 * rewards[2])

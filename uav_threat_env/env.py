@@ -90,24 +90,41 @@ class UAVSuddenThreatEnv(gym.Env):
     ``gym.make(..., max_episode_steps=round(40 / dt))`` to keep 40 s (the wrapped env cannot see the limit).
 
     ## Info
-    ``rewards`` (dict of terms), ``cost`` (1.0 when ``min_clearance`` < ``safety_margin``, else 0.0),
-    ``is_success``, ``collision`` (None, "obstacle", "threat" or "boundary"), ``min_clearance`` (m between
-    the UAV's boundary and the nearest obstacle or visible threat boundary; inf when there is none),
-    ``route_progress`` (0–1), ``time`` (s), ``visible_threats`` (count), ``threat_appeared`` (True on the
-    step a threat appeared).
+    Every key is present at reset and at every step, each always of one type (so a vector env's info arrays keep
+    one dtype): ``rewards`` (dict of float terms), ``cost`` (float: 1.0 when ``min_clearance`` <
+    ``safety_margin``, else 0.0), ``is_success`` (bool), ``collision`` (str: "obstacle", "threat" or
+    "boundary", "" for none: the names every consumer compares against, false when empty; never None),
+    ``min_clearance`` (float, m between the UAV's boundary and the nearest obstacle or visible threat boundary;
+    inf when there is none), ``route_progress`` (float, 0–1), ``time`` (float, s), ``visible_threats`` (int),
+    ``threat_appeared`` (bool, True on the step a threat appeared).
+
+    ## Vectorising
+    ``gym.make_vec("UAVSuddenThreat-v0", num_envs=N)`` gives the batched ``uav_threat_env.vector`` env (its
+    ``vector_entry_point``; same episodes as ``vectorization_mode="sync"``). gymnasium refuses ``wrappers=``
+    for a vector entry point ("Cannot use vector_entry_point vectorization mode with the wrappers argument"):
+    pass ``vectorization_mode="sync"`` (or "async") with ``wrappers=``, or wrap the batched env in
+    ``gymnasium.wrappers.vector`` wrappers. torchrl: ``torchrl.envs.GymEnv("UAVSuddenThreat-v0")`` for one
+    env; for a batch ``GymWrapper(gym.make_vec(..., autoreset_mode=AutoresetMode.DISABLED))`` (batched) or
+    ``vector_kwargs={"autoreset_mode": AutoresetMode.DISABLED}`` (sync): torchrl refuses NEXT_STEP, and in
+    SAME_STEP (also what ``GymEnv(..., num_envs=N)`` builds) it reads every info key as a tensor, which the
+    ``rewards`` dict and the ``collision`` names are not.
 
     ## Arguments
     ``gym.make("UAVSuddenThreat-v0", render_mode=None, config=None, **overrides)``: any field of
-    ``uav_threat_env.EnvConfig`` as a keyword (an unknown name raises ``TypeError`` listing the valid
-    ones; a value of the wrong type raises ``TypeError``, a value out of range ``ValueError``, naming the
-    field and the allowed range). A valid config for which ``reset`` cannot draw a map in
-    ``max_map_attempts`` draws raises ``uav_threat_env.ScenarioError`` (a ``RuntimeError``) naming the
-    fields to change.
+    ``uav_threat_env.EnvConfig`` as a keyword (an unknown name raises ``TypeError`` in Python's own "got an
+    unexpected keyword argument" form, with the closest field and the valid ones; a value of the wrong type
+    raises ``TypeError``, a value out of range ``ValueError``, naming the field and the allowed range). A
+    valid config for which ``reset`` cannot draw a map in ``max_map_attempts`` draws raises
+    ``uav_threat_env.ScenarioError`` (a ``RuntimeError``) naming the fields to change.
+
+    ``reset`` and ``step`` after ``close()`` raise ``gymnasium.error.ClosedEnvironmentError``.
 
     ## Version History
-    * v1: ``uav_threat_env.V1_DEFAULTS``: a range scan (``lidar_rays`` 32) and the nearest threats' closest
-      approach (``approach_threats`` 3) appended to the observation. Same dynamics, rewards and scenarios.
-    * v0: initial release.
+    * v0: initial release. ``info["collision"]`` is "" rather than None when there is none (0.5).
+    * ``UAVSuddenThreatLidar-v0`` (named ``UAVSuddenThreat-v1`` in 0.4, an id kept one release as a deprecated
+      alias): ``uav_threat_env.LIDAR_DEFAULTS``, a range scan (``lidar_rays`` 32) and the nearest threats'
+      closest approach (``approach_threats`` 3) appended to the observation. Same dynamics, rewards and
+      scenarios.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -137,12 +154,16 @@ class UAVSuddenThreatEnv(gym.Env):
         self.schedule: ThreatSchedule | None = None
         self.overlay = None
         self._renderer = None
+        self._closed = False
 
     # --- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        self._require_open()
+        if not (options is None or isinstance(options, dict)):
+            raise TypeError(f"reset options must be None or a dict, got {type(options).__name__}: {options!r}")
         if options:
             raise ValueError(f"reset options {sorted(options)} are not supported; pass None or {{}}")
+        super().reset(seed=seed)
         cfg = self.config
         if self._scenario is not None:
             world = scenario_world(cfg, self._scenario)
@@ -231,11 +252,16 @@ class UAVSuddenThreatEnv(gym.Env):
         rewards = dict.fromkeys(REWARD_TERMS, 0.0)
         return self._observation(sensed), self._info(sensed, threat_appeared, success=False, rewards=rewards)
 
+    def _require_open(self) -> None:
+        if self._closed:
+            raise gym.error.ClosedEnvironmentError("this env was closed; make a new one to step or reset")
+
     def _require_reset(self) -> None:
         if self.world is None:
             raise gym.error.ResetNeeded("call reset() before step() or planner_view()")
 
     def step(self, action):
+        self._require_open()
         self._require_reset()
         accel, yaw = self._validate_action(action)
         cfg = self.config
@@ -391,7 +417,7 @@ class UAVSuddenThreatEnv(gym.Env):
             "rewards": rewards,
             "cost": 1.0 if clearance < self.config.safety_margin else 0.0,
             "is_success": success,
-            "collision": self.collision,
+            "collision": self.collision or "",
             "min_clearance": clearance,
             "route_progress": self.route_s / self.world.route.length,
             "time": self.time,
@@ -431,6 +457,8 @@ class UAVSuddenThreatEnv(gym.Env):
         return state
 
     def close(self) -> None:
+        """Close the window or canvas, if any; ``reset`` and ``step`` raise ``ClosedEnvironmentError`` after."""
+        self._closed = True
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -106,7 +106,7 @@ def record_episode(env: gym.Env, policy: Any, path: str | os.PathLike, *, seed: 
     return EpisodeSummary(path=path, seed=seed, steps=steps, frames=len(frames),
                           episode_return=episode_return, terminated=bool(terminated),
                           truncated=bool(truncated),
-                          is_success=bool(info.get("is_success", False)), collision=info.get("collision"),
+                          is_success=bool(info.get("is_success", False)), collision=info.get("collision") or None,
                           sim_time=float(base.episode_log().time), size=(renderer.width, renderer.height),
                           bytes=os.path.getsize(path))
 

@@ -50,9 +50,12 @@ from uav_threat_env.world import ScenarioError, draw_world, scenario_for, scenar
 #: Collision codes of the batch (0: none) and their ``info["collision"]`` names.
 _KINDS = (None, CONTACT_KIND[OBSTACLE], CONTACT_KIND[THREAT], CONTACT_KIND[BOUNDARY])
 _NONE, _OBSTACLE, _THREAT, _BOUNDARY = range(4)
-_KIND_NAMES = np.array(_KINDS, dtype=object)
+#: ``info["collision"]`` of each code, as ``env.step`` reports it ("" for none).
+_KIND_NAMES = np.array(("",) + _KINDS[1:], dtype=object)
 #: Events of ``EpisodeLog.event`` other than collisions.
 _GOAL, _APPEARED = 1, 2
+#: Why step refuses after a reset or step that raised part-way.
+_UNFINISHED = "the last {} raised part-way, leaving the copies inconsistent"
 #: Calls ``call(name)`` answers per copy.
 CALLS = ("planner_view", "episode_log", "min_clearance")
 
@@ -78,6 +81,11 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     names the copy). ``info`` is a dict of arrays with ``_key`` masks, as gymnasium's sync vector env
     builds it. ``render()`` draws copy 0 (``render_mode="rgb_array"``); ``planner_views()`` (or
     ``call("planner_view")``) returns a ``PlannerView`` per copy.
+
+    A ``reset`` or ``step`` that raises part-way (a ``ScenarioError`` from one copy's draw) leaves the copies
+    inconsistent: ``step``, a masked ``reset`` and the snapshots then raise ``ResetNeeded`` until a full
+    ``reset()``. ``reset`` and ``step`` after ``close()`` raise ``ClosedEnvironmentError``, as the sync env's
+    copies do.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -126,6 +134,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         self._schedules: list = [None] * n
         self._views: list = [None] * n
         self._ready = False
+        self._unfinished: str | None = None  # why the batch's state is inconsistent: a reset or step that raised
         self.replays = 0
         """How many contacts were asked of pymunk by replaying an episode (see ``_replayed_contact``)."""
 
@@ -133,15 +142,18 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         """Reset every copy (or those of ``options["reset_mask"]``): copy i with ``seed + i`` for an int
         seed, ``seed[i]`` for a list, unseeded for None. Returns the batch's observations and info."""
+        self._require_open()
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        elif isinstance(seed, (int, np.integer)):  # bools too: True is 1, as the sync env and env.reset take it
             seeds = [int(seed) + i for i in range(n)]
         elif isinstance(seed, (list, tuple)) and len(seed) == n:
             seeds = list(seed)
         else:
             raise ValueError(f"seed must be None, an int or a list of {n} ints or None, got {seed!r}")
+        if not (options is None or isinstance(options, dict)):
+            raise TypeError(f"reset options must be None or a dict, got {type(options).__name__}: {options!r}")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options:
@@ -152,14 +164,23 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,) and mask.any()):
             raise ValueError(f"options['reset_mask'] must be a ({n},) bool numpy array with a True value, got "
                              f"{mask!r}")
-        elif not self._ready:
-            raise gym.error.ResetNeeded("call reset() without reset_mask first")
+        elif not self._ready or self._unfinished:
+            raise gym.error.ResetNeeded(f"{self._unfinished or 'no reset() yet'}: call reset() without reset_mask "
+                                        "first")
         if isinstance(seed, (int, np.integer)):
-            super().reset(seed=seed)
+            super().reset(seed=int(seed))
+        # while copies change: if a copy's draw raises (ScenarioError) the others may be half-loaded, so step and
+        # a masked reset refuse until a full reset finishes
+        self._unfinished = _UNFINISHED.format("reset()")
         obs, info = self._reset_copies(np.flatnonzero(mask).tolist(), seeds)
         self._obs[mask] = obs[mask]
         self._done[mask] = False
+        self._unfinished = None
         return self._obs.copy(), _masked(_select(info, mask), mask)
+
+    def _require_open(self) -> None:
+        if self.closed:
+            raise gym.error.ClosedEnvironmentError("this vector env was closed; make a new one to step or reset")
 
     def _reset_copies(self, indices: list[int], seeds: list[int | None]) -> tuple[np.ndarray, dict]:
         """Draw and load a new episode for each copy of ``indices`` (``seeds`` by copy index); returns the
@@ -375,8 +396,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
 
     # --- step ----------------------------------------------------------------------------------------
     def step(self, actions):
-        if not self._ready:
-            raise gym.error.ResetNeeded("call reset() before step()")
+        self._require_open()
+        if not self._ready or self._unfinished:
+            raise gym.error.ResetNeeded(f"{self._unfinished or 'no reset() yet'}: call reset() before step()")
         n, cfg = self.num_envs, self.config
         mode = self.autoreset_mode
         resetting = self._done.copy() if mode == AutoresetMode.NEXT_STEP else np.zeros(n, dtype=bool)
@@ -385,6 +407,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
                                         "with reset(options={'reset_mask': mask}) (autoreset_mode=DISABLED)")
         stepped = ~resetting
         a = self._validate(actions, stepped)
+        self._unfinished = _UNFINISHED.format("step()")  # cleared when the step returns (an autoreset can raise)
         accel, yaw = a[:, 0], a[:, 1]
         self._grow_trail(int(self._steps.max()) + 1)
         rows = self._rows
@@ -449,6 +472,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         else:
             self._done = done
         self._obs = obs
+        self._unfinished = None
         return obs.copy(), reward, terminated, truncated, {**extra, **_masked(infos, np.ones(n, dtype=bool))}
 
     def _overwrite(self, obs: np.ndarray, infos: dict, mask: np.ndarray) -> None:
@@ -466,7 +490,7 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
     def _validate(self, actions, checked: np.ndarray) -> np.ndarray:
         """The (num_envs, 2) float64 (accel, yaw) batch, checked as ``env.step`` checks an action; copies not
         ``checked`` (resetting: their action is ignored) get zeros."""
-        a = actions if type(actions) is np.ndarray else np.asarray(actions)
+        a = actions if type(actions) is np.ndarray else _as_array(actions, self.num_envs)
         if a.dtype.kind not in "iuf":
             raise TypeError(f"actions must hold real numbers (an integer or floating dtype), got dtype {a.dtype}: "
                             f"{actions!r}")
@@ -683,8 +707,9 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
         return np.column_stack([self._threat_seen[i, :n], self._threat_velocity[i, :n], self._threat_radius[i, :n]])
 
     def _require(self, i: int) -> None:
-        if not self._ready:
-            raise gym.error.ResetNeeded("call reset() before planner_view(), episode_log() or render()")
+        if not self._ready or self._unfinished:
+            raise gym.error.ResetNeeded(f"{self._unfinished or 'no reset() yet'}: call reset() before "
+                                        "planner_view(), episode_log() or render()")
         if not (isinstance(i, (int, np.integer)) and 0 <= i < self.num_envs):
             raise IndexError(f"env index must be in [0, {self.num_envs - 1}], got {i!r}")
 
@@ -775,6 +800,24 @@ class _Copy:
 
     def episode_log(self) -> EpisodeLog:
         return self._envs.episode_log(self._index)
+
+
+def _as_array(actions, n: int) -> np.ndarray:
+    """``actions`` as an array; a ragged sequence raises what ``env.step`` says of the copy whose action has the
+    wrong shape (numpy's own error names no copy)."""
+    try:
+        return np.asarray(actions)
+    except ValueError:
+        if not hasattr(actions, "__len__") or len(actions) != n:
+            raise ValueError(f"actions must have shape ({n}, 2): one action per copy, got {actions!r}") from None
+        for i, action in enumerate(actions):
+            try:
+                shape = np.shape(action)
+            except ValueError:  # ragged itself
+                shape = "ragged"
+            if shape != (2,):
+                raise ValueError(f"action of env {i} must have shape (2,), got shape {shape}: {action!r}") from None
+        raise
 
 
 def _overlap(centres: np.ndarray, px: np.ndarray, py: np.ndarray, mind2: np.ndarray) -> np.ndarray:

@@ -187,13 +187,13 @@ def fly(scenario: str, n: int, moving_threats: str, seed: int = SEED) -> Flight:
     trail = np.array(log.trail)
     if moving_id is None:
         return Flight(policy.diagnostics[0]["chosen"], trail, None, 0.0, math.inf, 0, min_clearance,
-                      bool(info["is_success"]), info["collision"])
+                      bool(info["is_success"]), info["collision"] or None)
     track = np.vstack([[np.nan, np.nan], np.array(moving, dtype=float)])
     radius = float(log.threats[moving_id, 4])
     gap = np.hypot(*(trail - track).T) - radius - u.config.uav_radius
     step = int(np.nanargmin(gap))
     return Flight(policy.diagnostics[0]["chosen"], trail, track, radius, float(gap[step]), step, min_clearance,
-                  bool(info["is_success"]), info["collision"])
+                  bool(info["is_success"]), info["collision"] or None)
 
 
 def compute_results() -> dict[str, CaseResult]:
