@@ -104,10 +104,11 @@ class UAVSuddenThreatEnv(gym.Env):
     for a vector entry point ("Cannot use vector_entry_point vectorization mode with the wrappers argument"):
     pass ``vectorization_mode="sync"`` (or "async") with ``wrappers=``, or wrap the batched env in
     ``gymnasium.wrappers.vector`` wrappers. torchrl: ``torchrl.envs.GymEnv("UAVSuddenThreat-v0")`` for one
-    env; for a batch ``GymWrapper(gym.make_vec(..., autoreset_mode=AutoresetMode.DISABLED))`` (batched) or
-    ``vector_kwargs={"autoreset_mode": AutoresetMode.DISABLED}`` (sync): torchrl refuses NEXT_STEP, and in
-    SAME_STEP (also what ``GymEnv(..., num_envs=N)`` builds) it reads every info key as a tensor, which the
-    ``rewards`` dict and the ``collision`` names are not.
+    env (torchrl's ``SerialEnv``/``ParallelEnv`` batch those); for a gymnasium batch
+    ``GymWrapper(gym.make_vec(..., autoreset_mode=AutoresetMode.DISABLED))`` (batched) or ``vector_kwargs=
+    {"autoreset_mode": AutoresetMode.DISABLED}`` (sync). torchrl refuses NEXT_STEP, and in SAME_STEP (also
+    what ``GymEnv(..., num_envs=N)`` builds) its info reader takes every info key as a tensor, which the
+    ``rewards`` dict and the ``collision`` names are not (torchrl 0.14).
 
     ## Arguments
     ``gym.make("UAVSuddenThreat-v0", render_mode=None, config=None, **overrides)``: any field of
