@@ -33,7 +33,7 @@ demo-full: $(VENV)/.full  # 30 episodes per cell and every policy's GIF: about 1
 
 test: $(VENV)/.full
 	$(PY) -m ruff check .
-	$(PY) -m pytest -n $(WORKERS)
+	$(PY) -m pytest -n $(WORKERS) --dist loadgroup
 
 bench: $(VENV)/.core
 	$(PY) bench/bench_env.py

@@ -5,9 +5,23 @@ run, to look for new counterexamples (``tests/test_env_properties.py`` also scal
 
 import os
 
+import pytest
 from hypothesis import Phase, settings
 
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 settings.register_profile("explore", deadline=None, print_blob=True)
 settings.register_profile("mutation", derandomize=True, deadline=None, phases=[Phase.explicit, Phase.generate])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+
+#: Test files, and single tests, that start a local Ray: pytest-xdist runs them in one worker one after another
+#: (``make test`` passes ``--dist loadgroup``), since two Rays starting at once on two cores can time out.
+RAY_FILES = {"test_ray_benchmark.py", "test_sweep.py"}
+RAY_TESTS = {"test_bench_script_runs_as_written[bench_ray.py]"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.path.name in RAY_FILES or item.name in RAY_TESTS:
+            item.add_marker(pytest.mark.xdist_group("ray"))
