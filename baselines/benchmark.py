@@ -43,7 +43,7 @@ import numpy as np
 import uav_threat_env  # noqa: F401
 from baselines import policies
 from baselines.policies import POLICIES, make_policy, policy_names
-from baselines.sb3_policy import LOADABLE
+from baselines.sb3_policy import LOADABLE, MAX_TORCH_THREADS, TRUST_FLAG
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.progress import progress_bar
@@ -86,11 +86,11 @@ def wilson_interval(successes, n: int, z: float = 1.959963984540054):
 
 
 # --- policies ----------------------------------------------------------------------------------------
-def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
+def check_policy(spec: str, suites: tuple[str, ...] = (), trust_pickle: bool = False) -> None:
     """Raise BenchmarkError unless ``spec`` names a policy ``baselines.policies.make_policy`` builds (an SB3
     model must load in full and fit the env of every suite in ``suites``)."""
     try:
-        policies.check_policy(spec, [get_suite(name).env_kwargs(0) for name in suites])
+        policies.check_policy(spec, [get_suite(name).env_kwargs(0) for name in suites], trust_pickle)
     except (ValueError, ImportError, TypeError) as error:
         raise BenchmarkError(str(error)) from error
 
@@ -103,6 +103,7 @@ class Task:
     episodes: tuple[int, ...]
     seeds: tuple[int, ...]
     torch_threads: int | None = 1
+    trust_pickle: bool = False
 
 
 def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.ndarray, dt: float,
@@ -127,7 +128,7 @@ def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.nd
 
 
 def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, policy=None, env=None,
-                torch_threads: int | None = 1) -> dict:
+                torch_threads: int | None = 1, trust_pickle: bool = False) -> dict:
     """One seeded episode of a policy on a suite (the env and policy built here unless given); returns its
     ``EPISODE_COLUMNS`` row."""
     suite = get_suite(suite_name)
@@ -135,7 +136,7 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
     if own_env:
         env = gym.make(ENV_ID, **suite.env_kwargs(episode))
     if policy is None:
-        policy = make_policy(policy_spec, env, seed, torch_threads)
+        policy = make_policy(policy_spec, env, seed, torch_threads, trust_pickle)
     if hasattr(policy, "reset"):
         policy.reset(seed)  # an episode's result must not depend on the episodes run before it
     start = time.perf_counter()
@@ -186,24 +187,24 @@ def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
     env = policy = None
     if not suite.scenarios:
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
-        policy = make_policy(task.policy, env, task.seeds[0], task.torch_threads)
+        policy = make_policy(task.policy, env, task.seeds[0], task.torch_threads, task.trust_pickle)
     for episode, seed in zip(task.episodes, task.seeds):
         rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env,
-                                torch_threads=task.torch_threads))
+                                torch_threads=task.torch_threads, trust_pickle=task.trust_pickle))
     if env is not None:
         env.close()
     return rows
 
 
 def make_tasks(policies: list[str], suites: list[str], episodes: int, seed_offset: int, chunk: int,
-               torch_threads: int | None = 1) -> list[Task]:
+               torch_threads: int | None = 1, trust_pickle: bool = False) -> list[Task]:
     tasks = []
     for policy in policies:
         for name in suites:
             seeds = get_suite(name).seeds(episodes, seed_offset)
             for lo in range(0, episodes, chunk):
                 ids = tuple(range(lo, min(lo + chunk, episodes)))
-                tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids), torch_threads))
+                tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids), torch_threads, trust_pickle))
     return tasks
 
 
@@ -223,7 +224,8 @@ def sort_rows(rows: list[dict], policies: list[str], suites: list[str]) -> None:
 
 def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
                   seed_offset: int = 0, progress: bool = True, torch_threads: int | None = 1,
-                  rows: list[dict] | None = None, executor: Executor | None = None) -> list[dict]:
+                  rows: list[dict] | None = None, executor: Executor | None = None,
+                  trust_pickle: bool = False) -> list[dict]:
     """All episodes, sorted by (policy order, suite order, episode): independent of ``workers`` and of the
     executor (default: ``LocalExecutor(workers)``; an executor's own ``workers`` then sets the chunking).
     On an exception or Ctrl-C the episodes finished so far are in ``rows`` (when given), sorted, before it
@@ -231,7 +233,7 @@ def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers
     rows = [] if rows is None else rows
     executor = LocalExecutor(workers) if executor is None else executor
     chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * executor.workers))))
-    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads)
+    tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads, trust_pickle)
     bar = _progress(len(policies) * len(suites) * episodes, progress)
     try:
         executor.run(tasks, rows, bar)
@@ -590,7 +592,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--address", help="with --backend ray: join the Ray cluster at auto or HOST:PORT "
                         "(default: start a local Ray with --workers CPUs)")
     parser.add_argument("--torch-threads", type=int, default=1,
-                        help="torch threads per process running an SB3 model (>= 1, default 1)")
+                        help=f"torch threads per process running an SB3 model (1 to {MAX_TORCH_THREADS}, default 1)")
+    parser.add_argument(TRUST_FLAG, dest="trust_pickle", action="store_true",
+                        help="let sb3: models and statistics be unpickled (only files from a source you trust)")
     parser.add_argument("--out", type=Path, default=Path("bench/out/benchmark"), help="output folder")
     parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -607,14 +611,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                  f"(got --backend {args.backend})")
         if args.address is not None and not args.address.strip():
             raise BenchmarkError("--address is empty; give auto or HOST:PORT")
-        if args.torch_threads < 1:
-            raise BenchmarkError(f"--torch-threads must be >= 1, got {args.torch_threads}")
+        if not 1 <= args.torch_threads <= MAX_TORCH_THREADS:
+            raise BenchmarkError(f"--torch-threads must be in [1, {MAX_TORCH_THREADS}], got {args.torch_threads}")
         args.policies = [p for p in args.policies.split(",") if p]
         if not args.policies:
             raise BenchmarkError(f"--policies is empty; valid: {', '.join(policy_names())}")
         args.suites = parse_suites(args.suites, args.episodes, args.seed_offset)
         for policy in args.policies:
-            check_policy(policy, tuple(args.suites))
+            check_policy(policy, tuple(args.suites), args.trust_pickle)
         check_out(args.out)
     except BenchmarkError as error:
         parser.error(str(error))  # prints usage and the message, exits with status 2
@@ -646,7 +650,7 @@ def run(argv: list[str] | None = None) -> list[dict]:
     try:
         run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
                       progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows,
-                      executor=executor)
+                      executor=executor, trust_pickle=args.trust_pickle)
     except (KeyboardInterrupt, Exception) as error:
         stopped = error
     finally:

@@ -90,7 +90,7 @@ def _factory(spec: str):
     return factory
 
 
-def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = ()) -> None:
+def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = (), trust_pickle: bool = False) -> None:
     """Check ``spec`` without running it: a built-in name, an import path that imports, or an SB3 model that
     loads in full and fits ``gym.make(ENV_ID, **kwargs)`` for every ``kwargs`` in ``env_kwargs`` (with none:
     whose spec and zip are well-formed). Raises ``ValueError`` for an unknown name (listing the valid ones)
@@ -105,7 +105,7 @@ def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = ()) -> Non
             for kwargs in env_kwargs:
                 env = gym.make(ENV_ID, **kwargs)
                 try:
-                    SB3Policy(spec, env)  # weights, spaces, statistics: fails here, not in a worker
+                    SB3Policy(spec, env, trust_pickle=trust_pickle)  # fails here, not in a worker
                 finally:
                     env.close()
         except FileNotFoundError as error:
@@ -116,7 +116,8 @@ def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = ()) -> Non
         raise ValueError(f"unknown policy {spec!r}; valid: {', '.join(policy_names())}")
 
 
-def make_policy(spec: str, env: gym.Env, seed: int | None = None, torch_threads: int | None = 1):
+def make_policy(spec: str, env: gym.Env, seed: int | None = None, torch_threads: int | None = 1,
+                trust_pickle: bool = False):
     """The policy ``spec`` names, for ``env``: a built-in (``seed`` seeds the random one), an SB3 model (it
     sets this process's torch threads; None leaves them) or ``module:Class`` called with the env. Raises
     ``ValueError`` for an unknown name (listing the valid ones) or a model that is missing, malformed or
@@ -126,7 +127,7 @@ def make_policy(spec: str, env: gym.Env, seed: int | None = None, torch_threads:
         from baselines.sb3_policy import SB3Policy
 
         try:
-            return SB3Policy(spec, env, torch_threads=torch_threads)
+            return SB3Policy(spec, env, torch_threads=torch_threads, trust_pickle=trust_pickle)
         except FileNotFoundError as error:
             raise ValueError(str(error)) from error
     if _is_import_path(spec):

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import ray
 
-from baselines.sb3_policy import PREFIX, ZOO_VECNORMALIZE, describe_model, parse_spec
+from baselines.sb3_policy import PREFIX, ZOO_VECNORMALIZE, describe_model, parse_spec, statistics_files
 
 #: Folder of the unpacked models, under a node's Ray temp folder.
 MODEL_FOLDER = "uav-threat-models"
@@ -67,6 +67,9 @@ def pack_model(spec: str) -> ModelPackage:
     if parsed.vecnormalize is not None:
         spec_stats = os.path.join("spec-stats", parsed.vecnormalize.name)
         names[spec_stats] = parsed.vecnormalize
+    for name, path in list(names.items()):  # statistics travel with their .npz / .pkl twin
+        for twin in statistics_files(path) if name != info.path.name else ():
+            names[str(Path(name).with_suffix(twin.suffix))] = twin
     files = {name: Path(path).read_bytes() for name, path in names.items()}
     digest = hashlib.sha256()
     for name in sorted(files):

@@ -24,6 +24,7 @@ from typing import Any
 import gymnasium as gym
 
 from baselines.policies import make_policy, policy_names
+from baselines.sb3_policy import TRUST_FLAG
 from baselines.suites import SEEDS_PER_SUITE, SUITES
 from uav_threat_env import ENV_ID
 from uav_threat_env.record import check_writable, record_episode
@@ -76,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="EnvConfig override, repeatable, e.g. --set num_obstacles=20")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(TRUST_FLAG, dest="trust_pickle", action="store_true",
+                        help="let an sb3: model be unpickled (only files from a source you trust)")
     args = parser.parse_args(argv)
 
     if args.suite is None and args.episode is not None:
@@ -114,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(e))
     try:
         try:
-            policy = make_policy(args.policy, env, args.seed)
+            policy = make_policy(args.policy, env, args.seed, trust_pickle=args.trust_pickle)
         except (ValueError, ImportError, TypeError) as e:
             parser.error(str(e))
         summary = record_episode(env, policy, args.out, seed=args.seed, max_steps=args.steps, size=args.size,

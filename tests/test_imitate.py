@@ -1,5 +1,8 @@
 """python -m train.imitate: DAgger from a built-in planner into an ordinary SB3 raw-control model."""
 
+import json
+import zipfile
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -44,9 +47,32 @@ def test_a_short_run_writes_a_model_the_benchmark_flies_and_learns_the_labels(tm
     env = gym.make(ENV_ID, **suite.env_kwargs(0))
     policy = SB3Policy(args.out / "model.zip", env)
     assert policy.action_type == "continuous" and policy.obs_stats is not None
-    assert not any(name.startswith("_imitation") for name in vars(policy.model))  # the zip holds no optimiser
+    with zipfile.ZipFile(args.out / "model.zip") as archive:  # the zip holds no optimiser
+        assert not any(name.startswith("_imitation") for name in json.loads(archive.read("data")))
+    assert not (args.out / imitate.INCOMPLETE).exists() and summary["complete"] is True
     row = run_episode(f"sb3:{args.out / 'model.zip'}", "static", 0, suite.seeds(1)[0], policy=policy, env=env)
     assert row["steps"] > 0
+
+
+def test_a_run_killed_mid_way_says_it_stopped_early(tmp_path, monkeypatch):
+    args = imitate.parse_args(["--expert", "paper", "--iterations", "3", "--steps", "50", "--epochs", "1",
+                               "--out", str(tmp_path / "run"), *[f"--set={s}" for s in TINY]])
+    fitted = []
+    real_fit = imitate.fit
+
+    def killed_in_the_second_iteration(*fit_args, **kwargs):
+        if fitted:
+            raise KeyboardInterrupt("killed")
+        fitted.append(1)
+        return real_fit(*fit_args, **kwargs)
+
+    monkeypatch.setattr(imitate, "fit", killed_in_the_second_iteration)
+    with pytest.raises(KeyboardInterrupt):
+        imitate.imitate(args.config, args.out, args.expert, args.iterations, args.steps, args.epochs)
+    assert "has not finished its 3 iterations" in (args.out / imitate.INCOMPLETE).read_text()
+    summary = yaml.safe_load((args.out / "summary.yaml").read_text())
+    assert (summary["complete"], summary["iterations_done"], summary["iterations_planned"]) == (False, 1, 3)
+    assert (args.out / "model.zip").is_file()  # the last finished iteration's model
 
 
 def test_fitting_lowers_the_regression_loss():
@@ -108,13 +134,13 @@ def test_a_run_can_start_from_an_imitation_model(tmp_path):
     config = resolve("ppo", "continuous", sets=[*TINY, "policy_kwargs.log_std_init=-2", f"init_from={source}"])
     model = build_model(config, VecNormalize(make_venv("continuous", {}, {}, 1, 0)))
     start_from(model, "ppo", config["init_from"])
-    trained = SB3Policy(source, gym.make(ENV_ID)).model.policy.state_dict()
+    trained = SB3Policy(source, gym.make(ENV_ID)).model.state_dict()
     for name, value in model.policy.state_dict().items():
         if name == "log_std":
             assert torch.all(value == -2.0)  # the run's own exploration noise
         else:
             assert torch.equal(value, trained[name]), name
-    saved = load_vecnormalize(tmp_path / "dagger" / "model.vecnormalize.pkl").obs_rms
+    saved = load_vecnormalize(tmp_path / "dagger" / "model.vecnormalize.npz").obs_rms
     assert np.array_equal(model.get_vec_normalize_env().obs_rms.mean, saved.mean)
 
 

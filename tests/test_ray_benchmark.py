@@ -60,10 +60,11 @@ def test_missing_ray_names_the_distributed_extra(tmp_path, capsys, monkeypatch):
 def test_a_model_package_loads_without_its_source_files(tmp_path):
     source = tmp_path / "source"
     source.mkdir()
-    for name in ("ppo_continuous.zip", "ppo_continuous.vecnormalize.pkl"):
+    for name in ("ppo_continuous.zip", "ppo_continuous.vecnormalize.npz", "ppo_continuous.vecnormalize.pkl"):
         (source / name).write_bytes((ROOT / "models" / name).read_bytes())
     package = ray_backend.pack_model(f"sb3:{source}/ppo_continuous.zip")
-    assert sorted(package.files) == ["ppo_continuous.vecnormalize.pkl", "ppo_continuous.zip"]
+    assert sorted(package.files) == ["ppo_continuous.vecnormalize.npz", "ppo_continuous.vecnormalize.pkl",
+                                     "ppo_continuous.zip"]
     import gymnasium as gym
 
     from uav_threat_env import ENV_ID

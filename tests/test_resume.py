@@ -2,6 +2,7 @@
 
 import shutil
 
+import numpy as np
 import pytest
 import torch
 import yaml
@@ -41,8 +42,10 @@ DAMAGE = {
     "truncated": lambda stem: stem.with_suffix(".zip").write_bytes(stem.with_suffix(".zip").read_bytes()[:500]),
     "empty": lambda stem: stem.with_suffix(".zip").write_bytes(b""),
     "flipped-byte": lambda stem: flip_middle_byte(stem.with_suffix(".zip")),
-    "no-normalisation": lambda stem: stem.with_name(stem.name + ".vecnormalize.pkl").unlink(),
-    "truncated-normalisation": lambda stem: stem.with_name(stem.name + ".vecnormalize.pkl").write_bytes(b"\x80\x04"),
+    "no-normalisation": lambda stem: [stem.with_name(f"{stem.name}.vecnormalize.{x}").unlink() for x in ("npz", "pkl")],
+    "truncated-normalisation": lambda stem: stem.with_name(stem.name + ".vecnormalize.npz").write_bytes(b"PK\x03"),
+    "statistics-of-another-shape": lambda stem: np.savez(stem.with_name(stem.name + ".vecnormalize.npz"), **{
+        **np.load(stem.with_name(stem.name + ".vecnormalize.npz")), "obs_mean": np.zeros(3), "obs_var": np.ones(3)}),
 }
 
 
@@ -94,7 +97,7 @@ def test_resume_with_nothing_left_to_train_and_no_final_model_names_the_checkpoi
     with pytest.raises(NothingToTrain, match=f"the checkpoint is the model .python -m train.export {checkpoint} "):
         train(config(128), run, resume=True)
     assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before
-    assert check_model(checkpoint)["vecnormalize"] == "model_128_steps.vecnormalize.pkl"
+    assert check_model(checkpoint)["vecnormalize"] == "model_128_steps.vecnormalize.npz"
 
 
 def scalar_steps(run):

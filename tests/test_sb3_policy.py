@@ -89,7 +89,7 @@ def test_sb3_policy_reproduces_the_wrapper_decisions(candidate_model):
 def test_save_load_gives_identical_deterministic_actions(continuous_model):
     metadata = check_model(continuous_model)
     assert metadata["algo"] == "ppo" and metadata["action"] == "continuous"
-    assert metadata["vecnormalize"] == "model.vecnormalize.pkl"
+    assert metadata["vecnormalize"] == "model.vecnormalize.npz"
     env = gym.make(ENV_ID, **metadata["env"])
     first, second = SB3Policy(continuous_model, env), SB3Policy(continuous_model, env)
     stats = load_vecnormalize(continuous_model.parent / metadata["vecnormalize"])
@@ -164,9 +164,9 @@ def test_check_model_errors(tmp_path, continuous_model):
     ddpg = _rewrite_metadata(continuous_model, tmp_path / "ddpg.zip", lambda d: d[METADATA_KEY].update(algo="ddpg"))
     with pytest.raises(ValueError, match="ddpg.zip.*unknown algo 'ddpg'; valid: ppo, a2c, dqn, sac, td3"):
         check_model(ddpg)
-    # metadata names model.vecnormalize.pkl, which is not next to the copy
+    # metadata names model.vecnormalize.npz, which is not next to the copy
     copy = _rewrite_metadata(continuous_model, tmp_path / "copy.zip", lambda d: None)
-    with pytest.raises(FileNotFoundError, match="model.vecnormalize.pkl"):
+    with pytest.raises(FileNotFoundError, match="model.vecnormalize.npz"):
         check_model(copy)
 
 

@@ -15,7 +15,15 @@ import pytest
 
 import uav_threat_env  # noqa: F401
 from baselines import benchmark
-from baselines.sb3_policy import METADATA_KEY, SB3Policy, describe_model, load_vecnormalize, parse_spec
+from baselines.sb3_policy import (
+    METADATA_KEY,
+    SB3Policy,
+    UntrustedFileError,
+    describe_model,
+    load_vecnormalize,
+    parse_spec,
+    save_statistics,
+)
 from baselines.suites import SUITES
 from uav_threat_env import ENV_ID
 
@@ -23,8 +31,9 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
 
 
-def _save_stats(path: Path, **env_kwargs) -> Path:
-    """VecNormalize statistics of a few random steps, saved as rl-zoo3 and python -m train do."""
+def _save_stats(path: Path, npz: bool = True, **env_kwargs) -> Path:
+    """VecNormalize statistics of a few random steps, saved as rl-zoo3 does (``.pkl``) and, with ``npz``, as
+    python -m train does (and the ``.npz`` twin)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     venv = VecNormalize(DummyVecEnv([lambda: gym.make(ENV_ID, **env_kwargs)]))
@@ -34,6 +43,8 @@ def _save_stats(path: Path, **env_kwargs) -> Path:
         venv.step(np.array([venv.action_space.sample()]))
     path.parent.mkdir(parents=True, exist_ok=True)
     venv.save(str(path))
+    if npz:
+        save_statistics(venv, path.with_suffix(".npz"))
     return path
 
 
@@ -58,7 +69,7 @@ def plain(tmp_path_factory):
     zoo = root / "logs" / "ppo" / "UAVSuddenThreat-v0_1"
     zoo.mkdir(parents=True)
     shutil.copy(root / "ppo.zip", zoo / "UAVSuddenThreat-v0.zip")
-    _save_stats(zoo / "UAVSuddenThreat-v0" / "vecnormalize.pkl")
+    _save_stats(zoo / "UAVSuddenThreat-v0" / "vecnormalize.pkl", npz=False)
     _save_stats(root / "stats.pkl")
     _save_stats(root / "narrow.pkl", observed_threats=1)
     return root
@@ -100,7 +111,7 @@ def test_spec_syntax():
                           ("sb3:m.zip:ppo:sac", "'sac' is neither"), ("m.zip", "must look like")):
         with pytest.raises(ValueError, match=fragment) as info:
             parse_spec(bad)
-        assert "sb3:PATH.zip[:ALGO][:STATS.pkl]" in str(info.value)
+        assert "sb3:PATH.zip[:ALGO][:STATS.npz]" in str(info.value)
 
 
 def test_plain_ppo_needs_its_algorithm_named(plain, tmp_path, monkeypatch, capsys):
@@ -122,14 +133,15 @@ def test_plain_ppo_with_its_algorithm_flies_as_saved(plain):
 def test_plain_sac_is_recognised_from_its_policy(plain):
     assert describe_model(f"sb3:{plain / 'sac.zip'}").algo == "sac"
     assert describe_model(f"sb3:{plain / 'tqc.zip'}").algo == "tqc"  # sb3-contrib
-    assert SB3Policy(f"sb3:{plain / 'tqc.zip'}", gym.make(ENV_ID)).model.__class__.__name__ == "TQC"
+    assert SB3Policy(f"sb3:{plain / 'tqc.zip'}", gym.make(ENV_ID)).model.__class__.__name__ == "TQCPolicy"
     row = benchmark.run_episode(f"sb3:{plain / 'sac.zip'}", "static", 0, SUITES["static"].seeds(1)[0])
     assert row["steps"] > 0
 
 
 def test_a_model_for_other_action_bounds_is_refused(plain, tmp_path, monkeypatch, capsys):
     err = _refused(f"sb3:{plain / 'wide.zip'}:ppo", tmp_path, monkeypatch, capsys)
-    assert "outputs actions in Box(-2.0, 2.0, (2,), float32), the env takes Box(-1.0, 1.0, (2,), float32)" in err
+    assert "outputs actions in Box(low [-2. -2.], high [2. 2.], shape (2,), float32), the env takes " \
+        "Box(-1.0, 1.0, (2,), float32)" in err
     assert "must be a continuous one" in err
 
 
@@ -162,10 +174,12 @@ def test_named_statistics_normalise_the_observations(plain):
 def test_rl_zoo_statistics_are_found_next_to_the_model(plain):
     folder = plain / "logs" / "ppo" / "UAVSuddenThreat-v0_1"
     env = gym.make(ENV_ID)
-    policy = SB3Policy(f"sb3:{folder / 'UAVSuddenThreat-v0.zip'}:ppo", env)
+    with pytest.raises(UntrustedFileError, match="vecnormalize.pkl' would have to be unpickled"):
+        SB3Policy(f"sb3:{folder / 'UAVSuddenThreat-v0.zip'}:ppo", env)  # rl-zoo3 writes a pickle only
+    policy = SB3Policy(f"sb3:{folder / 'UAVSuddenThreat-v0.zip'}:ppo", env, trust_pickle=True)
     assert policy.info.vecnormalize == folder / "UAVSuddenThreat-v0" / "vecnormalize.pkl"
     assert policy.info.vecnormalize_source == "rl-zoo3"
-    _first_actions(policy, env, load_vecnormalize(policy.info.vecnormalize).normalize_obs)
+    _first_actions(policy, env, load_vecnormalize(policy.info.vecnormalize, trust_pickle=True).normalize_obs)
 
 
 def test_statistics_of_another_observation_shape_are_refused(plain, tmp_path, monkeypatch, capsys):
@@ -201,11 +215,11 @@ def _doctor(tmp_path: Path, metadata=None, policy_bytes=None, stats=None, name="
             if item.filename == "policy.pth" and policy_bytes is not None:
                 payload = policy_bytes(payload)
             zout.writestr(item, payload)
-    stats_path = folder / f"{name}.vecnormalize.pkl"
+    stats_path = folder / f"{name}.vecnormalize.npz"
     if stats is None:
-        shutil.copy(MODELS / f"{name}.vecnormalize.pkl", stats_path)
+        shutil.copy(MODELS / f"{name}.vecnormalize.npz", stats_path)
     else:
-        stats_path.write_bytes(pickle.dumps(stats))
+        np.savez(stats_path, **stats)
     return target
 
 
@@ -220,7 +234,7 @@ def _candidate_label(meta):
     (dict(policy_bytes=lambda b: b[:len(b) // 2]), "cannot be loaded as PPO"),
     (dict(metadata=_candidate_label), "labelled a candidate-action model with 17 candidates, but its action "
                                       "space is Box"),
-    (dict(stats={"obs_rms": None}), "holds a dict, not a VecNormalize"),
+    (dict(stats={"obs_rms": np.zeros(3)}), "lack the key(s) ['format', 'obs_mean'"),
     (dict(metadata=lambda m: m.update(vecnormalize="/etc/passwd")), "must name a file inside the model's folder"),
 ], ids=["algo-sac", "algo-dqn", "truncated-weights", "continuous-as-candidate", "stats-not-vecnormalize",
         "stats-absolute-path"])
@@ -232,7 +246,7 @@ def test_doctored_zips_exit_2_before_any_episode(doctoring, fragment, tmp_path, 
 
 def test_statistics_of_the_wrong_shape_in_the_metadata_are_refused(tmp_path, monkeypatch, capsys):
     model = _doctor(tmp_path)
-    shutil.copy(MODELS / "ppo_candidate.vecnormalize.pkl", model.parent / "ppo_continuous.vecnormalize.pkl")
+    shutil.copy(MODELS / "ppo_candidate.vecnormalize.npz", model.parent / "ppo_continuous.vecnormalize.npz")
     err = _refused(f"sb3:{model}", tmp_path, monkeypatch, capsys)
     assert "are for observations of shape (130,), the model takes (62,)" in err
 

@@ -1,6 +1,5 @@
 """python -m train: every supported (algo, action) pair trains, resumes exactly, and bad input fails early."""
 
-import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -11,7 +10,7 @@ import yaml
 from training import COMMON, TINY, Crash, tiny
 
 from baselines.paper import CostParameters
-from baselines.sb3_policy import check_model
+from baselines.sb3_policy import check_model, load_statistics
 from train import __main__ as cli
 from train.config import SUPPORTED, ConfigError, check_combination, parse_set
 from train.trainer import train
@@ -45,9 +44,8 @@ def test_resume_on_policy_continues_counter_and_normalisation(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         train(config, tmp_path, callbacks=(Crash(160),))
     assert not (tmp_path / "model.zip").exists()
-    saved = tmp_path / "checkpoints" / "model_128_steps.vecnormalize.pkl"
-    with open(saved, "rb") as f:
-        count_at_checkpoint = pickle.load(f).obs_rms.count
+    saved = tmp_path / "checkpoints" / "model_128_steps.vecnormalize.npz"
+    count_at_checkpoint = float(load_statistics(saved)["obs_count"])
     model = train(config, tmp_path, resume=True)
     assert model.num_timesteps == 256  # what the uninterrupted run reaches
     assert model.get_vec_normalize_env().obs_rms.count >= count_at_checkpoint + 128
@@ -62,7 +60,7 @@ def test_resume_off_policy_keeps_the_replay_buffer(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         train(config, tmp_path, callbacks=(Crash(80),))
     checkpoints = {p.name for p in (tmp_path / "checkpoints").iterdir()}
-    assert checkpoints == {"model_32_steps.zip", "model_64_steps.zip", "model_64_steps.replay_buffer.pkl"}
+    assert checkpoints == {"model_32_steps.zip", "model_64_steps.zip", "model_64_steps.replay_buffer.npz"}
     model = train(config, tmp_path, resume=True)
     assert model.num_timesteps == 96
     assert model.replay_buffer.size() == 96  # 64 restored + 32 new
@@ -127,7 +125,28 @@ def test_cli_bad_combination_exits_2_before_anything_starts(tmp_path):
     (["--algo", "ppo", "--action", "continuous", "--set", "normalize.clip_obs=-1"],
      "normalize.clip_obs must be a number > 0, got -1"),
     (["--algo", "ppo", "--action", "continuous", "--set", "policy_kwargs.net_arch=abc"],
-     "PPO cannot be built with these policy, policy_kwargs and hyperparams settings"),
+     "policy_kwargs.net_arch must be a list of layer widths (integers >= 1) or a mapping of pi, vf, qf"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "policy_kwargs.net_arch={pi: [0], vf: [64]}"],
+     "policy_kwargs.net_arch must be a list of layer widths (integers >= 1)"),
+    (["--algo", "sac", "--action", "continuous", "--set", "policy_kwargs.net_arch=[64, -1]"],
+     "got [64, -1]"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "policy_kwargs.net_arch={pi: [8], q: [8]}"],
+     "a mapping of pi, vf, qf to such lists, got {'pi': [8], 'q': [8]}"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.batch_size=1000000000"],
+     "hyperparams.batch_size 1000000000 is larger than a rollout (n_steps * n_envs = 512 * 4 = 2048)"),
+    (["--algo", "sac", "--action", "continuous", "--set", "hyperparams.batch_size=1000000000"],
+     "hyperparams.batch_size 1000000000 is larger than the replay buffer (buffer_size 200000)"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "torch_threads=100000"],
+     "torch_threads must be an integer in [1, 256], got 100000"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "trust_pickle=2"], "trust_pickle must be true or false"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "gamma=1.5"],
+     "unknown key 'gamma' (did you mean hyperparams.gamma?)"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "hyperparams.gama=0.9"],
+     "PPO takes no hyperparameter(s) ['gama'] (did you mean gamma?)"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "n_timestep=5"],
+     "unknown key 'n_timestep' (did you mean n_timesteps?)"),
+    (["--algo", "ppo", "--action", "continuous", "--set", "num_obstacles=5"],
+     "(did you mean env.num_obstacles"),
     (["--algo", "ppo", "--action", "continuous", "--set", "policy=Nonsense"], "Policy Nonsense unknown"),
     (["--algo", "ppo", "--action", "continuous", "--set", "env_suite=[mixed, nope]"],
      "env_suite must be null, one of clear, static, dynamic"),
@@ -224,7 +243,8 @@ def test_export_and_learning_curve_of_a_run(tmp_path):
     run = tmp_path / "run"
     train(tiny("ppo", "continuous", 64, n_envs=2), run)
     shipped = export_model(run / "model.zip", tmp_path / "models" / "agent.zip")
-    assert check_model(shipped)["vecnormalize"] == "agent.vecnormalize.pkl"
+    assert check_model(shipped)["vecnormalize"] == "agent.vecnormalize.npz"
+    assert (tmp_path / "models" / "agent.vecnormalize.pkl").is_file()  # the twin SB3 tools read
     env = gym.make(ENV_ID, **check_model(shipped)["env"])
     obs, _ = env.reset(seed=3)
     np.testing.assert_array_equal(SB3Policy(shipped, env).predict(obs)[0],
@@ -238,3 +258,36 @@ def test_export_and_learning_curve_of_a_run(tmp_path):
 def test_set_reads_exponent_numbers_as_floats(text, value):
     """YAML 1.1 reads 3e-4 as text, which the learning-rate check then refused; --set reads it as a float."""
     assert parse_set(f"hyperparams.learning_rate={text}") == (["hyperparams", "learning_rate"], value)
+
+
+def test_help_shows_the_defaults(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.parse_args(["--help"])
+    assert exit_info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for fragment in ("default: the config's n_timesteps (100000", "the config's n_envs (4", "vec_env (dummy",
+                     "(default 0)", "default: train/configs/<algo>.yaml", "default: refuse them", "--trust-pickle"):
+        assert fragment in text, fragment
+
+
+def test_progress_bar_ends_where_training_ends(tmp_path, monkeypatch, capsys):
+    """PPO trains whole rollouts (32 x 2 = 64 timesteps here): 100 requested end at 128, and the bar says so."""
+    from train import callbacks, trainer
+
+    bars = []
+
+    class Recorded(callbacks.TrainingProgressBar):
+        def _on_training_end(self):
+            bars.append((self.pbar.n, self.pbar.total))
+            super()._on_training_end()
+
+    monkeypatch.setattr(trainer, "TrainingProgressBar", Recorded)
+    model = train(tiny("ppo", "continuous", 100, n_envs=2), tmp_path / "run", progress_bar=True)
+    assert model.num_timesteps == 128 and bars == [(128, 128)]
+    assert "ppo collects 64 timesteps at a time (whole rollouts of n_steps x n_envs = 32 x 2): n_timesteps 100 " \
+        "is reached at 128" in capsys.readouterr().err
+
+
+def test_progress_bar_says_nothing_when_the_total_is_whole_rollouts(tmp_path, capsys):
+    model = train(tiny("ppo", "continuous", 64, n_envs=2), tmp_path / "run")
+    assert model.num_timesteps == 64 and "is reached at" not in capsys.readouterr().err

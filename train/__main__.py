@@ -4,7 +4,7 @@
                     [--timesteps N] [--n-envs K] [--vec {dummy,subproc,batched}] [--seed S]
                     [--config train/configs/FILE.yaml]
                     [--set section.key=value ...] [--no-progress-bar] [--verbose 0|1]
-    python -m train --resume --out runs/NAME [--timesteps N]
+    python -m train --resume --out runs/NAME [--timesteps N] [--trust-pickle]
 
 ``continuous`` trains on the raw Box action (ppo, a2c, sac, td3); ``candidate`` on
 ``baselines.wrappers.CandidateActionWrapper`` (Discrete: ppo, a2c, dqn). Hyperparameters come from
@@ -13,7 +13,10 @@
 ``--vec batched`` steps the K envs in one batched call (``continuous`` only; ``train.batched_vec_env``).
 ``--resume`` continues a run from its newest intact checkpoint with its saved ``config.yaml``
 (``--timesteps`` may raise the total); a run already at its total is left as it is (status 0). Bad input
-exits with status 2 before anything starts.
+exits with status 2 before anything starts. Nothing is unpickled (``init_from``'s files, checkpoints)
+unless ``--trust-pickle`` is given for this invocation (``--resume`` ignores a ``trust_pickle`` in
+``config.yaml``). PPO and A2C train whole rollouts of ``n_steps`` x ``n_envs`` steps, so a run may train a few
+more timesteps than asked; the trainer says so when it starts.
 """
 
 from __future__ import annotations
@@ -22,28 +25,38 @@ import argparse
 import sys
 from pathlib import Path
 
+from baselines.sb3_policy import TRUST_FLAG
 from train.config import SUPPORTED, VEC_ENVS, ConfigError, check_out, resolve, validate
 
 ACTION_CHOICES = ("continuous", "candidate", "residual")
 
 
 def parse_args(argv: list[str] | None = None):
+    from train.config import DEFAULTS
+
     parser = argparse.ArgumentParser(prog="python -m train", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--algo", help="one of " + ", ".join(SUPPORTED))
-    parser.add_argument("--action", help="one of " + ", ".join(ACTION_CHOICES))
-    parser.add_argument("--timesteps", type=int, help="total agent steps (decisions for candidate)")
-    parser.add_argument("--n-envs", type=int, help="parallel training envs")
-    parser.add_argument("--vec", help="vectorisation: one of " + ", ".join(VEC_ENVS) + " (default: the config's "
-                        "vec_env, dummy)")
+    parser.add_argument("--algo", help="one of " + ", ".join(SUPPORTED) + " (required unless --resume)")
+    parser.add_argument("--action", help="one of " + ", ".join(ACTION_CHOICES) + " (required unless --resume)")
+    parser.add_argument("--timesteps", type=int, help="total agent steps (decisions for candidate); default: the "
+                        f"config's n_timesteps ({DEFAULTS['n_timesteps']} unless the config file sets it)")
+    parser.add_argument("--n-envs", type=int, help="parallel training envs; default: the config's n_envs "
+                        f"({DEFAULTS['n_envs']} unless the config file sets it)")
+    parser.add_argument("--vec", help="vectorisation: one of " + ", ".join(VEC_ENVS) + "; default: the config's "
+                        f"vec_env ({DEFAULTS['vec_env']} unless the config file sets it)")
     parser.add_argument("--seed", type=int, help="seed of the model and of the training episode stream (default 0)")
-    parser.add_argument("--out", type=Path, required=True, help="run folder, e.g. runs/NAME")
+    parser.add_argument("--out", type=Path, required=True, help="run folder, e.g. runs/NAME (required)")
     parser.add_argument("--resume", action="store_true", help="continue --out from its newest checkpoint")
-    parser.add_argument("--config", help="YAML file in the layout of train/configs/<algo>.yaml")
+    parser.add_argument("--config", help="YAML file in the layout of train/configs/<algo>.yaml; default: "
+                        "train/configs/<algo>.yaml")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a config key, e.g. hyperparams.gamma=0.98 or env.num_dynamic_threats=2")
+                        help="override a config key, e.g. hyperparams.gamma=0.98 or env.num_dynamic_threats=2 "
+                        "(repeatable; default: none)")
+    parser.add_argument(TRUST_FLAG, dest="trust_pickle", action="store_true",
+                        help="let init_from and --resume unpickle their files (only files from a source you "
+                        "trust; default: refuse them)")
     parser.add_argument("--no-progress-bar", action="store_true", help="no SB3 progress bar (e.g. in a log file)")
-    parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1)")
+    parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1; default 0)")
     args = parser.parse_args(argv)
     try:
         args.config_dict = _config(args)
@@ -72,6 +85,7 @@ def _config(args) -> dict:
             raise ConfigError("--resume uses the run's config.yaml; --config and --set are not allowed with it")
         if args.timesteps is not None:
             config["n_timesteps"] = args.timesteps
+        config["trust_pickle"] = args.trust_pickle  # trust is the invocation's, never config.yaml's
         validate(config)
         return config
     if args.algo is None or args.action is None:
@@ -80,8 +94,9 @@ def _config(args) -> dict:
     if used:
         raise ConfigError(f"--out {str(out)!r} already holds a run ({', '.join(used)}); pass --resume to continue "
                           "it or choose another --out")
+    sets = [*args.set, "trust_pickle=true"] if args.trust_pickle else args.set
     return resolve(args.algo, args.action, config_file=args.config, timesteps=args.timesteps, n_envs=args.n_envs,
-                   seed=0 if args.seed is None else args.seed, sets=args.set, vec_env=args.vec)
+                   seed=0 if args.seed is None else args.seed, sets=sets, vec_env=args.vec)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,5 +1,5 @@
-"""Callbacks of a training run: evaluation on the fixed suite (success rate included) and checkpoints
-that a resumed run can continue from exactly."""
+"""Callbacks of a training run: evaluation on the fixed suite (success rate included), checkpoints
+that a resumed run can continue from exactly, and a progress bar that ends where training ends."""
 
 from __future__ import annotations
 
@@ -10,13 +10,14 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback, ProgressBarCallback
 
 CHECKPOINT_NAME = re.compile(r"^model_(\d+)_steps\.zip$")
 
 
 def checkpoint_stem(directory: Path, steps: int) -> Path:
-    """``directory/model_<steps>_steps``: the zip, ``.vecnormalize.pkl`` and ``.replay_buffer.pkl`` share it."""
+    """``directory/model_<steps>_steps``: the zip, ``.vecnormalize.npz`` / ``.pkl`` and ``.replay_buffer.npz``
+    share it."""
     return Path(directory) / f"model_{steps}_steps"
 
 
@@ -128,7 +129,22 @@ class RolloutCheckpointCallback(CheckpointCallback):
         return path
 
     def _prune_replay_buffers(self) -> None:
-        buffers = sorted((int(m.group(1)), p) for p in Path(self.save_path).glob("model_*_steps.replay_buffer.pkl")
-                         if (m := re.match(r"model_(\d+)_steps", p.name)))
+        buffers = sorted((int(m.group(1)), p) for p in Path(self.save_path).glob("model_*_steps.replay_buffer.*")
+                         if (m := re.match(r"model_(\d+)_steps\.replay_buffer\.(npz|pkl)$", p.name)))
         for _, path in buffers[: max(0, len(buffers) - self.keep_replay_buffers)]:
             os.remove(path)
+
+
+class TrainingProgressBar(ProgressBarCallback):
+    """SB3's progress bar counting from the model's timesteps to ``end``, the count training really ends at
+    (``train.trainer.planned_timesteps``: whole rollouts), instead of to the requested total, which a PPO
+    run overshoots (``6,144/5,000``)."""
+
+    def __init__(self, end: int) -> None:
+        super().__init__()
+        self.end = end
+
+    def _on_training_start(self) -> None:
+        from stable_baselines3.common import callbacks
+
+        self.pbar = callbacks.tqdm(total=self.end - self.model.num_timesteps)

@@ -21,11 +21,15 @@ episode one of them, ``train.envs.SuiteMix``; evaluation on the first), then ``e
 | torch_threads | torch CPU threads (1 is fastest for small nets on a shared 2-core machine) |
 | init_from | null, or a model zip of the same algo, action type and network (e.g. from ``train.imitate``) whose
 policy weights (all but ``log_std``) and VecNormalize statistics the run starts from |
+| trust_pickle | false; true lets ``init_from`` unpickle its files (``--trust-pickle``; never kept for ``--resume``) |
+
+A mistyped key is answered with the closest valid ones ("did you mean hyperparams.gamma?").
 """
 
 from __future__ import annotations
 
 import copy
+import difflib
 import inspect
 import math
 import os
@@ -35,7 +39,7 @@ from typing import Any
 
 import yaml
 
-from baselines.sb3_policy import ACTIONS, ALGOS
+from baselines.sb3_policy import ACTIONS, ALGOS, MAX_TORCH_THREADS
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -62,6 +66,7 @@ DEFAULTS: dict[str, Any] = {
     "checkpoint": {"freq": 50_000, "keep_replay_buffers": 1},
     "torch_threads": 1,
     "init_from": None,
+    "trust_pickle": False,
 }
 #: Keywords the trainer sets itself; a config may not pass them as hyperparameters.
 RESERVED = ("policy", "env", "seed", "device", "verbose", "tensorboard_log", "policy_kwargs", "_init_setup_model")
@@ -152,10 +157,42 @@ def parse_set(assignment: str) -> tuple[list[str], Any]:
     return key.strip().split("."), value
 
 
+def did_you_mean(word: str, choices) -> str:
+    """`` (did you mean X or Y?)`` for the choices closest to ``word`` (difflib), else ``""``."""
+    close = difflib.get_close_matches(word, list(choices), n=3, cutoff=0.6)
+    return f" (did you mean {' or '.join(close)}?)" if close else ""
+
+
+def _dotted_keys(config: dict) -> list[str]:
+    """The keys ``--set`` can name, dotted: the top-level ones, the algorithm's hyperparameters and the env's
+    fields (to suggest ``hyperparams.gamma`` for ``gamma``)."""
+    from dataclasses import fields
+
+    from baselines.sb3_policy import algo_class
+    from uav_threat_env.config import EnvConfig
+
+    keys = list(DEFAULTS)
+    if config.get("algo") in ALGOS:
+        keys += [f"hyperparams.{name}" for name in inspect.signature(algo_class(config["algo"]).__init__).parameters
+                 if name not in ("self", *RESERVED)]
+    keys += [f"env.{field.name}" for field in fields(EnvConfig)]
+    return keys
+
+
+def suggest_key(key: str, config: dict) -> str:
+    """The dotted keys closest to ``key``, or that end in it (``gamma`` -> ``hyperparams.gamma``)."""
+    keys = _dotted_keys(config)
+    ending = [k for k in keys if k.rpartition(".")[2] == key.rpartition(".")[2] and k != key]
+    close = difflib.get_close_matches(key, keys, n=3, cutoff=0.6)
+    found = list(dict.fromkeys(ending + close))[:3]
+    return f" (did you mean {' or '.join(found)}?)" if found else ""
+
+
 def apply_set(config: dict, assignment: str) -> None:
     path, value = parse_set(assignment)
     if path[0] not in DEFAULTS:
-        raise ConfigError(f"--set {assignment!r}: unknown key {path[0]!r}; valid: {', '.join(DEFAULTS)}")
+        raise ConfigError(f"--set {assignment!r}: unknown key {path[0]!r}{suggest_key('.'.join(path), config)}; "
+                          f"valid: {', '.join(DEFAULTS)}")
     node = config
     for part in path[:-1]:
         if not isinstance(node.get(part), dict):
@@ -178,7 +215,8 @@ def resolve(algo: str, action: str, *, config_file: str | Path | None = None, ti
         raise ConfigError(f"section {action!r} of {str(path)!r} must be a mapping")
     unknown = sorted(set(section) - set(DEFAULTS))
     if unknown:
-        raise ConfigError(f"unknown key(s) {unknown} in section {action!r} of {str(path)!r}; valid: "
+        hints = "".join(suggest_key(key, {"algo": algo}) for key in unknown)
+        raise ConfigError(f"unknown key(s) {unknown} in section {action!r} of {str(path)!r}{hints}; valid: "
                           f"{', '.join(DEFAULTS)}")
     config = {"algo": algo, "action": action, "seed": seed, "config_file": str(path),
               **_merge(DEFAULTS, section)}
@@ -207,7 +245,11 @@ def validate(config: dict) -> None:
     _integer(config, "n_timesteps", 1, name="n_timesteps (--timesteps)")
     _integer(config, "n_envs", 1, name="n_envs (--n-envs)")
     _integer(config, "seed", 0, name="seed (--seed)")
-    _integer(config, "torch_threads", 1)
+    threads = config["torch_threads"]
+    if not (_is_int(threads) and 1 <= threads <= MAX_TORCH_THREADS):
+        raise ConfigError(f"torch_threads must be an integer in [1, {MAX_TORCH_THREADS}], got {threads!r}")
+    if not isinstance(config.get("trust_pickle", False), bool):
+        raise ConfigError(f"trust_pickle must be true or false, got {config['trust_pickle']!r}")
     if config["vec_env"] not in VEC_ENVS:
         raise ConfigError(f"vec_env (--vec) must be one of {', '.join(VEC_ENVS)}, got {config['vec_env']!r}")
     if config["vec_env"] == "batched" and config["action"] == "candidate":
@@ -245,8 +287,27 @@ def validate(config: dict) -> None:
     activation = config["policy_kwargs"].get("activation_fn")
     if activation is not None and activation not in ACTIVATIONS:
         raise ConfigError(f"policy_kwargs.activation_fn must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
+    _check_net_arch(config["policy_kwargs"].get("net_arch"))
     _check_hyperparams(config)
     _check_init_from(config)
+
+
+NET_ARCH_KEYS = ("pi", "vf", "qf")
+
+
+def _check_net_arch(net_arch: Any) -> None:
+    """ConfigError unless ``net_arch`` is None, a list of layer widths >= 1, or a mapping of ``NET_ARCH_KEYS``
+    to such lists."""
+    def widths(value: Any) -> bool:
+        return isinstance(value, list) and all(_is_int(w) and w >= 1 for w in value)
+
+    if net_arch is None or widths(net_arch):
+        return
+    if isinstance(net_arch, dict) and net_arch and set(net_arch) <= set(NET_ARCH_KEYS) \
+            and all(widths(v) for v in net_arch.values()):
+        return
+    raise ConfigError(f"policy_kwargs.net_arch must be a list of layer widths (integers >= 1) or a mapping of "
+                      f"{', '.join(NET_ARCH_KEYS)} to such lists, got {net_arch!r}")
 
 
 def _check_init_from(config: dict) -> None:
@@ -356,7 +417,8 @@ def _check_hyperparams(config: dict) -> None:
     accepted = set(inspect.signature(cls.__init__).parameters) - {"self", *RESERVED}
     bad = sorted(set(config["hyperparams"]) - accepted)
     if bad:
-        raise ConfigError(f"{ALGOS[config['algo']]} takes no hyperparameter(s) {bad}; "
+        hints = "".join(did_you_mean(key, accepted) for key in bad)
+        raise ConfigError(f"{ALGOS[config['algo']]} takes no hyperparameter(s) {bad}{hints}; "
                           f"valid: {', '.join(sorted(accepted))}")
     reserved = sorted(set(config["hyperparams"]) & set(RESERVED))
     if reserved:
@@ -365,10 +427,21 @@ def _check_hyperparams(config: dict) -> None:
         error = _hyperparam_error(config["algo"], key, value)
         if error:
             raise ConfigError(f"hyperparams.{key} {error}, got {value!r}")
+    defaults = {name: p.default for name, p in inspect.signature(cls.__init__).parameters.items()}
+    batch_size = config["hyperparams"].get("batch_size", defaults.get("batch_size"))
     if config["algo"] == "ppo":
         n_steps = config["hyperparams"].get("n_steps", 2048)
         if n_steps * config["n_envs"] < 2:
             raise ConfigError(f"PPO needs hyperparams.n_steps * n_envs >= 2, got {n_steps} * {config['n_envs']}")
+        if batch_size > n_steps * config["n_envs"]:
+            raise ConfigError(f"hyperparams.batch_size {batch_size} is larger than a rollout (n_steps * n_envs = "
+                              f"{n_steps} * {config['n_envs']} = {n_steps * config['n_envs']}); a minibatch is "
+                              f"at most one rollout")
+    elif "buffer_size" in defaults and _is_int(batch_size):
+        buffer_size = config["hyperparams"].get("buffer_size", defaults["buffer_size"])
+        if batch_size > buffer_size:
+            raise ConfigError(f"hyperparams.batch_size {batch_size} is larger than the replay buffer "
+                              f"(buffer_size {buffer_size}); a batch is sampled from it")
 
 
 def training_suites(config: dict) -> list[str | None]:

@@ -13,9 +13,11 @@ observation), the dataset is aggregated, the observation statistics are refitted
 mean action is regressed onto the labels (mean squared error, Adam). SB3 and gymnasium have no imitation
 learner; the ``imitation`` package would add a dependency for these few lines.
 
-After each iteration ``model.zip`` (atomically), ``eval/evaluations.npz`` (the training callback's format:
-success on the fixed evaluation episodes) and ``summary.yaml`` are written, so an interrupted run keeps its
-last finished iteration; it is not resumable (the dataset is not saved).
+After each iteration ``model.zip`` (atomically, with its ``.vecnormalize.npz`` statistics),
+``eval/evaluations.npz`` (the training callback's format: success on the fixed evaluation episodes) and
+``summary.yaml`` (``complete: false`` and ``iterations_done`` until the last) are written, so an interrupted
+run keeps its last finished iteration; the file ``incomplete`` is there from the start until the last
+iteration is saved, so a run that stopped early says so. It is not resumable (the dataset is not saved).
 """
 
 from __future__ import annotations
@@ -27,9 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.sb3_policy import TRUST_FLAG
 from train.config import ConfigError, check_out, resolve
 
 EXCLUDED_EXPERTS = ("random", "route-follow")
+#: In ``out/`` from the start of a run until its last iteration is saved.
+INCOMPLETE = "incomplete"
 
 
 def experts() -> list[str]:
@@ -143,6 +148,8 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
                                                "epochs": epochs, "batch_size": batch_size, "lr": lr}},
                  version_info)
 
+    _write_text(out / INCOMPLETE, f"python -m train.imitate has not finished its {iterations} iterations "
+                f"(summary.yaml says how many it saved); started by: {' '.join(sys.argv)}\n")
     optimiser = torch.optim.Adam(model.policy.parameters(), lr=lr)
 
     def act(obs):
@@ -168,8 +175,11 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
                                 "episodes": stream.episodes, "loss": round(loss, 6),
                                 "eval_success_rate": float(np.mean(successes))})
         summary = {"expert": expert, "wall_time_s": round(time.perf_counter() - started, 1),
+                   "complete": i + 1 == iterations, "iterations_done": i + 1, "iterations_planned": iterations,
                    "iterations": iterations_done, "command": " ".join(sys.argv)}
         _write_text(out / "summary.yaml", yaml.safe_dump(summary, sort_keys=False))
+        if i + 1 == iterations:
+            (out / INCOMPLETE).unlink()
         print(f"iteration {i}: {len(observations)} samples, loss {loss:.4f}, eval success "
               f"{np.mean(successes):.2f}", file=sys.stderr)
     venv.close()  # and env
@@ -184,16 +194,20 @@ def _save_npz(path: str, arrays: dict) -> None:
 
 
 def parse_args(argv: list[str] | None = None):
-    parser = argparse.ArgumentParser(prog="python -m train.imitate", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    class Help(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+        """The module docstring as written, and each option's default."""
+
+    parser = argparse.ArgumentParser(prog="python -m train.imitate", description=__doc__, formatter_class=Help)
     parser.add_argument("--expert", default="paper-multi", help="a built-in policy: " + ", ".join(experts()))
     parser.add_argument("--out", type=Path, required=True, help="run folder, e.g. runs/NAME")
     parser.add_argument("--iterations", type=int, default=8, help="DAgger iterations (>= 1)")
     parser.add_argument("--steps", type=int, default=25_000, help="labelled env steps per iteration (>= 1)")
     parser.add_argument("--epochs", type=int, default=5, help="passes over the dataset per iteration (>= 1)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the learner and of the episode stream")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a key of ppo.yaml's continuous section, as in python -m train")
+    parser.add_argument(TRUST_FLAG, dest="trust_pickle", action="store_true",
+                        help="let init_from unpickle its files (only files from a source you trust)")
     args = parser.parse_args(argv)
     if args.expert not in experts():
         parser.error(f"--expert must be one of {', '.join(experts())}, got {args.expert!r}")
@@ -204,7 +218,8 @@ def parse_args(argv: list[str] | None = None):
         check_out(args.out)
         if (args.out / "config.yaml").exists():
             raise ConfigError(f"--out {str(args.out)!r} already holds a run; choose another --out")
-        args.config = resolve("ppo", "continuous", seed=args.seed, sets=args.set)
+        args.config = resolve("ppo", "continuous", seed=args.seed,
+                              sets=[*args.set, "trust_pickle=true"] if args.trust_pickle else args.set)
         if args.config["vec_env"] == "batched":
             raise ConfigError("vec_env batched: imitation flies one env with its expert; leave vec_env at dummy")
         from train.model import check_buildable

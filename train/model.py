@@ -4,6 +4,7 @@ threads it runs on, and a dry build that checks what only SB3 knows before anyth
 from __future__ import annotations
 
 import inspect
+import io
 from pathlib import Path
 
 import numpy as np
@@ -49,9 +50,9 @@ def _policy_kwargs(config: dict) -> dict:
 def set_torch_threads(config: dict) -> None:
     """The process's torch CPU threads per ``config["torch_threads"]``; called before any model is built or
     loaded (evaluation runs in the same process; SubprocVecEnv workers run no torch)."""
-    import torch
+    from baselines.sb3_policy import set_torch_threads as set_threads
 
-    torch.set_num_threads(config["torch_threads"])
+    set_threads(config["torch_threads"])
 
 
 def build_model(config: dict, venv, **kwargs):
@@ -84,7 +85,7 @@ def check_buildable(config: dict) -> None:
                           f"hyperparams settings: {type(error).__name__}: {error}") from error
     try:
         if config["init_from"] is not None:
-            start_from(model, config["algo"], config["init_from"])
+            start_from(model, config["algo"], config["init_from"], bool(config.get("trust_pickle")))
     finally:
         venv.close()
 
@@ -94,14 +95,33 @@ def check_buildable(config: dict) -> None:
 NOT_COPIED = ("log_std",)
 
 
-def start_from(model, algo: str, path: str) -> None:
+def start_from(model, algo: str, path: str, trust_pickle: bool = False) -> None:
     """Copy the policy weights (all but ``NOT_COPIED``) of the ``algo`` model zip ``path`` into ``model``, and its
     VecNormalize observation statistics into ``model``'s VecNormalize env when both have one; ConfigError
-    when the networks differ."""
-    from baselines.sb3_policy import check_model, load_vecnormalize
+    when the networks differ or (without ``trust_pickle``) a file would need unpickling. The weights are
+    ``policy.pth`` read by ``torch.load(weights_only=True)``; with ``trust_pickle``, ``ALGO.load``."""
+    from baselines.sb3_policy import UntrustedFileError, check_model, check_untrusted, load_vecnormalize
 
-    source = algo_class(algo).load(path, device="cpu")
-    weights = {k: v for k, v in source.policy.state_dict().items() if k not in NOT_COPIED}
+    try:
+        if trust_pickle:
+            state = algo_class(algo).load(path, device="cpu").policy.state_dict()
+        else:
+            import zipfile
+
+            import torch
+
+            check_untrusted(path)
+            with zipfile.ZipFile(path) as archive:
+                state = torch.load(io.BytesIO(archive.read("policy.pth")), map_location="cpu", weights_only=True)
+        stats = check_model(path).get("vecnormalize")
+        normalizer = model.get_vec_normalize_env()
+        obs_rms = load_vecnormalize(Path(path).parent / stats, trust_pickle).obs_rms \
+            if stats is not None and normalizer is not None else None
+    except UntrustedFileError as error:
+        raise ConfigError(f"init_from: {error}") from None
+    except (KeyError, RuntimeError, ValueError, OSError) as error:
+        raise ConfigError(f"init_from {path!r} cannot be read: {type(error).__name__}: {error}") from None
+    weights = {k: v for k, v in state.items() if k not in NOT_COPIED}
     try:
         missing, unexpected = model.policy.load_state_dict(weights, strict=False)
     except RuntimeError as error:
@@ -110,7 +130,5 @@ def start_from(model, algo: str, path: str) -> None:
     if set(missing) - set(NOT_COPIED) or unexpected:
         raise ConfigError(f"init_from {path!r} has another network than this run's policy_kwargs: missing "
                           f"{sorted(set(missing) - set(NOT_COPIED))}, unexpected {sorted(unexpected)}")
-    stats = check_model(path).get("vecnormalize")
-    normalizer = model.get_vec_normalize_env()
-    if stats is not None and normalizer is not None:
-        normalizer.obs_rms = load_vecnormalize(Path(path).parent / stats).obs_rms
+    if obs_rms is not None:
+        normalizer.obs_rms = obs_rms
