@@ -202,3 +202,18 @@ def test_shipped_model_loads_and_completes_an_episode(path):
         if terminated or truncated:
             break
     assert terminated or truncated
+
+
+@pytest.mark.parametrize("threads", [0, 257, 100_000])
+def test_torch_threads_out_of_range_are_refused_before_any_output(threads, tmp_path, capsys):
+    """torch.set_num_threads(100000) segfaults: the benchmark refuses it (exit 2) before --out is made."""
+    from baselines.sb3_policy import set_torch_threads
+
+    with pytest.raises(ValueError, match=f"torch threads must be an integer in \\[1, 256\\], got {threads}"):
+        set_torch_threads(threads)
+    with pytest.raises(SystemExit) as exit_info:
+        benchmark.parse_args(["--policies", "sb3:models/ppo_continuous.zip", "--torch-threads", str(threads),
+                              "--out", str(tmp_path / "out")])
+    assert exit_info.value.code == 2
+    assert f"--torch-threads must be in [1, 256], got {threads}" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
