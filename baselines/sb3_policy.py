@@ -275,8 +275,8 @@ def refuse(what: str, path: str | Path, why: str) -> UntrustedFileError:
     return UntrustedFileError(
         f"{what} {str(path)!r} would have to be unpickled ({why}), which runs any code the file holds; refused. "
         f"Pass {TRUST_FLAG} (training config: trust_pickle: true) only for a file from a source you trust; "
-        f"a model of this project converts once to pickle-free files with `python -m train.export --convert "
-        f"MODEL.zip {TRUST_FLAG}`")
+        f"such a file converts once to pickle-free files with `python -m train.export --convert FILE {TRUST_FLAG}` "
+        "(FILE: a model zip of python -m train, or a statistics .pkl)")
 
 
 #: The keys of an ``.npz`` statistics file (see the module docstring).

@@ -153,6 +153,33 @@ def test_rl_zoo_statistics_pickle_is_refused_unless_trusted(tmp_path, capsys):
     assert marker.exists()
 
 
+def test_rl_zoo_statistics_convert_once_and_then_load_without_trust(tmp_path, capsys):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    run = tmp_path / "logs" / "ppo" / f"{ENV_ID}_1"
+    (run / ENV_ID).mkdir(parents=True)
+    PPO("MlpPolicy", gym.make(ENV_ID), n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}).save(
+        run / f"{ENV_ID}.zip")
+    stats = VecNormalize(DummyVecEnv([lambda: gym.make(ENV_ID)]))
+    stats.reset()
+    for _ in range(20):
+        stats.step(np.array([stats.action_space.sample()]))
+    stats.save(str(run / ENV_ID / "vecnormalize.pkl"))
+    spec = f"sb3:{run / f'{ENV_ID}.zip'}:ppo"
+    exits_2(lambda: export.main(["--convert", str(run / ENV_ID / "vecnormalize.pkl")]), capsys)
+    export.main(["--convert", str(run / ENV_ID / "vecnormalize.pkl"), TRUST])
+    env = gym.make(ENV_ID)
+    converted, trusted = SB3Policy(spec, env), SB3Policy(spec, env, trust_pickle=True)
+    assert converted.info.vecnormalize == run / ENV_ID / "vecnormalize.npz"
+    obs, _ = env.reset(seed=5)
+    with open(run / ENV_ID / "vecnormalize.pkl", "rb") as f:
+        pickled = pickle.load(f)  # the test's own file
+    assert np.array_equal(converted.obs_stats.normalize_obs(obs), pickled.normalize_obs(obs))
+    assert not np.allclose(pickled.normalize_obs(obs), obs)  # the statistics change something
+    assert np.array_equal(converted.predict(obs)[0], trusted.predict(obs)[0])
+
+
 # --- python -m baselines.record -------------------------------------------------------------------------------
 @pytest.mark.parametrize("kind", DOCTORED)
 def test_recorder_refuses_a_doctored_model(kind, tmp_path, capsys):

@@ -3,6 +3,7 @@ a model in place to files that load without unpickling.
 
     python -m train.export runs/NAME/model.zip models/NAME.zip
     python -m train.export --convert runs/NAME/model.zip --trust-pickle
+    python -m train.export --convert logs/ppo/UAVSuddenThreat-v0_1/UAVSuddenThreat-v0/vecnormalize.pkl --trust-pickle
 
 A copy's metadata names the renamed statistics (``models/NAME.vecnormalize.npz``; the ``.pkl`` twin is
 copied too when there is one); everything else in the zip is copied byte for byte.
@@ -11,6 +12,7 @@ copied too when there is one); everything else in the zip is copied byte for byt
 the statistics ``.pkl``) writes the ``.npz`` statistics next to the ``.pkl``, and rewrites the zip's ``data``
 without the pickled training state (``STRIPPED``: SB3 rebuilds it on load) and with the metadata naming the
 ``.npz``; ``policy.pth`` and every other entry are copied byte for byte. ``PPO.load`` etc. still read it.
+Given a statistics ``.pkl`` (e.g. rl-zoo3's ``vecnormalize.pkl``), it writes the ``.npz`` twin only.
 """
 
 from __future__ import annotations
@@ -77,10 +79,26 @@ def export_model(source: str | Path, target: str | Path) -> Path:
     return target
 
 
-def convert_model(path: str | Path, trust_pickle: bool = False) -> Path:
-    """Convert model zip ``path`` in place (see the module docstring); returns it. UntrustedFileError when
-    the statistics are a pickle and ``trust_pickle`` is not given."""
+def convert_statistics(path: str | Path, trust_pickle: bool = False) -> Path:
+    """The ``.npz`` twin of the VecNormalize pickle ``path``, written atomically; returns it."""
     path = Path(path)
+    npz = path.with_suffix(STATISTICS_SUFFIX)
+    normalizer = load_vecnormalize(path, trust_pickle)
+    tmp = npz.with_name(npz.name + ".partial")
+    save_statistics(normalizer, tmp)
+    os.replace(tmp, npz)
+    return npz
+
+
+def convert_model(path: str | Path, trust_pickle: bool = False) -> Path:
+    """Convert model zip ``path`` in place (see the module docstring), or write the ``.npz`` of a statistics
+    ``.pkl``; returns what was written. UntrustedFileError when the statistics are a pickle and
+    ``trust_pickle`` is not given."""
+    path = Path(path)
+    if path.suffix == PICKLE_SUFFIX:
+        if not path.is_file():
+            raise FileNotFoundError(f"statistics {str(path)!r} do not exist")
+        return convert_statistics(path, trust_pickle)
     metadata = check_model(path)
     stats = metadata.get("vecnormalize")
     new_stats = stats
@@ -88,10 +106,7 @@ def convert_model(path: str | Path, trust_pickle: bool = False) -> Path:
         named = path.parent / stats
         npz = named.with_suffix(STATISTICS_SUFFIX)
         if statistics_file(named) != npz:
-            normalizer = load_vecnormalize(named, trust_pickle)
-            tmp = npz.with_name(npz.name + ".partial")
-            save_statistics(normalizer, tmp)
-            os.replace(tmp, npz)
+            convert_statistics(named, trust_pickle)
         new_stats = os.path.relpath(npz, path.parent)
 
     def change(data: dict) -> dict:
@@ -108,7 +123,8 @@ def main(argv: list[str] | None = None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("source", type=Path, help="a model zip written by python -m train")
     parser.add_argument("target", type=Path, nargs="?", help="the copy, e.g. models/NAME.zip")
-    parser.add_argument("--convert", action="store_true", help="convert SOURCE in place (no TARGET)")
+    parser.add_argument("--convert", action="store_true", help="convert SOURCE (a model zip, or a statistics "
+                        ".pkl) in place (no TARGET)")
     parser.add_argument(TRUST_FLAG, dest="trust_pickle", action="store_true",
                         help="with --convert: unpickle SOURCE's statistics .pkl (only for a file you trust)")
     args = parser.parse_args(argv)
