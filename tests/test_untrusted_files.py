@@ -231,6 +231,21 @@ def test_init_from_with_the_trust_flag_unpickles(tmp_path):
     assert marker.exists() and args.config_dict["trust_pickle"] is True
 
 
+def test_resume_refuses_an_init_from_doctored_after_the_run(tmp_path, capsys):
+    """config.yaml keeps init_from, which --resume checks again: a source changed since is refused too."""
+    folder = tmp_path / "source"
+    folder.mkdir()
+    for suffix in (".zip", ".vecnormalize.npz"):
+        shutil.copy(MODELS / f"dagger_paper_multi{suffix}", folder)
+    source, run = folder / "dagger_paper_multi.zip", tmp_path / "run"
+    train_cli.main(["--algo", "ppo", "--action", "continuous", "--out", str(run), "--timesteps", "32", "--n-envs",
+                    "1", "--no-progress-bar", *TINY_PPO, "--set=checkpoint.freq=32", f"--set=init_from={source}"])
+    marker = tmp_path / "marker"
+    rewrite_data(MODELS / "dagger_paper_multi.zip", source, lambda d: d.update(evil=payload(marker)))
+    err = exits_2(lambda: train_cli.main(["--resume", "--out", str(run), "--timesteps", "64"]), capsys)
+    assert f"init_from: SB3 model '{source}' would have to be unpickled" in err and not marker.exists()
+
+
 # --- python -m train --resume ----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def killed_run(tmp_path_factory):
