@@ -200,6 +200,18 @@ def test_recorder_with_the_trust_flag_unpickles(tmp_path):
     assert marker.exists()
 
 
+# --- python -m train.evaluate ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", DOCTORED)
+def test_evaluate_refuses_a_doctored_model(kind, tmp_path, capsys):
+    from train import evaluate
+
+    make, fragment = DOCTORED[kind]
+    marker = tmp_path / "marker"
+    model = make(tmp_path / "m", marker)
+    err = exits_2(lambda: evaluate.main([str(model), "--suites", "static", "--episodes", "1"]), capsys)
+    assert fragment in err and not marker.exists()
+
+
 # --- python -m train --set init_from=ZIP, python -m train.imitate ------------------------------------------------
 TINY_PPO = ["--set=policy_kwargs.net_arch={pi: [256, 256], vf: [64]}", "--set=policy_kwargs.log_std_init=-1.0",
             "--set=hyperparams.n_steps=32", "--set=hyperparams.batch_size=32", "--set=eval.freq=0",

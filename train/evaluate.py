@@ -16,6 +16,7 @@ import csv
 import sys
 from pathlib import Path
 
+from baselines.sb3_policy import TRUST_FLAG, UntrustedFileError
 from baselines.suites import EVAL_SEEDS, get_suite
 
 #: Where the seeds of this evaluation start within EVAL_SEEDS (the EvalCallback uses the first ones).
@@ -27,10 +28,11 @@ def eval_seed(suite: str, episode: int) -> int:
     return EVAL_SEEDS[EVAL_OFFSET + 1000 * get_suite(suite).index + episode]
 
 
-def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | None = None) -> list[dict]:
+def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | None = None,
+             trust_pickle: bool = False) -> list[dict]:
     """``run_episode`` rows of ``model`` (a zip, an ``sb3:`` spec or a built-in policy name such as
     ``paper``) on each suite's evaluation seeds; a candidate model's decision records (``SB3Policy.decisions``)
-    are appended to ``decisions`` when it is given."""
+    are appended to ``decisions`` when it is given. ``trust_pickle``: as ``baselines.sb3_policy.SB3Policy``."""
     import gymnasium as gym
 
     from baselines.benchmark import run_episode
@@ -42,7 +44,7 @@ def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | No
     for name in suites:
         suite = get_suite(name)
         env = gym.make(ENV_ID, **suite.env_kwargs(0))
-        policy = make_policy(spec, env, eval_seed(name, 0), 1)
+        policy = make_policy(spec, env, eval_seed(name, 0), 1, trust_pickle)
         for i in range(episodes):
             rows.append(run_episode(spec, name, i, eval_seed(name, i), policy=policy, env=env))
         env.close()
@@ -71,6 +73,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--suites", default=",".join(SUITES))
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--out", type=Path)
+    parser.add_argument(TRUST_FLAG, dest="trust_pickle", action="store_true",
+                        help="let the model be unpickled (only files from a source you trust)")
     args = parser.parse_args(argv)
     suites = [s for s in args.suites.split(",") if s]
     for name in suites:
@@ -81,7 +85,10 @@ def main(argv: list[str] | None = None) -> None:
     if not 1 <= args.episodes <= 1000:
         parser.error(f"--episodes must be in [1, 1000], got {args.episodes}")
     decisions: list[dict] = []
-    rows = evaluate(args.model, suites, args.episodes, decisions)
+    try:
+        rows = evaluate(args.model, suites, args.episodes, decisions, args.trust_pickle)
+    except UntrustedFileError as error:  # refused when the first suite's policy is built, before any episode
+        parser.error(str(error))
     rates = summary(rows)
     print(" ".join(f"{k}={v:.2f}" for k, v in rates.items()), f"mean={sum(rates.values()) / len(rates):.3f}")
     agreement = selector_agreement(decisions)
