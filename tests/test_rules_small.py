@@ -32,7 +32,7 @@ def test_tasks_chunk_each_policy_and_suite_in_order_with_the_suites_seeds():
     from baselines.suites import get_suite
 
     tasks = benchmark.make_tasks(["paper", "dwa"], ["static"], 5, 2, 2)
-    seeds = get_suite("static").seeds(5, 2)
+    seeds = get_suite("static").seeds(5, 2, "test")  # the benchmark's default split
     assert [(t.policy, t.episodes) for t in tasks] == [("paper", (0, 1)), ("paper", (2, 3)), ("paper", (4,)),
                                                        ("dwa", (0, 1)), ("dwa", (2, 3)), ("dwa", (4,))]
     assert tasks[1].seeds == (seeds[2], seeds[3])
@@ -129,10 +129,11 @@ def test_seed_rows_per_model_and_suite_in_configuration_seed_and_suite_order():
         seed_stats.seed_rows(episodes, {"sb3:c.zip": ("cfg", 2)})
 
 
-def test_intervals_pool_seed_outcomes_and_collapse_without_spread():
+def test_intervals_pool_seed_outcomes_and_stay_exact_without_spread():
     mean, low, high = seed_stats.suite_interval([3, 1], [4, 4])
     assert mean == 0.5 and low < 0.5 < high
-    assert seed_stats.suite_interval([4, 2], [4, 2]) == (1.0, 1.0, 1.0)
+    # every episode a success: no bootstrap spread, so the exact (Clopper-Pearson) interval of a 4-episode seed
+    assert seed_stats.suite_interval([4, 2], [4, 2]) == (1.0, pytest.approx(0.025 ** (1 / 4)), 1.0)
     one_seed = seed_stats.aggregate(np.array([[0.2, 0.4, 0.9]]))
     assert one_seed["mean"] == (pytest.approx(0.5),) * 3
     two = seed_stats.aggregate(np.array([[0.0, 1.0], [1.0, 1.0]]))
