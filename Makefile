@@ -34,3 +34,18 @@ lint: $(VENV)/.full
 
 clean:
 	rm -rf $(VENV) build *.egg-info
+
+# The documentation site (mkdocs.yml; tests/test_docs.py builds it with --strict) and its browser check, which
+# drives Debian's chromium: installed only where /usr/bin/chromium is missing.
+.PHONY: docs
+$(VENV)/.docs: $(VENV)/.full
+	$(PIP) install --quiet -e ".[docs]"
+	touch $@
+
+/usr/bin/chromium:
+	apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
+
+test: $(VENV)/.docs /usr/bin/chromium
+
+docs: $(VENV)/.docs
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict

@@ -1,4 +1,5 @@
-"""The README's promises: its Python blocks run as written, and every dotted name it gives exists."""
+"""The README's promises: its Python blocks run as written, every dotted name it gives exists, every file it
+links exists, and it stays short."""
 
 import importlib
 import re
@@ -6,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+ROOT = Path(__file__).resolve().parent.parent
+README = (ROOT / "README.md").read_text()
 BLOCKS = re.findall(r"```python\n(.*?)```", README, flags=re.S)
 NAMES = sorted(set(re.findall(r"\b((?:baselines|uav_threat_env)(?:\.[A-Za-z_]\w*)+)\b(?!\.\w)", README)))
 
@@ -38,3 +40,14 @@ def test_readme_python_block_runs(index):
 @pytest.mark.parametrize("name", NAMES)
 def test_readme_name_exists(name):
     assert resolve(name) is not None
+
+
+def test_readme_links_name_existing_files():
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", README)
+    local = [link for link in links if "://" not in link]
+    assert "docs/leaderboard.md" in local and "CHANGELOG.md" in local
+    assert [link for link in local if not (ROOT / link).exists()] == []
+
+
+def test_readme_reads_in_five_minutes():
+    assert len(README.splitlines()) <= 250

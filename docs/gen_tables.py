@@ -1,0 +1,382 @@
+"""The leaderboard, speed tables and result figures of the README and the docs, from the committed results.
+
+    python docs/gen_tables.py           # rewrite the generated blocks and figures
+    python docs/gen_tables.py --check   # exit 1, naming the files, if any block differs from the results
+
+Reads the benchmark runs under ``docs/results/<run>/`` (``results.csv`` and ``episodes.csv.gz``, as
+``uav-threat-bench`` writes them; the runs and their commands are listed in ``RUNS``), then rewrites the text
+between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` in ``README.md`` (``leaderboard``),
+``docs/leaderboard.md`` (``full-table``) and ``docs/performance.md`` (``speed-table``), and draws
+``docs/figures/leaderboard.png`` (success heatmap and the collision / time-out split) and
+``docs/figures/decision_time.png`` (per-episode decision time, log scale). It also rewrites
+``docs/seed_stats.md`` from ``models/seeds.csv`` (``python -m train.seed_stats table``), so one command
+refreshes every generated table.
+
+The tables are built from a *results frame*: one mapping per policy × suite with at least ``RESULT_COLUMNS``.
+Today's frame is the benchmark's own ``results.csv`` (success with its 95 % Wilson interval). Another interval
+plugs in without touching the tables: ``with_intervals(frame, interval)`` recomputes the interval columns with
+any ``interval(successes, n) -> (low, high)`` (an exact one, say), and a frame built elsewhere (a bootstrap over
+training seeds and episodes) goes to the same functions as it is; ``leaderboard_markdown``'s ``interval_name``
+says which interval the caption names.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import gzip
+import math
+import os
+import re
+import sys
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "docs" / "results"
+FIGURES = ROOT / "docs" / "figures"
+SEEDS = ROOT / "models" / "seeds.csv"
+#: The committed benchmark runs, in table order, with the command each ran (``--workers 1``; the rows do not
+#: depend on the worker count).
+RUNS = {
+    "classical": "--policies random,route-follow,paper,paper-literal,dwa,vo",
+    "paper-multi": "--policies paper-multi",
+    "models": "--policies sb3:models/ppo_continuous.zip,sb3:models/ppo_lidar.zip,"
+              "sb3:models/ppo_candidate.zip,sb3:models/ppo_candidate_choice.zip",
+    "models-0.4": "--policies sb3:models/ppo_lidar_mix.zip,sb3:models/ppo_candidate_multi.zip,"
+                  "sb3:models/dagger_paper_multi.zip,sb3:models/ppo_dagger_finetune.zip",
+}
+#: The columns of the committed files that the generator reads: those ``uav-threat-bench`` 0.4 wrote. They are a
+#: record of those runs, so the generator formats them itself rather than with the benchmark's current tables.
+RESULT_COLUMNS = ("policy", "suite", "episodes", "complete", "success_rate", "success_ci_low", "success_ci_high",
+                  "threat_collision_rate", "obstacle_boundary_collision_rate", "timeout_rate", "mean_min_clearance",
+                  "p5_min_clearance", "mean_path_length_ratio", "mean_curvature_sq", "decision_ms_p50",
+                  "decision_ms_p99")
+EPISODE_COLUMNS = ("policy", "suite", "episode", "outcome", "collision", "steps", "decision_ms_p50",
+                   "decision_ms_p99", "decision_ms_mean", "episode_s")
+#: How the committed results.csv computed ``success_ci_low`` / ``success_ci_high``.
+WILSON = "95 % Wilson interval"
+_TEXT_COLUMNS = {"policy", "suite", "outcome", "collision", "complete"}
+_INT_COLUMNS = {"episodes", "episode", "seed", "steps"}
+
+
+# --- reading ------------------------------------------------------------------------------------------
+def _typed(row: Mapping[str, str]) -> dict:
+    """A CSV row with the benchmark's types back: ints, floats, ``complete`` as bool, ``collision`` None."""
+    out: dict = {}
+    for key, value in row.items():
+        if key == "complete":
+            out[key] = value == "True"
+        elif key == "collision":
+            out[key] = value or None
+        elif key in _TEXT_COLUMNS:
+            out[key] = value
+        elif key in _INT_COLUMNS:
+            out[key] = int(value)
+        else:
+            out[key] = float(value)
+    return out
+
+
+def _read_csv(path: Path) -> list[dict]:
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", newline="", encoding="utf-8") as f:
+        return [_typed(row) for row in csv.DictReader(f)]
+
+
+def load_results(results_dir: Path = RESULTS) -> list[dict]:
+    """The results frame of every run in ``RUNS`` (their ``results.csv`` rows, in order)."""
+    rows = []
+    for run in RUNS:
+        part = _read_csv(results_dir / run / "results.csv")
+        missing = set(RESULT_COLUMNS) - set(part[0]) if part else set(RESULT_COLUMNS)
+        if missing:
+            raise ValueError(f"{results_dir / run / 'results.csv'} lacks columns {sorted(missing)}")
+        rows += part
+    return rows
+
+
+def load_episodes(results_dir: Path = RESULTS) -> list[dict]:
+    """The episode rows of every run in ``RUNS`` (their ``episodes.csv.gz``), in order."""
+    rows = []
+    for run in RUNS:
+        part = _read_csv(results_dir / run / "episodes.csv.gz")
+        missing = set(EPISODE_COLUMNS) - set(part[0]) if part else set(EPISODE_COLUMNS)
+        if missing:
+            raise ValueError(f"{results_dir / run / 'episodes.csv.gz'} lacks columns {sorted(missing)}")
+        rows += part
+    return rows
+
+
+# --- intervals ----------------------------------------------------------------------------------------
+def with_intervals(results: Iterable[Mapping], interval) -> list[dict]:
+    """``results`` with ``success_ci_low`` / ``success_ci_high`` recomputed as ``interval(successes, n)`` from each
+    row's ``success_rate`` and ``episodes`` (e.g. an exact interval instead of the committed Wilson one)."""
+    out = []
+    for row in results:
+        n = int(row["episodes"])
+        low, high = interval(round(row["success_rate"] * n), n)
+        out.append({**row, "success_ci_low": float(low), "success_ci_high": float(high)})
+    return out
+
+
+# --- tables -------------------------------------------------------------------------------------------
+def label(policy: str) -> str:
+    """A short policy name: ``sb3:models/NAME.zip`` -> ``NAME``; built-in names as they are."""
+    match = re.fullmatch(r"sb3:(?:.*/)?([^/:]+)\.zip(?::.*)?", policy)
+    return match.group(1) if match else policy
+
+
+def _grid(results: Iterable[Mapping]) -> tuple[list[str], list[str], dict]:
+    """Policies sorted by mean success over their suites (best first, ties in table order), suites in table
+    order, and the rows by (policy, suite)."""
+    results = list(results)
+    by = {(r["policy"], r["suite"]): r for r in results}
+    policies = list(dict.fromkeys(r["policy"] for r in results))
+    suites = list(dict.fromkeys(r["suite"] for r in results))
+    gaps = [(p, s) for p in policies for s in suites if (p, s) not in by]
+    if gaps:
+        raise ValueError(f"the results frame has no row for {gaps[:3]} (and {max(0, len(gaps) - 3)} more)")
+    mean = {p: float(np.mean([by[p, s]["success_rate"] for s in suites])) for p in policies}
+    policies.sort(key=lambda p: -mean[p])
+    return policies, suites, by
+
+
+def leaderboard_markdown(results: Iterable[Mapping], interval_name: str = WILSON) -> str:
+    """Policy × suite success with its interval (``interval_name`` says which), policies by mean success (best
+    first), as a Markdown table."""
+    policies, suites, by = _grid(results)
+    lines = ["| policy | " + " | ".join(s.removesuffix("-v1") for s in suites) + " | mean |",
+             "|---|" + "---|" * (len(suites) + 1)]
+    for p in policies:
+        cells = [f"{by[p, s]['success_rate']:.2f} [{by[p, s]['success_ci_low']:.2f}, "
+                 f"{by[p, s]['success_ci_high']:.2f}]" for s in suites]
+        mean = np.mean([by[p, s]["success_rate"] for s in suites])
+        lines.append(f"| `{label(p)}` | " + " | ".join(cells) + f" | {mean:.2f} |")
+    n = sorted({int(r["episodes"]) for r in by.values()})
+    lines.append("")
+    lines.append(f"Success rate over {'/'.join(map(str, n))} episodes per cell [{interval_name}]; "
+                 "suites are the `-v1` suites; policies sorted by mean success.")
+    return "\n".join(lines)
+
+
+#: The columns of the full table.
+FULL_COLUMNS = ("policy", "suite", "n", "success [95% CI]", "threat hit", "obstacle/edge hit", "timeout",
+                "min clearance m (p5)", "path length ratio", "∫κ² ds", "decision ms p50 / p99")
+
+
+def full_table_markdown(results: Iterable[Mapping]) -> str:
+    """Every headline column of every policy × suite, in run order (the table ``uav-threat-bench`` 0.4 prints)."""
+    lines = ["| " + " | ".join(FULL_COLUMNS) + " |", "|" + "---|" * len(FULL_COLUMNS)]
+    for r in results:
+        lines.append("| " + " | ".join([
+            r["policy"], r["suite"], str(r["episodes"]) + ("" if r.get("complete", True) else " (partial)"),
+            f"{r['success_rate']:.2f} [{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]",
+            f"{r['threat_collision_rate']:.2f}", f"{r['obstacle_boundary_collision_rate']:.2f}",
+            f"{r['timeout_rate']:.2f}", f"{r['mean_min_clearance']:.2f} ({r['p5_min_clearance']:.2f})",
+            f"{r['mean_path_length_ratio']:.3f}", f"{r['mean_curvature_sq']:.3f}",
+            f"{r['decision_ms_p50']:.3f} / {r['decision_ms_p99']:.2f}"]) + " |")
+    return "\n".join(lines)
+
+
+#: The columns of the speed table.
+SPEED_COLUMNS = ("policy", "episodes", "steps", "s per episode", "episodes/s", "decision ms mean",
+                 "decision ms p50 / p99", "policy share of episode time")
+
+
+def speed_markdown(episodes: list[dict]) -> str:
+    """Per policy (run order), over all its episodes: wall time per episode in its worker process, the mean
+    decision time, the median of the per-episode p50 and the 99th percentile of the per-episode p99 decision
+    times, and the share of the episode time spent in ``predict`` (the table ``uav-threat-bench`` 0.4 prints)."""
+    lines = ["| " + " | ".join(SPEED_COLUMNS) + " |", "|" + "---|" * len(SPEED_COLUMNS)]
+    for policy in dict.fromkeys(r["policy"] for r in episodes):
+        group = [r for r in episodes if r["policy"] == policy]
+        steps = sum(r["steps"] for r in group)
+        seconds = sum(r["episode_s"] for r in group)
+        deciding = sum(r["decision_ms_mean"] * r["steps"] for r in group) / 1e3
+        p50 = float(np.median([r["decision_ms_p50"] for r in group]))
+        p99 = float(np.percentile([r["decision_ms_p99"] for r in group], 99))
+        lines.append("| " + " | ".join([
+            policy, str(len(group)), str(steps), f"{seconds / len(group):.3f}", f"{len(group) / seconds:.1f}",
+            f"{1e3 * deciding / steps:.3f}", f"{p50:.3f} / {p99:.2f}", f"{100 * deciding / seconds:.0f} %"]) + " |")
+    return "\n".join(lines)
+
+
+def demo_time_markdown(episodes: list[dict], per_cell: int = 30, workers: int = 2) -> str:
+    """What ``make demo``'s benchmark costs: the episode time of the first ``per_cell`` episodes of every
+    policy × suite in the committed runs, spread over ``workers`` processes."""
+    seconds = sum(r["episode_s"] for r in episodes if r["episode"] < per_cell)
+    cells = len({(r["policy"], r["suite"]) for r in episodes})
+    return (f"its {cells * per_cell:,} episodes took {seconds / workers / 60:.0f} min on {workers} workers in the "
+            f"committed runs (the first {per_cell} episodes of each cell, on the project's shared 2-core machine "
+            "under load), plus the model loads and the GIFs.")
+
+
+# --- figures ------------------------------------------------------------------------------------------
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save(fig, path: Path) -> None:
+    """Write ``fig`` as a PNG and close it."""
+    fig.savefig(path, dpi=100, format="png")
+    _pyplot().close(fig)
+
+
+def leaderboard_figure(results: Iterable[Mapping]):
+    """Heatmap of success (its interval printed in each cell), policies by mean success, and beside it each
+    policy's outcomes over all suites: success, threat hit, obstacle/edge hit, time-out."""
+    plt = _pyplot()
+
+    policies, suites, by = _grid(results)
+    success = np.array([[by[p, s]["success_rate"] for s in suites] for p in policies])
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(16, 0.48 * len(policies) + 1.8),
+                                 gridspec_kw={"width_ratios": [len(suites), 3.2]})
+    image = ax.imshow(success, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+    for i, p in enumerate(policies):
+        for j, s in enumerate(suites):
+            r = by[p, s]
+            ax.text(j, i, f"{r['success_rate']:.2f}\n[{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]",
+                    ha="center", va="center", fontsize=7,
+                    color="white" if not 0.12 <= r["success_rate"] <= 0.88 else "black")
+    ax.set_xticks(range(len(suites)), [s.removesuffix("-v1") for s in suites])
+    ax.set_yticks(range(len(policies)), [label(p) for p in policies])
+    ax.xaxis.tick_top()
+    ax.set_title("success rate [95 % interval], sorted by mean over suites", pad=22)
+    fig.colorbar(image, ax=ax, fraction=0.025, pad=0.01)
+
+    parts = (("success_rate", "success", "#4caf50"), ("threat_collision_rate", "threat hit", "#e53935"),
+             ("obstacle_boundary_collision_rate", "obstacle / edge hit", "#8e24aa"),
+             ("timeout_rate", "time-out", "#fb8c00"))
+    left = np.zeros(len(policies))
+    y = np.arange(len(policies))
+    for key, name, colour in parts:
+        share = np.array([np.mean([by[p, s][key] for s in suites]) for p in policies])
+        bx.barh(y, share, left=left, color=colour, label=name, height=0.7)
+        left += share
+    bx.set_yticks(y, [])  # the rows of the heatmap beside it
+    bx.set_ylim(len(policies) - 0.5, -0.5)
+    bx.set_xlim(0, 1)
+    bx.set_title("outcomes, mean over suites", pad=22)
+    bx.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def decision_time_figure(episodes: list[dict], results: Iterable[Mapping]):
+    """Per-episode median and 99th-percentile decision time of every policy as box plots with the episodes as
+    points (log scale), policies in the leaderboard's order."""
+    plt = _pyplot()
+
+    policies, _, _ = _grid(results)
+    extra = sorted({r["policy"] for r in episodes} - set(policies))
+    if extra:
+        raise ValueError(f"episodes of policies not in the results frame: {extra}")
+    empty = [p for p in policies if not any(r["policy"] == p for r in episodes)]
+    if empty:
+        raise ValueError(f"no episodes for {empty}")
+    fig, ax = plt.subplots(figsize=(9, 0.5 * len(policies) + 1.6))
+    y = np.arange(len(policies))
+    rng = np.random.default_rng(0)  # jitter of the points only
+    for key, shift, colour, name in (("decision_ms_p50", -0.19, "#1e88e5", "per-episode median"),
+                                     ("decision_ms_p99", 0.19, "#e53935", "per-episode 99th percentile")):
+        data = [np.array([r[key] for r in episodes if r["policy"] == p]) for p in policies]
+        for i, d in enumerate(data):
+            ax.scatter(d, i + shift + rng.uniform(-0.12, 0.12, d.size), s=2, alpha=0.25, color=colour,
+                       linewidths=0)
+        ax.boxplot(data, positions=y + shift, widths=0.3, orientation="horizontal", showfliers=False,
+                   medianprops={"color": colour}, boxprops={"color": "#333333"})
+        ax.scatter([], [], s=12, color=colour, label=name)
+    ax.set_yticks(y, [label(p) for p in policies])
+    ax.set_ylim(len(policies) - 0.5, -0.5)
+    ax.set_xscale("log")
+    ax.set_xlabel("decision time per predict() [ms], wall clock, log scale")
+    ax.set_title(f"decision time, {math.floor(len(episodes) / len(policies))} episodes per policy")
+    ax.grid(axis="x", alpha=0.3, which="both")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+# --- blocks -------------------------------------------------------------------------------------------
+def replace_block(text: str, name: str, body: str) -> str:
+    """``text`` with the lines between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` replaced by ``body``."""
+    pattern = re.compile(rf"(<!-- BEGIN {re.escape(name)} [^>]*-->\n)(.*?)(<!-- END {re.escape(name)} -->)", re.S)
+    found = pattern.findall(text)
+    if len(found) != 1:
+        raise ValueError(f"expected one <!-- BEGIN {name} ... --> / <!-- END {name} --> pair, found {len(found)}")
+    return pattern.sub(lambda m: m.group(1) + body.rstrip("\n") + "\n" + m.group(3), text)
+
+
+def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, str]]:
+    """The generated text of every block, by file and block name."""
+    return {
+        ROOT / "README.md": {"leaderboard": leaderboard_markdown(results), "demo-time": demo_time_markdown(episodes)},
+        ROOT / "docs" / "leaderboard.md": {"leaderboard": leaderboard_markdown(results),
+                                           "full-table": full_table_markdown(results)},
+        ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},
+    }
+
+
+def seed_table(seeds_csv: Path = SEEDS) -> str:
+    """``docs/seed_stats.md``: the across-seed table of ``models/seeds.csv`` (``train.seed_stats``'s ``table``)."""
+    from train import seed_stats
+
+    return seed_stats.table(seed_stats.read_csv(seeds_csv))
+
+
+def render(results: list[dict], episodes: list[dict]) -> dict[Path, str]:
+    """Every generated file as it should read: the files with generated blocks, and ``docs/seed_stats.md``."""
+    out = {}
+    for path, named in blocks(results, episodes).items():
+        text = path.read_text(encoding="utf-8")
+        for name, body in named.items():
+            text = replace_block(text, name, body)
+        out[path] = text
+    out[ROOT / "docs" / "seed_stats.md"] = seed_table()
+    return out
+
+
+def _write_atomically(path: Path, write) -> None:
+    """``write(tmp)`` to a temporary file next to ``path``, then rename it onto ``path``."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--check", action="store_true", help="change nothing; exit 1 if a block is out of date")
+    args = parser.parse_args(argv)
+    results, episodes = load_results(), load_episodes()
+    stale = []
+    for path, text in render(results, episodes).items():
+        if path.read_text(encoding="utf-8") != text:
+            stale.append(path)
+            if not args.check:
+                _write_atomically(path, lambda tmp, text=text: tmp.write_text(text, encoding="utf-8"))
+    if args.check:
+        for path in stale:
+            print(f"out of date: {path.relative_to(ROOT)} (run python docs/gen_tables.py)", file=sys.stderr)
+        return 1 if stale else 0
+    FIGURES.mkdir(exist_ok=True)
+    _write_atomically(FIGURES / "leaderboard.png", lambda tmp: save(leaderboard_figure(results), tmp))
+    _write_atomically(FIGURES / "decision_time.png", lambda tmp: save(decision_time_figure(episodes, results), tmp))
+    for path in stale:
+        print(f"rewrote {path.relative_to(ROOT)}")
+    print(f"drew {FIGURES.relative_to(ROOT)}/leaderboard.png, decision_time.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
