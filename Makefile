@@ -51,7 +51,7 @@ clean:
 # drives Debian's chromium: installed only where /usr/bin/chromium is missing.
 .PHONY: docs
 $(VENV)/.docs: $(VENV)/.full
-	$(PIP) install --quiet -e ".[docs]"
+	$(PIPC) -e ".[docs]"
 	touch $@
 
 /usr/bin/chromium:

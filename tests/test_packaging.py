@@ -2,9 +2,9 @@
 and a constraints file that pins every dependency ``make`` installs, so a user's numbers are the README's."""
 
 import re
-import tomllib
 from pathlib import Path
 
+import tomllib
 import yaml
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
