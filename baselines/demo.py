@@ -22,6 +22,8 @@ from uav_threat_env import ENV_ID
 from uav_threat_env.record import record_episode
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
+#: Episodes per policy and suite of ``make demo`` (``make demo-full``: 30).
+EPISODES = 3
 #: The policies ``--gifs main`` records: the route it starts from, the planners, and the best shipped agent.
 MAIN_GIFS = ("route-follow", "paper", "paper-multi", "dwa", "vo", "ppo_candidate_multi")
 
@@ -34,7 +36,7 @@ def demo_policies() -> list[str]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("bench/out/demo"), help="folder of the tables and GIFs")
-    parser.add_argument("--episodes", type=int, default=3, help="episodes per policy and suite (>= 1)")
+    parser.add_argument("--episodes", type=int, default=EPISODES, help="episodes per policy and suite (>= 1)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes (>= 1)")
     parser.add_argument("--gifs", choices=("main", "all"), default="main",
                         help="GIFs of the main planners and the best agent, or of every policy")

@@ -204,12 +204,15 @@ def speed_markdown(episodes: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def demo_time_markdown(episodes: list[dict], per_cell: int = 30, workers: int = 2) -> str:
+def demo_time_markdown(episodes: list[dict], per_cell: int | None = None, workers: int = 2) -> str:
     """What ``make demo``'s benchmark costs: the episode time of the first ``per_cell`` episodes of every
-    policy × suite in the committed runs, spread over ``workers`` processes."""
+    policy × suite in the committed runs (``baselines.demo.EPISODES`` by default), spread over ``workers``
+    processes."""
+    if per_cell is None:
+        from baselines.demo import EPISODES as per_cell
     seconds = sum(r["episode_s"] for r in episodes if r["episode"] < per_cell)
     cells = len({(r["policy"], r["suite"]) for r in episodes})
-    return (f"its {cells * per_cell:,} episodes took {seconds / workers / 60:.0f} min on {workers} workers in the "
+    return (f"its {cells * per_cell:,} episodes took {seconds / workers / 60:.1f} min on {workers} workers in the "
             f"committed runs (the first {per_cell} episodes of each cell, on the project's shared 2-core machine "
             "under load), plus the model loads and the GIFs.")
 

@@ -146,4 +146,8 @@ def test_demo_time_counts_the_first_episodes_of_each_cell():
     episodes = [{"policy": p, "suite": s, "episode": e, "episode_s": 1.0} for p in "ab" for s in "xy"
                 for e in range(40)]
     text = gen.demo_time_markdown(episodes, per_cell=30, workers=2)
-    assert text.startswith("its 120 episodes took 1 min on 2 workers")
+    assert text.startswith("its 120 episodes took 1.0 min on 2 workers")
+    from baselines.demo import EPISODES
+
+    default = gen.demo_time_markdown(episodes, workers=2)  # make demo's own episodes per cell
+    assert default.startswith(f"its {4 * EPISODES} episodes took {4 * EPISODES / 2 / 60:.1f} min")

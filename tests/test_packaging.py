@@ -26,8 +26,8 @@ def _pins() -> dict[str, str]:
 
 
 def _installed_extras() -> list[str]:
-    """The extras the Makefile's full install names, e.g. ``.[train,dev,video]``."""
-    return re.search(r'-e "\.\[([a-z,_-]+)\]"', MAKEFILE).group(1).split(",")
+    """The extras the Makefile's installs name, e.g. ``.[train,dev,video]`` and ``.[docs]``."""
+    return [e for group in re.findall(r'-e "\.\[([a-z,_-]+)\]"', MAKEFILE) for e in group.split(",")]
 
 
 def test_license_file_matches_the_metadata():
