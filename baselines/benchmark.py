@@ -2,7 +2,7 @@
 
     uav-threat-bench [--policies random,route-follow,paper,sb3:PATH.zip,module:Class] [--suites static,...]
                      [--episodes N] [--workers K] [--torch-threads T] [--out DIR] [--seed-offset S]
-                     [--backend local|ray [--address auto|HOST:PORT]]
+                     [--backend local|ray [--address auto|HOST:PORT]] [--resume | --fresh]
 
 An SB3 model is ``sb3:PATH.zip[:ALGO][:STATS.pkl]``: a zip from ``python -m train`` needs nothing more; a
 zip from plain SB3 or rl-zoo3 needs ``:ALGO`` when its policy class is shared (ppo, a2c, trpo) and
@@ -11,12 +11,20 @@ to ``DIR/MODEL.zip`` is used without it, as rl-zoo3's ``enjoy`` does). Models ar
 against every suite's env before any episode.
 
 Writes ``DIR/results.csv`` (one row per policy × suite), ``DIR/episodes.csv`` (one row per episode, so
-anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, each atomically, and prints a Markdown
-table and each policy's speed. Episodes are seeded and aggregated in a fixed order, so any ``--workers``
-gives the same results. Every policy reads only the env's public surface (``planner_view()``,
-observations). Bad input exits with status 2 before any work. Ctrl-C writes the episodes finished so far
-(``complete`` is False in results.csv for every policy × suite short of ``--episodes``; the batches still
-running in worker processes, up to 10 episodes each, are dropped) and exits with status 130.
+anyone can recompute), ``DIR/summary.png`` and ``DIR/latency.png``, each atomically, after printing a
+Markdown table and each policy's speed. Episodes are seeded and aggregated in a fixed order, so any
+``--workers`` gives the same results. Every policy reads only the env's public surface (``planner_view()``,
+observations). Bad input exits with status 2 before any work.
+
+Finished episodes are journaled as they finish (``baselines.journal``: ``DIR/episodes.jsonl``, fsynced per
+batch of up to 10 episodes), so a run killed in any way keeps them, and ``--resume`` continues it to the
+results of an uninterrupted run. ``DIR/run.json`` says which run the folder holds (its arguments, start
+time, state) and ``complete: true`` only once every output is written; a second run on the same ``DIR``
+exits with status 2 naming the first, and a fresh run over an unfinished one needs ``--resume`` or
+``--fresh``. Ctrl-C (status 130) and SIGTERM (143) write the episodes finished so far (``complete`` is False
+in results.csv for every policy × suite short of ``--episodes``; batches still running in worker processes
+are dropped, and run again by ``--resume``); a full disk prints "disk full at PATH" and exits with 1, the
+journal kept. Worker processes die with the benchmark, even when it is killed.
 
 ``--backend ray`` runs the same chunks of episodes as Ray tasks (``baselines.ray_backend``; the
 ``distributed`` extra) on a local Ray with ``--workers`` CPUs, or with ``--address`` on a running cluster,
@@ -28,6 +36,8 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import csv
+import dataclasses
+import difflib
 import math
 import os
 import signal
@@ -41,7 +51,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines import policies
+from baselines import journal, policies
 from baselines.policies import POLICIES, make_policy, policy_names
 from baselines.sb3_policy import LOADABLE
 from baselines.suites import DEFAULT_SUITES, SUITES, get_suite
@@ -92,7 +102,13 @@ def check_policy(spec: str, suites: tuple[str, ...] = ()) -> None:
     try:
         policies.check_policy(spec, [get_suite(name).env_kwargs(0) for name in suites])
     except (ValueError, ImportError, TypeError) as error:
-        raise BenchmarkError(str(error)) from error
+        raise BenchmarkError(str(error) + ("" if ":" in spec else did_you_mean(spec, POLICIES))) from error
+
+
+def did_you_mean(name: str, valid) -> str:
+    """``"; did you mean 'X'?"`` for the closest of ``valid`` to a mistyped ``name`` (difflib), or ``""``."""
+    close = difflib.get_close_matches(name, list(valid), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 # --- episodes ----------------------------------------------------------------------------------------
@@ -221,23 +237,51 @@ def sort_rows(rows: list[dict], policies: list[str], suites: list[str]) -> None:
     rows.sort(key=lambda r: (*order[(r["policy"], r["suite"])], r["episode"]))
 
 
+def _unfinished(task: Task, done: set) -> Task:
+    """``task`` without the episodes in ``done`` ((policy, versioned suite, episode) keys)."""
+    suite = get_suite(task.suite).versioned_name
+    keep = [(e, s) for e, s in zip(task.episodes, task.seeds) if (task.policy, suite, e) not in done]
+    return dataclasses.replace(task, episodes=tuple(e for e, _ in keep), seeds=tuple(s for _, s in keep))
+
+
 def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers: int = 1,
                   seed_offset: int = 0, progress: bool = True, torch_threads: int | None = 1,
-                  rows: list[dict] | None = None, executor: Executor | None = None) -> list[dict]:
+                  rows: list[dict] | None = None, executor: Executor | None = None,
+                  folder: journal.RunFolder | None = None) -> list[dict]:
     """All episodes, sorted by (policy order, suite order, episode): independent of ``workers`` and of the
     executor (default: ``LocalExecutor(workers)``; an executor's own ``workers`` then sets the chunking).
+    Episodes already in ``rows`` (a resumed run's) are not run again. Each batch of finished rows goes to
+    ``folder.append`` (the run folder's journal) as it finishes, and what is left unjournaled when it stops.
     On an exception or Ctrl-C the episodes finished so far are in ``rows`` (when given), sorted, before it
     propagates."""
     rows = [] if rows is None else rows
     executor = LocalExecutor(workers) if executor is None else executor
     chunk = max(1, min(10, math.ceil(episodes / max(1, 2 * executor.workers))))
     tasks = make_tasks(policies, suites, episodes, seed_offset, chunk, torch_threads)
+    if rows:
+        done = {(r["policy"], r["suite"], r["episode"]) for r in rows}
+        tasks = [t for t in (_unfinished(t, done) for t in tasks) if t.episodes]
     bar = _progress(len(policies) * len(suites) * episodes, progress)
+    bar(len(rows))
+    journaled = len(rows)
+
+    def finished(n: int) -> None:  # executors append a task's rows, then call this
+        nonlocal journaled
+        if folder is not None:
+            folder.append(rows[journaled:])
+        journaled = len(rows)
+        bar(n)
+
     try:
-        executor.run(tasks, rows, bar)
+        if tasks:
+            executor.run(tasks, rows, finished)
     finally:
-        bar(None)
-        sort_rows(rows, policies, suites)
+        try:
+            if folder is not None:
+                folder.append(rows[journaled:])  # a task cut short in this process: its finished episodes
+        finally:
+            bar(None)
+            sort_rows(rows, policies, suites)
     return rows
 
 
@@ -247,9 +291,9 @@ BACKENDS = ("local", "ray")
 
 
 class Executor(Protocol):
-    """Runs benchmark tasks: ``run`` appends each finished task's rows to ``rows`` (in any order, each task
-    once) and calls ``bar(n_episodes)``; on an exception or Ctrl-C it keeps the finished tasks' rows, drops
-    the rest and re-raises. ``workers`` is how many tasks it runs at once."""
+    """Runs benchmark tasks: ``run`` appends each task's rows to ``rows`` as soon as it finishes (in any
+    order, each task once), then calls ``bar(n_episodes)``; on an exception or Ctrl-C it keeps the finished
+    tasks' rows, drops the rest and re-raises. ``workers`` is how many tasks it runs at once."""
 
     workers: int
 
@@ -306,30 +350,54 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _worker_init(parent: int) -> None:
+    """Worker initializer: ``_ignore_sigint``, and the worker dies with its parent, even one killed by SIGKILL
+    (Linux's PR_SET_PDEATHSIG; elsewhere a thread that watches the parent's pid)."""
+    _ignore_sigint()
+    try:
+        import ctypes
+
+        if ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL) != 0:  # 1: PR_SET_PDEATHSIG
+            raise OSError(ctypes.get_errno(), "prctl")
+    except (OSError, AttributeError):
+        import threading
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(1.0)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True).start()
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+
+
 def _run_pool(tasks: list[Task], processes: int, rows: list[dict], bar) -> None:
     """``tasks`` in spawned worker processes; on an exception or Ctrl-C, the tasks already finished are
     added to ``rows``, the queued ones cancelled and the workers stopped."""
     import multiprocessing
 
     pool = concurrent.futures.ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
-                                                  initializer=_ignore_sigint)
-    futures = [pool.submit(run_task, task) for task in tasks]
-    results: dict[int, list[dict]] = {}  # by task index, so a Ctrl-C anywhere cannot collect a task twice
+                                                  initializer=_worker_init, initargs=(os.getpid(),))
+    futures = {pool.submit(run_task, task): i for i, task in enumerate(tasks)}
+    collected: set[int] = set()  # marked before its rows are added: an interrupt cannot add a task twice
     try:
-        for i, future in enumerate(futures):
-            results[i] = future.result()
+        for future in concurrent.futures.as_completed(futures):
+            i = futures[future]
+            result = future.result()
+            collected.add(i)
+            rows.extend(result)
             bar(len(tasks[i].episodes))
     except BaseException:
         for future in futures:
             future.cancel()
-        for i, future in enumerate(futures):
-            if i not in results and future.done() and not future.cancelled() and future.exception() is None:
-                results[i] = future.result()
+        for future, i in futures.items():
+            if i not in collected and future.done() and not future.cancelled() and future.exception() is None:
+                collected.add(i)
+                rows.extend(future.result())
         _stop_workers(pool)
         raise
     finally:
-        for i in sorted(results):
-            rows.extend(results[i])
         pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -421,11 +489,15 @@ def write_csv(path: Path, rows: list[dict], columns: tuple[str, ...]) -> None:
 def write_outputs(out: Path, rows: list[dict], results: list[dict]) -> None:
     """All of ``OUTPUTS`` into ``out``, each atomically. Without rows the plots of an earlier run are
     removed, so that nothing in ``out`` looks like this run's but is not."""
-    write_csv(out / "episodes.csv", rows, EPISODE_COLUMNS)
-    write_csv(out / "results.csv", results, RESULT_COLUMNS)
+    with journal.writing(out / "episodes.csv"):  # a full disk: DiskFull naming the file
+        write_csv(out / "episodes.csv", rows, EPISODE_COLUMNS)
+    with journal.writing(out / "results.csv"):
+        write_csv(out / "results.csv", results, RESULT_COLUMNS)
     if rows:
-        _replace_atomically(out / "summary.png", lambda tmp: plot_summary(results, tmp))
-        _replace_atomically(out / "latency.png", lambda tmp: plot_latency(rows, tmp))
+        with journal.writing(out / "summary.png"):
+            _replace_atomically(out / "summary.png", lambda tmp: plot_summary(results, tmp))
+        with journal.writing(out / "latency.png"):
+            _replace_atomically(out / "latency.png", lambda tmp: plot_latency(rows, tmp))
     else:
         for name in ("summary.png", "latency.png"):
             (out / name).unlink(missing_ok=True)
@@ -554,7 +626,7 @@ def parse_suites(text: str, episodes: int, seed_offset: int) -> list[str]:
         try:
             get_suite(suite).seeds(episodes, seed_offset)
         except ValueError as error:
-            raise BenchmarkError(str(error)) from error
+            raise BenchmarkError(str(error) + ("" if suite in SUITES else did_you_mean(suite, SUITES))) from error
     return suites
 
 
@@ -575,13 +647,46 @@ def check_out(out: Path) -> None:
             pass
 
 
+#: Where a bare run writes: outside any source tree, the same folder from any working directory.
+DEFAULT_OUT = "~/uav-threat-bench"
+
+
+def _given(parser: argparse.ArgumentParser, argv: list[str] | None) -> set[str]:
+    """The options ``argv`` sets explicitly (their dests), defaults aside."""
+    unset = object()
+    probe = parser.parse_args(argv, namespace=argparse.Namespace(**{a.dest: unset for a in parser._actions}))
+    return {dest for dest, value in vars(probe).items() if value is not unset}
+
+
+def _resume_arguments(args: argparse.Namespace, given: set[str]) -> None:
+    """Take the episodes-defining arguments (``journal.IDENTITY``) of the run in ``--out``; BenchmarkError
+    when one given explicitly differs."""
+    try:
+        stored = journal.read_run(args.out)["arguments"]
+    except journal.JournalError as error:
+        raise BenchmarkError(f"--resume: {error}") from error
+    for key in journal.IDENTITY:
+        value = stored.get(key)
+        if key in given:
+            mine = getattr(args, key)
+            if (mine if not isinstance(value, list) else [p for p in mine.split(",") if p]) != value:
+                flags = ", ".join("--" + k.replace("_", "-") for k in journal.IDENTITY)
+                raise BenchmarkError(f"--resume: --{key.replace('_', '-')} {mine} is not the run's in {args.out} "
+                                     f"({','.join(value) if isinstance(value, list) else value}); a resumed run "
+                                     f"keeps its {flags}: leave them out")
+        setattr(args, key, ",".join(value) if isinstance(value, list) else value)
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="uav-threat-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", default=",".join(POLICIES),
-                        help=f"comma-separated: {', '.join(policy_names())} (ALGO: {', '.join(LOADABLE)})")
-    parser.add_argument("--suites", default=",".join(DEFAULT_SUITES), help="comma-separated: " + ", ".join(SUITES))
-    parser.add_argument("--episodes", type=int, default=100, help="episodes per policy × suite (>= 1)")
+                        help=f"comma-separated: {', '.join(policy_names())} (ALGO: {', '.join(LOADABLE)}; "
+                             "default: %(default)s)")
+    parser.add_argument("--suites", default=",".join(DEFAULT_SUITES),
+                        help="comma-separated: " + ", ".join(SUITES) + " (default: %(default)s)")
+    parser.add_argument("--episodes", type=int, default=100,
+                        help="episodes per policy × suite (>= 1, default: %(default)s)")
     parser.add_argument("--workers", type=int, default=None,
                         help="processes (>= 1, default min(2, CPUs); more than the CPUs available are capped, "
                              "with a warning); with --address: tasks at once (default: the cluster's CPUs)")
@@ -590,12 +695,24 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--address", help="with --backend ray: join the Ray cluster at auto or HOST:PORT "
                         "(default: start a local Ray with --workers CPUs)")
     parser.add_argument("--torch-threads", type=int, default=1,
-                        help="torch threads per process running an SB3 model (>= 1, default 1)")
-    parser.add_argument("--out", type=Path, default=Path("bench/out/benchmark"), help="output folder")
-    parser.add_argument("--seed-offset", type=int, default=0, help="skip this many seeds of each suite")
+                        help="torch threads per process running an SB3 model (>= 1, default: %(default)s)")
+    parser.add_argument("--out", type=Path, default=Path(DEFAULT_OUT),
+                        help="output folder, locked while the run lasts (default: %(default)s)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the unfinished run in --out from its journal, with its policies, suites, "
+                             "episodes, seed offset and torch threads")
+    parser.add_argument("--fresh", action="store_true",
+                        help="start afresh even when --out holds an unfinished run (its journal is discarded)")
+    parser.add_argument("--seed-offset", type=int, default=0,
+                        help="skip this many seeds of each suite (default: %(default)s)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    args.out = args.out.expanduser()
     try:
+        if args.resume and args.fresh:
+            raise BenchmarkError("--resume continues the run in --out and --fresh discards it; give one")
+        if args.resume:
+            _resume_arguments(args, _given(parser, argv))
         if args.episodes < 1:
             raise BenchmarkError(f"--episodes must be >= 1, got {args.episodes}")
         if args.workers is not None and args.workers < 1:
@@ -630,40 +747,107 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+def _arguments(args: argparse.Namespace) -> dict:
+    """The arguments a run's ``run.json`` records."""
+    return {key: getattr(args, key) for key in (*journal.IDENTITY, "workers", "backend", "address")}
+
+
+def _check_resumed(rows: list[dict], args: argparse.Namespace) -> None:
+    """BenchmarkError unless every journaled row is a distinct episode of this run, with its seed."""
+    expected = {}
+    for policy in args.policies:
+        for name in args.suites:
+            suite = get_suite(name)
+            for episode, seed in enumerate(suite.seeds(args.episodes, args.seed_offset)):
+                expected[(policy, suite.versioned_name, episode)] = seed
+    seen = set()
+    for line, row in enumerate(rows, start=2):
+        key = (row.get("policy"), row.get("suite"), row.get("episode"))
+        if expected.get(key, -1) != row.get("seed") or key in seen or not set(EPISODE_COLUMNS) <= set(row):
+            raise BenchmarkError(f"--resume: line {line} of {args.out / journal.JOURNAL} is not an episode of "
+                                 f"this run, or a second copy of one: {key}")
+        seen.add(key)
+
+
+def _exit(error: BaseException, status: int):
+    print(f"uav-threat-bench: error: {error}", file=sys.stderr)  # as argparse's errors
+    raise SystemExit(status) from error
+
+
 def run(argv: list[str] | None = None) -> list[dict]:
-    """Parse, run, write the outputs, print the tables; returns the aggregated rows. An interrupted or
-    failed run writes the episodes finished so far, then exits with 130 (Ctrl-C) or re-raises."""
+    """Parse, lock ``--out``, run, print the tables, write the outputs; returns the aggregated rows. Finished
+    episodes are journaled as they finish (``baselines.journal``). A stopped run writes the episodes
+    finished so far, then exits with 130 (Ctrl-C), 143 (SIGTERM), 1 (disk full) or re-raises (an error)."""
     args = parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        executor = open_executor(args.backend, args.workers, args.address)
-    except BenchmarkError as error:
-        print(f"uav-threat-bench: error: {error}", file=sys.stderr)  # as argparse's errors: status 2
-        raise SystemExit(2) from error
-    args.workers = executor.workers
+        held = journal.lock(args.out, argv)
+    except journal.FolderInUse as error:
+        _exit(error, 2)
+    with held:
+        total = len(args.policies) * len(args.suites) * args.episodes
+        folder = journal.RunFolder(args.out, argv, _arguments(args), total)
+        try:
+            if args.resume:
+                _check_resumed(folder.load(), args)
+            elif not args.fresh and (unfinished := folder.unfinished()):
+                raise BenchmarkError(f"--out {str(args.out)!r} holds {unfinished}: --resume continues it, "
+                                     "--fresh discards it")
+            executor = open_executor(args.backend, args.workers, args.address)
+        except (BenchmarkError, journal.JournalError) as error:
+            _exit(error, 2)
+        args.workers = executor.workers
+        try:
+            return _run(args, folder, executor, total)
+        finally:
+            folder.close()
+
+
+def _run(args: argparse.Namespace, folder: journal.RunFolder, executor: Executor, total: int) -> list[dict]:
     start = time.perf_counter()
     rows: list[dict] = []
     stopped: BaseException | None = None
-    try:
-        run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
-                      progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows,
-                      executor=executor)
-    except (KeyboardInterrupt, Exception) as error:
-        stopped = error
-    finally:
-        executor.close()
-    results = aggregate(rows, requested=args.episodes)
-    write_outputs(args.out, rows, results)
-    print(markdown_table(results))
-    if rows:
-        print(f"\nSpeed per worker process ({executor.describe()}, torch threads {args.torch_threads}):\n")
-        print(speed_table(rows))
-    total = len(args.policies) * len(args.suites) * args.episodes
-    print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/"
-          + ", ".join(OUTPUTS))
+    with journal.SigtermAsInterrupt() as sigterm:  # after ray.init, which installs a handler of its own
+        try:
+            rows.extend(folder.start(args.resume, OUTPUTS))
+            run_benchmark(args.policies, args.suites, args.episodes, args.workers, args.seed_offset,
+                          progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows,
+                          executor=executor, folder=folder)
+        except (KeyboardInterrupt, Exception) as error:
+            stopped = error
+        finally:
+            sigterm.hold()
+            executor.close()
+        results = aggregate(rows, requested=args.episodes)
+        print(markdown_table(results))  # before any file is written, so that a full disk cannot take it
+        if rows:
+            print(f"\nSpeed per worker process ({executor.describe()}, torch threads {args.torch_threads}):\n")
+            print(speed_table(rows))
+        disk = stopped if isinstance(stopped, journal.DiskFull) else None
+        written: tuple[str, ...] = ()
+        try:
+            write_outputs(args.out, rows, results)
+            written = OUTPUTS
+        except journal.DiskFull as error:
+            disk = disk or error
+        state = ("disk full" if disk else "terminated" if isinstance(stopped, journal.Terminated)
+                 else "interrupted" if isinstance(stopped, KeyboardInterrupt) else "failed" if stopped
+                 else "complete" if len(rows) == total else "incomplete")
+        try:
+            folder.finish(state, complete=state == "complete", outputs=written)
+        except journal.DiskFull as error:
+            disk = disk or error
+    print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s"
+          + (f"; wrote {args.out}/" + ", ".join(OUTPUTS) if written else ""))
+    if disk is not None:
+        print(f"uav-threat-bench: {disk}; the {folder.journaled} episodes journaled are in "
+              f"{folder.journal_path} (--resume continues from there once there is space)", file=sys.stderr)
+        raise SystemExit(1)
     if isinstance(stopped, KeyboardInterrupt):
-        print(f"uav-threat-bench: interrupted; {args.out}/results.csv has the {len(rows)} episodes finished "
-              "(complete=False where short)", file=sys.stderr)
-        raise SystemExit(130)
+        how = "terminated (SIGTERM)" if isinstance(stopped, journal.Terminated) else "interrupted"
+        print(f"uav-threat-bench: {how}; {args.out}/results.csv has the {len(rows)} episodes finished "
+              "(complete=False where short); --resume continues the run", file=sys.stderr)
+        raise SystemExit(143 if isinstance(stopped, journal.Terminated) else 130)
     if stopped is not None:
         raise stopped
     return results

@@ -176,8 +176,7 @@ class RayExecutor:
                 package = pack_model(policy)
                 packages[policy] = (package.digest, [ray.put(package)])
         queue = list(enumerate(tasks))[::-1]
-        running: dict = {}  # ObjectRef -> task index
-        results: dict[int, list[dict]] = {}  # by task index, so an interrupt cannot collect a task twice
+        running: dict = {}  # ObjectRef -> task index, left before its rows are added: none is added twice
         try:
             while queue or running:
                 while queue and len(running) < self.workers:
@@ -186,23 +185,20 @@ class RayExecutor:
                 done, _ = ray.wait(list(running), num_returns=1)
                 for ref in done:
                     i = running.pop(ref)
-                    results[i] = ray.get(ref)
+                    rows.extend(ray.get(ref))
                     bar(len(tasks[i].episodes))
         except BaseException:
-            self._keep_finished(running, results)
+            self._keep_finished(running, rows)
             raise
-        finally:
-            for i in sorted(results):
-                rows.extend(results[i])
 
     @staticmethod
-    def _keep_finished(running: dict, results: dict) -> None:
-        """Cancel the running tasks, keeping those that finished meanwhile."""
+    def _keep_finished(running: dict, rows: list[dict]) -> None:
+        """Cancel the running tasks, adding the rows of those that finished meanwhile."""
         done, _ = ray.wait(list(running), num_returns=len(running), timeout=0) if running else ([], [])
         for ref in done:
-            i = running.pop(ref)
+            running.pop(ref)
             try:
-                results[i] = ray.get(ref)
+                rows.extend(ray.get(ref))
             except Exception:  # a failed or interrupted task has no rows to keep
                 pass
         for ref in running:

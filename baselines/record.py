@@ -11,7 +11,8 @@
 ``--policy`` takes any spec of ``baselines.policies.make_policy`` (the benchmark's): ``random`` (seeded by
 ``--seed``), ``route-follow``, ``paper``, ``paper-literal``, trained models ``sb3:PATH.zip[:ALGO][:STATS.pkl]``
 (torch set to one thread), or ``module:Class`` constructed with the env. Bad arguments (a negative seed, an
-unwritable ``--out``, a policy that does not load) exit with status 2 before the episode runs.
+unwritable ``--out``, a policy that does not load) exit with status 2 before the episode runs; a full disk
+prints "disk full at PATH" and exits with 1 (no partial GIF is left).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from baselines.journal import DiskFull, writing
 from baselines.policies import make_policy, policy_names
 from baselines.suites import SEEDS_PER_SUITE, SUITES
 from uav_threat_env import ENV_ID
@@ -117,8 +119,12 @@ def main(argv: list[str] | None = None) -> int:
             policy = make_policy(args.policy, env, args.seed)
         except (ValueError, ImportError, TypeError) as e:
             parser.error(str(e))
-        summary = record_episode(env, policy, args.out, seed=args.seed, max_steps=args.steps, size=args.size,
-                                 progress=not args.no_progress)
+        with writing(args.out):  # a full disk: DiskFull naming the GIF
+            summary = record_episode(env, policy, args.out, seed=args.seed, max_steps=args.steps, size=args.size,
+                                     progress=not args.no_progress)
+    except DiskFull as error:
+        print(f"{parser.prog}: {error}", file=sys.stderr)
+        raise SystemExit(1) from error
     finally:
         env.close()
     end = ("success" if summary.is_success else f"collision: {summary.collision}" if summary.collision

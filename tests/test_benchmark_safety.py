@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines import benchmark
+from baselines import benchmark, journal
 from baselines.suites import get_suite
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -116,7 +116,7 @@ def test_ctrl_c_writes_the_finished_episodes_and_exits_130(tmp_path, monkeypatch
     assert [(r["suite"], r["episodes"], r["complete"]) for r in results] == [("static-v1", "2", "True")]
     for name in benchmark.OUTPUTS:  # every file is this run's, none the previous run's
         assert (out / name).read_bytes() != stale[name]
-    assert sorted(os.listdir(out)) == sorted(benchmark.OUTPUTS)
+    assert sorted(os.listdir(out)) == sorted([*benchmark.OUTPUTS, *journal.FILES])
 
 
 def test_interrupted_before_any_episode_leaves_no_stale_plots(tmp_path, monkeypatch):
@@ -132,7 +132,7 @@ def test_interrupted_before_any_episode_leaves_no_stale_plots(tmp_path, monkeypa
                        "--no-progress", "--out", str(out)])
     assert exit_info.value.code == 130
     assert _read(out / "episodes.csv") == [] and _read(out / "results.csv") == []
-    assert sorted(os.listdir(out)) == ["episodes.csv", "results.csv"]
+    assert sorted(os.listdir(out)) == sorted(["episodes.csv", "results.csv", *journal.FILES])
 
 
 def test_a_failing_policy_keeps_the_episodes_before_it(tmp_path, monkeypatch):
