@@ -114,8 +114,9 @@ def _run_remote(run_task, task, model: tuple[str, list] | None) -> list[dict]:
 
 
 def check_address(address: str | None, timeout: float = 5.0) -> None:
-    """ConnectionError unless something answers at a ``HOST:PORT`` address (``auto``, ``ray://...`` and None
-    are left to ``ray.init``): Ray itself retries an unreachable address for minutes."""
+    """ConnectionError unless a Ray cluster answers at a ``HOST:PORT`` address (``auto``, ``ray://...`` and None
+    are left to ``ray.init``): Ray itself retries an unreachable address for minutes, and one where something
+    else answers for good."""
     host, sep, port = (address or "").rpartition(":")
     if not sep or not host or not port.isdigit() or address.startswith("ray://"):
         return
@@ -124,6 +125,30 @@ def check_address(address: str | None, timeout: float = 5.0) -> None:
     except OSError as error:
         raise ConnectionError(f"nothing answers at {host}:{port} ({error.strerror or error}); start the "
                               "cluster's head with `ray start --head` and pass the address it prints") from None
+    _check_gcs(f"{host}:{port}", timeout)
+
+
+def _check_gcs(address: str, timeout: float) -> None:
+    """ConnectionError unless a Ray GCS answers a gRPC call at ``address`` within ``timeout`` seconds (any
+    reply, a refusal for a missing auth token included): ``ray.init`` retries anything else for good. Left
+    to ``ray.init`` under ``RAY_USE_TLS``, which this plain channel cannot speak."""
+    if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
+        return
+    import grpc
+    from ray.core.generated import gcs_service_pb2, gcs_service_pb2_grpc
+
+    channel = grpc.insecure_channel(address)
+    try:
+        gcs_service_pb2_grpc.NodeInfoGcsServiceStub(channel).GetClusterId(gcs_service_pb2.GetClusterIdRequest(),
+                                                                           timeout=timeout)
+    except grpc.RpcError as error:
+        code = error.code()
+        if code in (grpc.StatusCode.DEADLINE_EXCEEDED, grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.UNIMPLEMENTED):
+            why = f"no answer within {timeout:g} s" if code == grpc.StatusCode.DEADLINE_EXCEEDED else code.name
+            raise ConnectionError(f"something answers at {address}, but not a Ray cluster ({why}); pass the "
+                                  "address `ray start --head` prints (its GCS port, 6379 by default)") from None
+    finally:
+        channel.close()
 
 
 class RayExecutor:

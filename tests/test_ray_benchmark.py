@@ -3,8 +3,10 @@ that keep finished tasks, and bad input stopped before Ray starts."""
 
 import csv
 import os
+import socket
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +45,46 @@ def test_bad_backend_input_exits_2_before_any_work(args, fragment, tmp_path, cap
     assert exit_info.value.code == 2
     assert fragment in capsys.readouterr().err
     assert not (tmp_path / "x" / "episodes.csv").exists() and not ray.is_initialized()
+
+
+@pytest.fixture(params=["silent", "http"])
+def not_ray(request):
+    """The ``HOST:PORT`` of a local server that is not Ray: one that accepts and never speaks, or an HTTP/1
+    server."""
+    server = socket.create_server(("127.0.0.1", 0))
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if request.param == "http":
+                conn.recv(4096)
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+
+    threading.Thread(target=serve, daemon=True).start()
+    yield f"127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+    for conn in held:
+        conn.close()
+
+
+@pytest.mark.parametrize("auth", ["disabled", None])  # disabled: Ray retries for good; token: a misleading error
+def test_an_address_where_something_else_answers_exits_2_in_seconds(not_ray, auth, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "RAY_AUTH_MODE"}
+    env["PYTHONPATH"] = str(ROOT)
+    if auth:
+        env["RAY_AUTH_MODE"] = auth
+    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", "--policies", "random", "--suites", "static",
+                           "--episodes", "1", "--no-progress", "--backend", "ray", "--address", not_ray,
+                           "--out", str(tmp_path / "x")], cwd=ROOT, capture_output=True, text=True, timeout=180,
+                          env=env)
+    assert done.returncode == 2, done.stderr
+    assert f"something answers at {not_ray}, but not a Ray cluster" in done.stderr
+    assert not (tmp_path / "x" / "episodes.csv").exists()
 
 
 def test_missing_ray_names_the_distributed_extra(tmp_path, capsys, monkeypatch):
