@@ -2,7 +2,6 @@
 journal keeps every finished episode, ``--resume`` completes it to the uninterrupted result, its workers die
 with it, and its folder says which run it holds."""
 
-import csv
 import errno
 import json
 import os
@@ -13,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import bench_outputs as outputs
 import pytest
 
 from baselines import benchmark, journal
@@ -21,16 +21,6 @@ from baselines.policies import POLICIES
 ROOT = Path(__file__).resolve().parent.parent
 #: 24 episodes of two cheap policies: long enough to be killed mid-run, short enough to rerun.
 RUN = ["--policies", "route-follow,random", "--suites", "static,dynamic", "--episodes", "6", "--no-progress"]
-
-
-def _episodes(out: Path) -> list[dict]:
-    with open(out / "episodes.csv") as f:
-        return [{k: v for k, v in row.items() if k not in benchmark.TIMING_COLUMNS} for row in csv.DictReader(f)]
-
-
-def _results(out: Path) -> list[dict]:
-    with open(out / "results.csv") as f:
-        return [{k: v for k, v in row.items() if not k.startswith("decision_ms")} for row in csv.DictReader(f)]
 
 
 def _journaled(out: Path) -> list[dict]:
@@ -121,8 +111,8 @@ def test_kill_9_mid_run_keeps_the_journal_and_resume_gives_the_uninterrupted_res
     assert 0 < len(kept) < 24
 
     benchmark.run(["--resume", "--workers", "1", "--no-progress", "--out", str(out)])
-    assert _episodes(out) == _episodes(uninterrupted)
-    assert _results(out) == _results(uninterrupted)
+    assert outputs.episodes(out) == outputs.episodes(uninterrupted)
+    assert outputs.results(out) == outputs.results(uninterrupted)
     resumed = json.loads((out / journal.RUN).read_text())
     assert resumed["complete"] is True and resumed["run_id"] == run["run_id"] and len(resumed["resumed"]) == 1
     assert _journaled(out)[:len(kept)] == kept and len(_journaled(out)) == 24  # appended to, each episode once
@@ -139,9 +129,9 @@ def test_sigterm_to_two_workers_writes_the_finished_episodes_and_leaves_no_orpha
     assert process.returncode == 143, stderr
     assert _gone(workers) == set(), "worker processes outlived their parent"
     assert "terminated (SIGTERM)" in stderr and "Traceback" not in stderr
-    rows = _episodes(out)
+    rows = outputs.episodes(out)
     assert 0 < len(rows) < 400 and len(rows) == len(_journaled(out))
-    assert [(r["episodes"], r["complete"]) for r in _results(out)] == [(str(len(rows)), "False")]
+    assert [(r["episodes"], r["complete"]) for r in outputs.results(out)] == [(str(len(rows)), "False")]
     run = json.loads((out / journal.RUN).read_text())
     assert (run["state"], run["complete"], run["episodes_finished"]) == ("terminated", False, len(rows))
     assert stdout.index("| policy |") < stdout.index("wrote")
@@ -156,7 +146,7 @@ def test_sigterm_to_the_ray_backend_exits_cleanly_and_keeps_the_journal(tmp_path
     stdout, stderr = process.communicate(timeout=120)
     assert process.returncode == 143, stderr
     assert "terminated (SIGTERM)" in stderr and "Traceback" not in stderr and "Fatal" not in stderr
-    rows = _episodes(out)
+    rows = outputs.episodes(out)
     assert 0 < len(rows) < 400 and len(rows) == len(_journaled(out))
     assert json.loads((out / journal.RUN).read_text())["state"] == "terminated"
 
@@ -196,9 +186,10 @@ def test_resume_after_ctrl_c_and_the_rules_of_an_unfinished_folder(uninterrupted
     assert len(_journaled(out)) == 8  # none of them touched the journal
     # given as they were, the run's own arguments are accepted
     benchmark.run([*RUN, "--resume", "--workers", "2", "--out", str(out)])
-    assert _episodes(out) == _episodes(uninterrupted) and _results(out) == _results(uninterrupted)
+    assert outputs.episodes(out) == outputs.episodes(uninterrupted)
+    assert outputs.results(out) == outputs.results(uninterrupted)
     benchmark.run(["--resume", "--no-progress", "--out", str(out)])  # a complete run: outputs again, nothing run
-    assert _episodes(out) == _episodes(uninterrupted) and len(_journaled(out)) == 24
+    assert outputs.episodes(out) == outputs.episodes(uninterrupted) and len(_journaled(out)) == 24
 
 
 def test_fresh_discards_an_unfinished_run(tmp_path, monkeypatch):
@@ -244,7 +235,7 @@ def test_a_second_run_on_the_same_out_exits_2_naming_the_first(tmp_path, capsys)
         first.close()
     benchmark.run(["--policies", "random", "--suites", "static", "--episodes", "1", "--workers", "1",
                    "--no-progress", "--out", str(tmp_path)])  # free once the first is gone
-    assert len(_episodes(tmp_path)) == 1
+    assert len(outputs.episodes(tmp_path)) == 1
 
 
 # --- the journal's own rules -------------------------------------------------------------------------
@@ -319,7 +310,7 @@ def test_a_full_disk_prints_the_table_keeps_the_journal_and_exits_1(uninterrupte
     assert not (out / "episodes.csv").exists() and not (out / "results.csv").exists()
     assert len(_journaled(out)) == 24 and json.loads((out / journal.RUN).read_text())["complete"] is False
     benchmark.run(["--resume", "--out", str(out), "--no-progress"])  # space again: the outputs from the journal
-    assert _episodes(out) == _episodes(uninterrupted)
+    assert outputs.episodes(out) == outputs.episodes(uninterrupted)
 
 
 def test_a_disk_that_fills_mid_run_stops_it_and_resume_completes_it(uninterrupted, tmp_path, monkeypatch,
@@ -347,7 +338,7 @@ def test_a_disk_that_fills_mid_run_stops_it_and_resume_completes_it(uninterrupte
     assert f"disk full at {out / journal.JOURNAL}; the 6 episodes journaled are in" in err
     assert len(_journaled(out)) == 6  # the header, then two batches of three
     benchmark.run(["--resume", "--workers", "1", "--out", str(out), "--no-progress"])
-    assert _episodes(out) == _episodes(uninterrupted)
+    assert outputs.episodes(out) == outputs.episodes(uninterrupted)
 
 
 def test_the_recorder_says_disk_full_and_exits_1(tmp_path, capsys):

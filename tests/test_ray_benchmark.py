@@ -1,7 +1,6 @@
 """The benchmark's Ray backend: the local backend's results, models through the object store, interrupts
 that keep finished tasks, and bad input stopped before Ray starts."""
 
-import csv
 import os
 import socket
 import subprocess
@@ -9,6 +8,7 @@ import sys
 import threading
 from pathlib import Path
 
+import bench_outputs as outputs
 import numpy as np
 import pytest
 import ray
@@ -19,16 +19,6 @@ from baselines.sb3_policy import SB3Policy
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = "sb3:models/ppo_continuous.zip"
-
-
-def _episodes(out: Path) -> list[dict]:
-    with open(out / "episodes.csv") as f:
-        return [{k: v for k, v in row.items() if k not in benchmark.TIMING_COLUMNS} for row in csv.DictReader(f)]
-
-
-def _results(out: Path) -> list[dict]:
-    with open(out / "results.csv") as f:
-        return [{k: v for k, v in row.items() if not k.startswith("decision_ms")} for row in csv.DictReader(f)]
 
 
 # --- bad input: no Ray needed, none started -----------------------------------------------------------
@@ -136,9 +126,9 @@ def test_ray_backend_gives_the_local_backends_results(cluster, tmp_path):
     benchmark.run([*common, "--workers", "1", "--out", str(tmp_path / "local")])  # in this process
     results = benchmark.run([*common, "--workers", "2", "--backend", "ray", "--out", str(tmp_path / "ray")])
     assert len(results) == 3 and ray.is_initialized()  # the fixture's Ray, used and left running
-    assert _episodes(tmp_path / "ray") == _episodes(tmp_path / "local")
-    assert _results(tmp_path / "ray") == _results(tmp_path / "local")
-    assert {r["policy"] for r in _episodes(tmp_path / "ray")} == {"route-follow", "paper", MODEL}
+    assert outputs.episodes(tmp_path / "ray") == outputs.episodes(tmp_path / "local")
+    assert outputs.results(tmp_path / "ray") == outputs.results(tmp_path / "local")
+    assert {r["policy"] for r in outputs.episodes(tmp_path / "ray")} == {"route-follow", "paper", MODEL}
 
 
 def test_join_a_running_cluster_with_address(cluster, tmp_path):
@@ -150,7 +140,7 @@ def test_join_a_running_cluster_with_address(cluster, tmp_path):
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert done.returncode == 0, done.stderr
     assert "Ray, 2 task(s) at once on 2 CPUs of 1 node(s)" in done.stdout
-    assert _episodes(tmp_path / "ray") == _episodes(tmp_path / "local")
+    assert outputs.episodes(tmp_path / "ray") == outputs.episodes(tmp_path / "local")
 
 
 def test_an_interrupt_keeps_the_finished_tasks(cluster):
