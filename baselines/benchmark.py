@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import contextlib
 import csv
 import dataclasses
 import difflib
@@ -784,6 +785,10 @@ def run(argv: list[str] | None = None) -> list[dict]:
         held = journal.lock(args.out, argv)
     except journal.FolderInUse as error:
         _exit(error, 2)
+    except journal.LockUnavailable as error:
+        print(f"uav-threat-bench: warning: --out {str(args.out)!r} cannot be locked ({error.strerror}); make "
+              "sure no other run uses it", file=sys.stderr)
+        held = contextlib.nullcontext()
     with held:
         total = len(args.policies) * len(args.suites) * args.episodes
         folder = journal.RunFolder(args.out, argv, _arguments(args), total)

@@ -11,7 +11,7 @@
   batch at a time with ``O_APPEND`` and fsynced before the batch counts as done. A line cut short by a kill or
   a full disk is dropped (and cut off) when the journal is read back; JSON floats round-trip exactly.
 
-POSIX only (``fcntl``).
+The lock needs ``fcntl.flock`` (POSIX); elsewhere a run goes on without it, with a warning.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import datetime
 import errno
-import fcntl
 import json
 import os
 import signal
@@ -38,6 +37,10 @@ _NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
 class FolderInUse(RuntimeError):
     """Another live run holds the folder's lock."""
+
+
+class LockUnavailable(OSError):
+    """The folder's file system (or this platform) cannot lock files."""
 
 
 class JournalError(ValueError):
@@ -147,7 +150,12 @@ def read_run(out: Path) -> dict:
 
 def lock(out: Path, argv: list[str]):
     """Take folder ``out``'s lock and return its open file (the lock lasts until it is closed or the
-    process ends); FolderInUse naming the holder when another run has it."""
+    process ends); FolderInUse naming the holder when another run has it, LockUnavailable where files
+    cannot be locked (no ``fcntl``, or a file system without locks)."""
+    try:
+        import fcntl
+    except ImportError:
+        raise LockUnavailable(errno.ENOSYS, "this platform has no fcntl.flock", str(out)) from None
     path = Path(out) / LOCK
     f = open(path, "a+")
     try:
@@ -164,6 +172,9 @@ def lock(out: Path, argv: list[str]):
             who = holder or "a process that has not said who it is yet"
         raise FolderInUse(f"--out {str(out)!r} is in use by another run ({who}); wait for it to finish, stop "
                           "it, or choose another --out") from None
+    except OSError as error:  # ENOLCK: e.g. NFS without a lock daemon
+        f.close()
+        raise LockUnavailable(error.errno, error.strerror, str(path)) from error
     f.seek(0)
     f.truncate()
     f.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "started": _now(), "argv": argv}))
@@ -182,7 +193,7 @@ def _read_journal(path: Path) -> tuple[str | None, list[dict], int]:
     if complete:
         try:
             json.loads(complete[-1])
-        except ValueError:  # a kill between the write and its newline cannot do this, a torn write can
+        except ValueError:  # ends in a newline yet does not parse: torn by a crash of the machine
             whole -= len(complete[-1]) + 1
             complete = complete[:-1]
     if not complete:

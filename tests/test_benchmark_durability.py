@@ -238,6 +238,19 @@ def test_a_second_run_on_the_same_out_exits_2_naming_the_first(tmp_path, capsys)
     assert len(outputs.episodes(tmp_path)) == 1
 
 
+def test_a_folder_that_cannot_be_locked_runs_with_a_warning(tmp_path, monkeypatch, capsys):
+    import fcntl
+
+    def no_locks(*args):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)  # as on NFS without a lock daemon
+    benchmark.run(["--policies", "random", "--suites", "static", "--episodes", "1", "--workers", "1",
+                   "--no-progress", "--out", str(tmp_path)])
+    assert f"warning: --out {str(tmp_path)!r} cannot be locked (No locks available)" in capsys.readouterr().err
+    assert len(outputs.episodes(tmp_path)) == 1
+
+
 # --- the journal's own rules -------------------------------------------------------------------------
 def _folder(out: Path, rows: list[dict]) -> journal.RunFolder:
     folder = journal.RunFolder(out, ["x"], {"episodes": 1}, 3)
