@@ -117,8 +117,9 @@ def _run_remote(run_task, task, model: tuple[str, list] | None) -> list[dict]:
 
 
 def check_address(address: str | None, timeout: float = 5.0) -> None:
-    """ConnectionError unless something answers at a ``HOST:PORT`` address (``auto``, ``ray://...`` and None
-    are left to ``ray.init``): Ray itself retries an unreachable address for minutes."""
+    """ConnectionError unless a Ray cluster answers at a ``HOST:PORT`` address (``auto``, ``ray://...`` and None
+    are left to ``ray.init``): Ray itself retries an unreachable address for minutes, and one where something
+    else answers for good."""
     host, sep, port = (address or "").rpartition(":")
     if not sep or not host or not port.isdigit() or address.startswith("ray://"):
         return
@@ -127,6 +128,30 @@ def check_address(address: str | None, timeout: float = 5.0) -> None:
     except OSError as error:
         raise ConnectionError(f"nothing answers at {host}:{port} ({error.strerror or error}); start the "
                               "cluster's head with `ray start --head` and pass the address it prints") from None
+    _check_gcs(f"{host}:{port}", timeout)
+
+
+def _check_gcs(address: str, timeout: float) -> None:
+    """ConnectionError unless a Ray GCS answers a gRPC call at ``address`` within ``timeout`` seconds (any
+    reply, a refusal for a missing auth token included): ``ray.init`` retries anything else for good. Left
+    to ``ray.init`` under ``RAY_USE_TLS``, which this plain channel cannot speak."""
+    if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
+        return
+    import grpc
+    from ray.core.generated import gcs_service_pb2, gcs_service_pb2_grpc
+
+    channel = grpc.insecure_channel(address)
+    try:
+        gcs_service_pb2_grpc.NodeInfoGcsServiceStub(channel).GetClusterId(gcs_service_pb2.GetClusterIdRequest(),
+                                                                           timeout=timeout)
+    except grpc.RpcError as error:
+        code = error.code()
+        if code in (grpc.StatusCode.DEADLINE_EXCEEDED, grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.UNIMPLEMENTED):
+            why = f"no answer within {timeout:g} s" if code == grpc.StatusCode.DEADLINE_EXCEEDED else code.name
+            raise ConnectionError(f"something answers at {address}, but not a Ray cluster ({why}); pass the "
+                                  "address `ray start --head` prints (its GCS port, 6379 by default)") from None
+    finally:
+        channel.close()
 
 
 class RayExecutor:
@@ -179,8 +204,7 @@ class RayExecutor:
                 package = pack_model(policy)
                 packages[policy] = (package.digest, [ray.put(package)])
         queue = list(enumerate(tasks))[::-1]
-        running: dict = {}  # ObjectRef -> task index
-        results: dict[int, list[dict]] = {}  # by task index, so an interrupt cannot collect a task twice
+        running: dict = {}  # ObjectRef -> task index, left before its rows are added: none is added twice
         try:
             while queue or running:
                 while queue and len(running) < self.workers:
@@ -189,23 +213,20 @@ class RayExecutor:
                 done, _ = ray.wait(list(running), num_returns=1)
                 for ref in done:
                     i = running.pop(ref)
-                    results[i] = ray.get(ref)
+                    rows.extend(ray.get(ref))
                     bar(len(tasks[i].episodes))
         except BaseException:
-            self._keep_finished(running, results)
+            self._keep_finished(running, rows)
             raise
-        finally:
-            for i in sorted(results):
-                rows.extend(results[i])
 
     @staticmethod
-    def _keep_finished(running: dict, results: dict) -> None:
-        """Cancel the running tasks, keeping those that finished meanwhile."""
+    def _keep_finished(running: dict, rows: list[dict]) -> None:
+        """Cancel the running tasks, adding the rows of those that finished meanwhile."""
         done, _ = ray.wait(list(running), num_returns=len(running), timeout=0) if running else ([], [])
         for ref in done:
-            i = running.pop(ref)
+            running.pop(ref)
             try:
-                results[i] = ray.get(ref)
+                rows.extend(ray.get(ref))
             except Exception:  # a failed or interrupted task has no rows to keep
                 pass
         for ref in running:

@@ -1,12 +1,14 @@
 """The benchmark's Ray backend: the local backend's results, models through the object store, interrupts
 that keep finished tasks, and bad input stopped before Ray starts."""
 
-import csv
 import os
+import socket
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
+import bench_outputs as outputs
 import numpy as np
 import pytest
 import ray
@@ -17,16 +19,6 @@ from baselines.sb3_policy import SB3Policy
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = "sb3:models/ppo_continuous.zip"
-
-
-def _episodes(out: Path) -> list[dict]:
-    with open(out / "episodes.csv") as f:
-        return [{k: v for k, v in row.items() if k not in benchmark.TIMING_COLUMNS} for row in csv.DictReader(f)]
-
-
-def _results(out: Path) -> list[dict]:
-    with open(out / "results.csv") as f:
-        return [{k: v for k, v in row.items() if not k.startswith("decision_ms")} for row in csv.DictReader(f)]
 
 
 # --- bad input: no Ray needed, none started -----------------------------------------------------------
@@ -43,6 +35,46 @@ def test_bad_backend_input_exits_2_before_any_work(args, fragment, tmp_path, cap
     assert exit_info.value.code == 2
     assert fragment in capsys.readouterr().err
     assert not (tmp_path / "x" / "episodes.csv").exists() and not ray.is_initialized()
+
+
+@pytest.fixture(params=["silent", "http"])
+def not_ray(request):
+    """The ``HOST:PORT`` of a local server that is not Ray: one that accepts and never speaks, or an HTTP/1
+    server."""
+    server = socket.create_server(("127.0.0.1", 0))
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if request.param == "http":
+                conn.recv(4096)
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+
+    threading.Thread(target=serve, daemon=True).start()
+    yield f"127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+    for conn in held:
+        conn.close()
+
+
+@pytest.mark.parametrize("auth", ["disabled", None])  # disabled: Ray retries for good; token: a misleading error
+def test_an_address_where_something_else_answers_exits_2_in_seconds(not_ray, auth, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "RAY_AUTH_MODE"}
+    env["PYTHONPATH"] = str(ROOT)
+    if auth:
+        env["RAY_AUTH_MODE"] = auth
+    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", "--policies", "random", "--suites", "static",
+                           "--episodes", "1", "--no-progress", "--backend", "ray", "--address", not_ray,
+                           "--out", str(tmp_path / "x")], cwd=ROOT, capture_output=True, text=True, timeout=180,
+                          env=env)
+    assert done.returncode == 2, done.stderr
+    assert f"something answers at {not_ray}, but not a Ray cluster" in done.stderr
+    assert not (tmp_path / "x" / "episodes.csv").exists()
 
 
 def test_missing_ray_names_the_distributed_extra(tmp_path, capsys, monkeypatch):
@@ -95,9 +127,9 @@ def test_ray_backend_gives_the_local_backends_results(cluster, tmp_path):
     benchmark.run([*common, "--workers", "1", "--out", str(tmp_path / "local")])  # in this process
     results = benchmark.run([*common, "--workers", "2", "--backend", "ray", "--out", str(tmp_path / "ray")])
     assert len(results) == 3 and ray.is_initialized()  # the fixture's Ray, used and left running
-    assert _episodes(tmp_path / "ray") == _episodes(tmp_path / "local")
-    assert _results(tmp_path / "ray") == _results(tmp_path / "local")
-    assert {r["policy"] for r in _episodes(tmp_path / "ray")} == {"route-follow", "paper", MODEL}
+    assert outputs.episodes(tmp_path / "ray") == outputs.episodes(tmp_path / "local")
+    assert outputs.results(tmp_path / "ray") == outputs.results(tmp_path / "local")
+    assert {r["policy"] for r in outputs.episodes(tmp_path / "ray")} == {"route-follow", "paper", MODEL}
 
 
 def test_join_a_running_cluster_with_address(cluster, tmp_path):
@@ -109,7 +141,7 @@ def test_join_a_running_cluster_with_address(cluster, tmp_path):
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert done.returncode == 0, done.stderr
     assert "Ray, 2 task(s) at once on 2 CPUs of 1 node(s)" in done.stdout
-    assert _episodes(tmp_path / "ray") == _episodes(tmp_path / "local")
+    assert outputs.episodes(tmp_path / "ray") == outputs.episodes(tmp_path / "local")
 
 
 def test_an_interrupt_keeps_the_finished_tasks(cluster):
