@@ -13,6 +13,6 @@ def episodes(out: Path) -> list[dict]:
 
 
 def results(out: Path) -> list[dict]:
-    """``out/results.csv`` without the decision-time columns."""
+    """``out/results.csv`` without the decision-time columns (wall and CPU)."""
     with open(out / "results.csv") as f:
-        return [{k: v for k, v in row.items() if not k.startswith("decision_ms")} for row in csv.DictReader(f)]
+        return [{k: v for k, v in row.items() if not k.startswith("decision_")} for row in csv.DictReader(f)]
