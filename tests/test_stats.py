@@ -158,3 +158,14 @@ def test_seed_stats_uses_the_two_level_interval_and_episode_noise_in_aggregates(
     # one seed: no seed spread, but its episodes still vary
     one = seed_stats.aggregate(matrix[:1], episodes=10)["mean"]
     assert one[1] < one[0] < one[2]
+
+
+def test_seed_stats_counts_paper_v1_as_six_episodes():
+    from train import seed_stats
+
+    rows = [{"configuration": "A", "training_seed": str(seed), "model": "m.zip", "suite": suite, "episodes": "100",
+             "successes": "100", "success_rate": "1.0", "collision_rate": "0.0", "mean_min_clearance": "1.0",
+             "mean_curvature_sq": "0.1"} for seed in (0, 1) for suite in ("paper-v1", "static-v1")]
+    text = seed_stats.table(rows)
+    assert f"| A | paper-v1 | 2 | 200 | 1.000 [{0.025 ** (1 / 6):.3f}, 1.000] |" in text
+    assert f"| A | static-v1 | 2 | 200 | 1.000 [{0.025 ** (1 / 100):.3f}, 1.000] |" in text

@@ -27,6 +27,7 @@ import numpy as np
 from scipy import stats
 
 from baselines.stats import iqm, seeds_success_interval
+from baselines.suites import SUITE_VERSIONS
 
 SEED_COLUMNS = ("configuration", "training_seed", "model", "suite", "episodes", "successes", "success_rate",
                 "collision_rate", "mean_min_clearance", "mean_curvature_sq")
@@ -62,12 +63,14 @@ def seed_rows(episodes: list[dict], models: dict[str, tuple[str, int]]) -> list[
     return out
 
 
-def suite_interval(successes: list[int], episodes: list[int]) -> tuple[float, float, float]:
+def suite_interval(successes: list[int], episodes: list[int],
+                   distinct_episodes: int | None = None) -> tuple[float, float, float]:
     """(mean success over seeds, 95 % low, high) of one configuration and suite, seed i having ``successes[i]``
     of ``episodes[i]``: the two-level bootstrap (seeds, then each drawn seed's episodes), widened to the exact
-    interval of one seed's episodes at that rate (``baselines.stats.seeds_success_interval``)."""
+    interval of ``distinct_episodes`` (default one seed's episodes; ``paper-v1``: 6) at that rate
+    (``baselines.stats.seeds_success_interval``)."""
     per_seed = [np.r_[np.ones(s), np.zeros(n - s)] for s, n in zip(successes, episodes)]
-    return seeds_success_interval(per_seed, shared_episodes=False)
+    return seeds_success_interval(per_seed, distinct_episodes, shared_episodes=False)
 
 
 def aggregate(matrix: np.ndarray, episodes: np.ndarray | None = None) -> dict[str, tuple[float, float, float]]:
@@ -112,7 +115,9 @@ def table(rows: list[dict]) -> str:
         seeds = sorted({int(r["training_seed"]) for group in suites.values() for r in group})
         for suite, group in suites.items():
             group = sorted(group, key=lambda r: int(r["training_seed"]))
-            mean, low, high = suite_interval([int(r["successes"]) for r in group], [int(r["episodes"]) for r in group])
+            distinct = SUITE_VERSIONS[suite].distinct_episodes if suite in SUITE_VERSIONS else None
+            mean, low, high = suite_interval([int(r["successes"]) for r in group], [int(r["episodes"]) for r in group],
+                                             distinct)
             per_seed = " / ".join(f"{float(r['success_rate']):.2f}" for r in group)
             lines.append(f"| {configuration} | {suite} | {len(group)} | {sum(int(r['episodes']) for r in group)} | "
                          f"{mean:.3f} [{low:.3f}, {high:.3f}] | {per_seed} | "
