@@ -13,8 +13,10 @@ read the UAV's state from the env's internals (``physics``, ``route_s``, ``steps
   manoeuvres that miss them. Its feasible share bounds what is solvable *with foreknowledge*.
 * ``oracle-causal`` (``causal_search``) does not: at each node it searches a copy in which no further threat
   appears, flies what it finds until a new threat appears, keeps that flight (no backtracking past an
-  appearance) and searches again. It still knows the appeared threats' motion exactly; its share bounds what a
-  causal planner with a perfect model of what it has seen can solve.
+  appearance) and searches again. It is itself a causal planner (with an exact model of the threats it has
+  seen), so its feasible share is a lower bound on what causal planning can solve. Its ``infeasible`` means
+  that its own first choice led where the next threat could not be escaped, not that no causal flight exists:
+  on 30 test episodes of crossing-v1 and fast-v1 DWA solves all three it calls infeasible.
 
 The search (rollout and repair, depth first):
 
@@ -318,8 +320,9 @@ def causal_search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] 
     only the threats that have appeared (``_blind``), flies the flight it finds until a new threat appears,
     keeps every action up to that appearance (no backtracking past it) and searches again from there. It still
     knows the appeared threats' motion exactly (they move at constant velocity) and may try many manoeuvres
-    in simulation, so its feasible share bounds what a causal planner with a perfect model of the threats it
-    has seen can solve; ``search`` (``oracle-foresight``) bounds what foreknowledge can. The env is not stepped."""
+    in simulation: a causal planner itself, one choice per stretch between appearances, so ``feasible`` is a
+    flight causal planning finds and ``infeasible`` only that this planner's choices found none (module
+    docstring). The env is not stepped."""
     start = env.unwrapped
     if start.steps != 0:
         raise ValueError(f"causal_search needs an env just reset, this one has taken {start.steps} steps")
