@@ -16,7 +16,7 @@ read the UAV's state from the env's internals (``physics``, ``route_s``, ``steps
   appearance) and searches again. It is itself a causal planner (with an exact model of the threats it has
   seen), so its feasible share is a lower bound on what causal planning can solve. Its ``infeasible`` means
   that its own first choice led where the next threat could not be escaped, not that no causal flight exists:
-  on 30 test episodes of crossing-v1 and fast-v1 DWA solves all three it calls infeasible.
+  of the five test episodes of crossing-v1 and fast-v1 (30 each) it calls infeasible, dwa flies three.
 
 The search (rollout and repair, depth first):
 
