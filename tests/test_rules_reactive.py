@@ -182,3 +182,24 @@ def test_vo_command_reaches_the_chosen_speed_and_heading_within_the_limits():
     d = _vo(straight_view(heading=0.05, position=(10.0, 50.0)), heading_samples=3)
     assert d.yaw_rate == pytest.approx(float(d.headings[d.chosen] - 0.05) / DT)
     assert abs(d.yaw_rate) <= W_MAX
+
+
+def test_the_fallback_counts_the_braking_arc_when_it_keeps_more_clearance_than_the_held_one():
+    # everything inadmissible (margin 60 m); obstacles above-left near and below-right farther. Per sample the
+    # better of the held arc's and the braking arc's smallest clearance (braking at 4 m/s² from v' on the held
+    # curvature ω / v', then stopped, to the horizon) decides; here that is another sample than the held arcs
+    # alone would pick
+    view = straight_view(position=(50.0, 50.0), obstacles=[[58.37, 44.2, 1.11], [54.7, 53.76, 1.23],
+                                                           [52.41, 54.95, 1.04]])
+    d = _dwa(view, margin=60.0)
+    assert not d.admissible.any()
+    n, steps = len(d.speeds), 25
+    rows = discs(view, 0.0, 1e9)
+    held, _ = rollout(view, np.repeat(d.speeds[:, None], steps, 1), np.repeat(d.yaw_rates[:, None], steps, 1))
+    held_min = clearance(view, held, rows, 0.0).min(axis=1)
+    stop = max(math.ceil(d.speeds.max() / (A_MAX * DT)) + 1, steps)
+    vb = np.maximum(d.speeds[:, None] - A_MAX * DT * np.arange(stop), 0.0)
+    braking, _ = rollout(view, vb, (d.yaw_rates / d.speeds)[:, None] * vb)
+    brake_min = clearance(view, braking, rows, 0.0).min(axis=1)
+    assert d.chosen == int(np.argmax(np.maximum(held_min, brake_min))) != int(np.argmax(held_min))
+    assert n == 75
