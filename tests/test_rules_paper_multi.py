@@ -196,6 +196,24 @@ def test_the_chosen_cluster_follows_the_screen_rule(threats):
     assert decision.stretch != ("stretch", 1.0)  # scenes where the paper's cluster fails
 
 
+def test_the_papers_cluster_is_kept_at_a_later_tier_even_when_another_passing_one_is_shorter():
+    # two movers beside the dodge: no cluster passes the strictest tier; at the third (buffer only, flyable)
+    # the paper's cluster passes and so does a shorter one: the paper's is kept
+    threats = [[30.0, 50.0, 0.0, 0.0, 2.0], [35.3, 57.84, 1.79, 0.0, 1.48], [49.45, 43.09, 1.71, 0.55, 1.76]]
+    view = _view(threats)
+    decision = MultiThreatPilot().pending(view)
+    assert decision.stretch == ("stretch", 1.0)
+    pilot = MultiThreatPilot()
+    assert _plan_by_rule(pilot, view, np.array([30.0, 50.0]), 2.0) == (("stretch", 1.0), 2)
+    origin = np.array([10.0, 50.0])
+    ends, _ = pilot._end_points(view, origin, np.array([30.0, 50.0]))
+    keep = [0] + [k for k in range(1, len(ends)) if np.hypot(*(ends[k] - origin)) / 1.5 > 3.0]
+    screen = pilot._screen(view, origin, [ends[k] for k in keep], paper_omegas(17, 3.0))
+    ok = pilot._passes(view, screen, pilot._tiers(view)[2])
+    shortest = np.where(ok, screen[4], np.inf).min(axis=1)
+    assert ok[0].any() and int(np.argmin(shortest)) != 0
+
+
 def test_with_nothing_passing_any_test_the_candidate_keeping_farthest_from_everything_is_flown():
     # boxed in: a ring of threats around the UAV leaves no candidate clear by the buffer
     ring = [[10.0 + 3.2 * math.cos(a), 50.0 + 3.2 * math.sin(a), 0.0, 0.0, 1.4]
