@@ -61,11 +61,17 @@ def test_an_approaching_threat_closest_approach_time_and_clearance():
 
 
 def test_approach_rows_are_the_nearest_threats_by_clearance_and_absent_rows_are_zero():
-    # centre distances 12 (r 1) and 10 (r 0.5), 20 (r 9): clearances 10.5, 9, 10.5 -> order 1, 0, 2 (stable);
-    # all at rest and the UAV at rest: closest approach now
-    threats = np.array([[12.0, 0.0, 0.0, 0.0, 1.0], [0.0, 10.0, 0.0, 0.0, 0.5], [-20.0, 0.0, 0.0, 0.0, 9.0]])
+    # centre distances 12 (r 1), 10 (r 0.5), 15 (r 9): clearances 10.5, 9, 5.5 -> nearest by clearance 2, 1
+    # (by centre distance it would be 1, 0); all at rest and the UAV at rest: closest approach now
+    threats = np.array([[12.0, 0.0, 0.0, 0.0, 1.0], [0.0, 10.0, 0.0, 0.0, 0.5], [-15.0, 0.0, 0.0, 0.0, 9.0]])
     out = threat_approach((0.0, 0.0), 0.0, 0.0, threats, 0.5, 2, 10.0, 40.0)
-    assert out == pytest.approx(np.array([[0.0, 9.0 / 40.0], [0.0, 10.5 / 40.0]]))
+    assert out == pytest.approx(np.array([[0.0, 5.5 / 40.0], [0.0, 9.0 / 40.0]]))
+    # equal clearances (10.5) keep the rows' order (stable): the one at rest, then the one coming straight at
+    # the UAV at 3 m/s (closest, centre on the UAV, after 13 / 3 s)
+    tied = np.array([[12.0, 0.0, 0.0, 0.0, 1.0], [0.0, 13.0, 0.0, -3.0, 2.0]])
+    assert threat_approach((0.0, 0.0), 0.0, 0.0, tied, 0.5, 2, 10.0, 40.0) == pytest.approx(
+        np.array([[0.0, 10.5 / 40.0], [13.0 / 30.0, -2.5 / 40.0]]))
+    assert threat_approach((0.0, 0.0), 0.0, 0.0, tied, 0.5, 1, 10.0, 40.0)[0] == pytest.approx([0.0, 10.5 / 40.0])
     assert (threat_approach((0.0, 0.0), 0.0, 0.0, threats[:1], 0.5, 3, 10.0, 40.0)[1:] == 0.0).all()
 
 

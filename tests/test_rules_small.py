@@ -141,6 +141,7 @@ def test_intervals_pool_seed_outcomes_and_collapse_without_spread():
 
 def test_model_specs_split_at_the_last_equals_and_colon():
     assert seed_stats.parse_model("sb3:models/x.zip=ppo-lidar:3") == ("sb3:models/x.zip", ("ppo-lidar", 3))
+    assert seed_stats.parse_model("sb3:runs/lr=3e-4/model.zip=ppo:0") == ("sb3:runs/lr=3e-4/model.zip", ("ppo", 0))
     with pytest.raises(ValueError, match="SPEC=CONFIG:SEED"):
         seed_stats.parse_model("sb3:models/x.zip=ppo-lidar")
 
