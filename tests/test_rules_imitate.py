@@ -91,7 +91,13 @@ def test_the_run_mixes_with_one_half_to_the_iteration_and_logs_the_evaluation_st
     outcomes = iter([([1.0, 3.0], [10, 20], [0.0, 1.0]), ([2.0, 2.0], [5, 7], [1.0, 1.0]),
                      ([0.0, 4.0], [9, 9], [0.0, 0.0])])
     monkeypatch.setattr(imitate.ExpertStream, "collect", recording)
-    monkeypatch.setattr(imitate, "evaluate", lambda model, eval_env, episodes: next(outcomes))
+    counts = []
+
+    def evaluate(model, eval_env, episodes):
+        counts.append(eval_env.obs_rms.count)  # the statistics the evaluation normalises with
+        return next(outcomes)
+
+    monkeypatch.setattr(imitate, "evaluate", evaluate)
     args = imitate.parse_args(["--expert", "paper", "--iterations", "3", "--steps", "30", "--epochs", "1",
                                "--out", str(tmp_path / "run"), *[f"--set={s}" for s in TINY]])
     summary = imitate.imitate(args.config, args.out, args.expert, args.iterations, args.steps, args.epochs)
@@ -100,6 +106,8 @@ def test_the_run_mixes_with_one_half_to_the_iteration_and_logs_the_evaluation_st
     assert [it["beta"] for it in its] == [1.0, 0.5, 0.25]
     assert [it["samples"] for it in its] == [30, 60, 90]  # the dataset aggregates
     assert [it["eval_success_rate"] for it in its] == [0.5, 1.0, 0.0]
+    # refitted to the aggregated dataset before each evaluation (VecNormalize starts its count at 1e-4)
+    assert counts == pytest.approx([30 + 1e-4, 60 + 1e-4, 90 + 1e-4])
     with np.load(args.out / "eval" / "evaluations.npz") as log:
         assert log["timesteps"].tolist() == [30, 60, 90]
         assert log["results"].tolist() == [[1.0, 3.0], [2.0, 2.0], [0.0, 4.0]]
