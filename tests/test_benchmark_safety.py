@@ -182,7 +182,7 @@ def test_sigint_to_a_parallel_run_keeps_finished_episodes(tmp_path):
     rows = _read(out / "episodes.csv")
     assert 0 < len(rows) < episodes
     assert len({r["episode"] for r in rows}) == len(rows)  # each finished task collected once
-    seeds = get_suite("static").seeds(episodes)
+    seeds = get_suite("static").seeds(episodes, split="test")  # the benchmark's default split
     assert all(int(r["seed"]) == seeds[int(r["episode"])] for r in rows)
     assert [int(r["episode"]) for r in rows] == sorted(int(r["episode"]) for r in rows)
     assert [(r["episodes"], r["complete"]) for r in _read(out / "results.csv")] == [(str(len(rows)), "False")]
