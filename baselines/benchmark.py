@@ -851,7 +851,7 @@ def _check_resumed(rows: list[dict], args: argparse.Namespace) -> None:
     for policy in args.policies:
         for name in args.suites:
             suite = get_suite(name)
-            for episode, seed in enumerate(suite.seeds(args.episodes, args.seed_offset)):
+            for episode, seed in enumerate(suite.seeds(args.episodes, args.seed_offset, args.split)):
                 expected[(policy, suite.versioned_name, episode)] = seed
     seen = set()
     for line, row in enumerate(rows, start=2):
