@@ -158,7 +158,8 @@ def leaderboard_markdown(results: Iterable[Mapping], interval_name: str = WILSON
     n = sorted({int(r["episodes"]) for r in by.values()})
     lines.append("")
     lines.append(f"Success rate over {'/'.join(map(str, n))} episodes per cell [{interval_name}]; "
-                 "suites are the `-v1` suites; policies sorted by mean success.")
+                 "suites are the `-v1` suites on their **validation** seeds (the seeds every run before 0.5 used, "
+                 "development included); policies sorted by mean success.")
     return "\n".join(lines)
 
 
@@ -308,6 +309,46 @@ def decision_time_figure(episodes: list[dict], results: Iterable[Mapping]):
     return fig
 
 
+# --- the sealed test split ------------------------------------------------------------------------------
+#: The benchmark run on the sealed test seeds that the headline table comes from.
+TEST_RUN = ROOT / "results" / "test-0.5"
+#: The comparisons the headline states, each an exact McNemar test on the same episodes, Holm across suites.
+TEST_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("paper-multi", "paper"),
+              ("dwa", "vo"))
+
+
+def test_split_markdown(run: Path = TEST_RUN, pairs=TEST_PAIRS) -> str:
+    """The headline: success [exact 95 % interval] per policy × suite of the test-split run, and every paired
+    verdict of ``pairs`` that is not a tie (``baselines.leaderboard_stats``)."""
+    from baselines.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
+
+    episodes, results = load_results([run])
+    rows = leaderboard_rows(episodes, result_rows=results)
+    suites = list(dict.fromkeys(r["suite"] for r in rows))
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    cell = {(r["policy"], r["suite"]): r for r in rows}
+    mean = {p: float(np.mean([float(cell[p, s]["success"]) for s in suites])) for p in policies}
+    policies.sort(key=lambda p: -mean[p])
+    lines = ["| policy | " + " | ".join(s.rsplit("-", 1)[0] for s in suites) + " | mean |",
+             "|---|" + "---|" * (len(suites) + 1)]
+    for p in policies:
+        cells = [f"{float(cell[p, s]['success']):.2f} [{float(cell[p, s]['success_low']):.2f}, "
+                 f"{float(cell[p, s]['success_high']):.2f}]" for s in suites]
+        lines.append(f"| `{p}` | " + " | ".join(cells) + f" | {mean[p]:.2f} |")
+    n = sorted({int(r["episodes"]) for r in rows})
+    lines += ["", f"Success over {'/'.join(map(str, n))} episodes per cell of the sealed **test** split "
+              f"[95 % exact Clopper–Pearson interval]; suites {', '.join(f'`{s}`' for s in suites)}. Paired "
+              "verdicts (exact McNemar on the same episodes, Holm-corrected across the suites):"]
+    verdicts = pairwise_verdicts(episodes, pairs=list(pairs))
+    for a, b in pairs:
+        won = [v for v in verdicts if (v["a"], v["b"]) == (a, b) and v["verdict"] != "tie"]
+        said = "; ".join(f"{v['verdict']} on `{v['suite']}` ({v['a_only']} vs {v['b_only']} episodes only one "
+                         f"succeeded in, p_Holm = {float(v['p_holm']):.3g})" for v in won)
+        lines.append(f"* `{a}` vs `{b}`: " + (said + "; a tie on every other suite" if won
+                                              else "a tie on every suite"))
+    return "\n".join(lines)
+
+
 # --- blocks -------------------------------------------------------------------------------------------
 def replace_block(text: str, name: str, body: str) -> str:
     """``text`` with the lines between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` replaced by ``body``."""
@@ -321,8 +362,10 @@ def replace_block(text: str, name: str, body: str) -> str:
 def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, str]]:
     """The generated text of every block, by file and block name."""
     return {
-        ROOT / "README.md": {"leaderboard": leaderboard_markdown(results), "demo-time": demo_time_markdown(episodes)},
-        ROOT / "docs" / "leaderboard.md": {"leaderboard": leaderboard_markdown(results),
+        ROOT / "README.md": {"test-leaderboard": test_split_markdown(), "leaderboard": leaderboard_markdown(results),
+                             "demo-time": demo_time_markdown(episodes)},
+        ROOT / "docs" / "leaderboard.md": {"test-leaderboard": test_split_markdown(),
+                                           "leaderboard": leaderboard_markdown(results),
                                            "full-table": full_table_markdown(results)},
         ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},
     }
