@@ -1,0 +1,426 @@
+"""The functional core: ``UAVSuddenThreat-v0``'s step as pure JAX array code over a map bank.
+
+State in, state out; one copy per call, ``jax.vmap`` for a batch (``reset_batch``, ``step_batch``), so it runs
+inside ``jax.jit`` and ``jax.lax.scan`` on CPU or GPU with no host transfer. A reset picks a bank row
+(``uav_threat_env.functional.bank``): maps, routes and schedules are the reference env's own, and the first
+state and observation of every row are computed once, so an autoreset costs a gather.
+
+How the step follows the reference (``env.py``, ``physics.py``, ``observation.py``; as ``vector.py`` replays it):
+
+* Sub-steps: ``substeps_for`` of the fastest relative speed; per sub-step speed (saturated), heading, the
+  velocity pymunk is given and ``p += v * h`` for the UAV and every appeared threat, then chipmunk's narrow
+  phase on the new positions (sensor contacts are overlap tests: circle-circle ``d^2 < (r1 + r2)^2``, circle to
+  boundary segment closest point ``d^2 < r^2``). A copy stops at its first contact. Written as ``max_substeps``
+  masked sub-steps (a static count from the config and the bank's fastest threat).
+* When contacts of several kinds begin in one sub-step, pymunk reports the first in its bounding-box tree; the
+  core reports threat, then obstacle, then boundary (rare: a step's first contact touching two kinds at once).
+* Threats as the env senses them move once per step by ``velocity * elapsed``; pymunk's bodies per sub-step.
+* The route projection searches the same window of segments around the last index; look-ahead points, triggers
+  (progress triggers; time triggers are refused), rewards (every term of ``info["rewards"]``, the optional
+  ``clearance`` and ``shaping`` terms too), termination and the observation as the env computes them.
+* The optional observation slots (``lidar_rays``, ``approach_threats``) are refused by name.
+
+Floats: the dtype of ``Core(bank, dtype=...)``. float64 (needs ``jax.config.update("jax_enable_x64", True)``)
+follows the reference to ~1e-9 over whole episodes (``tests/test_functional_core.py``); float32 is faster and
+drifts by ~1e-4 m over an episode, which can move a contact or a trigger by a step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from uav_threat_env.config import EnvConfig
+from uav_threat_env.env import MAX_EPISODE_STEPS, REWARD_TERMS
+from uav_threat_env.functional.bank import Bank, check_compatible
+from uav_threat_env.observation import ObservationLayout
+
+#: Collision codes of ``State.collision`` and ``info["collision"]``; the env's names by code.
+NONE, OBSTACLE, THREAT, BOUNDARY = 0, 1, 2, 3
+COLLISION_NAMES = (None, "obstacle", "threat", "boundary")
+#: Options of EnvConfig (off when 0) the core does not compute.
+UNSUPPORTED = ("lidar_rays", "approach_threats")
+
+
+class Params(NamedTuple):
+    """The bank on the device (``Core.params``): per row b, the arrays of ``Bank`` in the core's dtype, and the
+    first state and observation of each row."""
+
+    obstacles: jax.Array  # (B, K, 3)
+    obstacle_mask: jax.Array  # (B, K) bool
+    goal: jax.Array  # (B, 2)
+    points: jax.Array  # (B, M, 2)
+    headings: jax.Array  # (B, M)
+    s: jax.Array  # (B, M)
+    inv_l2: jax.Array  # (B, M)
+    last: jax.Array  # (B,) int32: index of the last route point
+    length: jax.Array  # (B,) route length (m)
+    window: jax.Array  # (B,) int32
+    stride: jax.Array  # (B,) int32
+    trigger: jax.Array  # (B, T), inf padded
+    spawn: jax.Array  # (B, T, 2)
+    velocity: jax.Array  # (B, T, 2)
+    threat_speed: jax.Array  # (B, T)
+    threat_radius: jax.Array  # (B, T)
+    dynamic: jax.Array  # (B, T)
+    threat_mask: jax.Array  # (B, T) bool
+    speed_scale: jax.Array  # (B,)
+    first: State  # each field (B, ...): the state after the row's reset
+    first_obs: jax.Array  # (B, obs_size) float32
+
+
+class State(NamedTuple):
+    """One copy's state. ``threat_pos`` are the threats as the env senses them, ``threat_body`` as pymunk
+    moves them (they differ by rounding); both valid for appeared threats (index < ``next_threat``)."""
+
+    row: jax.Array  # int32 bank row
+    pos: jax.Array  # (2,) m
+    heading: jax.Array  # rad, in (-pi, pi]
+    speed: jax.Array  # m/s
+    time: jax.Array  # s
+    steps: jax.Array  # int32
+    route_s: jax.Array  # m
+    cross: jax.Array  # m, left +
+    index: jax.Array  # int32 route segment of the projection
+    next_threat: jax.Array  # int32 threats appeared so far
+    threat_pos: jax.Array  # (T, 2)
+    threat_body: jax.Array  # (T, 2)
+    collision: jax.Array  # int32 code of the last step's contact (NONE ...)
+    success: jax.Array  # bool, the last step reached the goal without a collision
+    terminated: jax.Array  # bool
+    appeared: jax.Array  # bool, a threat appeared in the last step (or at reset)
+    terms: jax.Array  # (n_terms,) the last step's reward terms, ``Core.reward_terms`` order
+    reward: jax.Array  # the last step's reward
+
+
+class Core:
+    """The step constants of one bank and the pure functions over them.
+
+    ``Core(bank, dtype=jnp.float64, max_episode_steps=400)``; ``core.params`` is the bank on the device,
+    passed explicitly to every function (``jit`` them with params as an argument, not a closure constant).
+    """
+
+    def __init__(self, bank: Bank, dtype=jnp.float64, max_episode_steps: int | None = MAX_EPISODE_STEPS):
+        dtype = jnp.dtype(dtype)
+        if dtype not in (jnp.dtype(jnp.float64), jnp.dtype(jnp.float32)):
+            raise ValueError(f"dtype must be float64 or float32, got {dtype}")
+        if dtype == jnp.float64 and not jax.config.jax_enable_x64:
+            raise ValueError("dtype float64 needs 64-bit JAX: call jax.config.update('jax_enable_x64', True) "
+                             "before building the Core, or pass dtype=jnp.float32")
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
+                max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
+            raise ValueError(f"max_episode_steps must be None or an integer >= 1, got {max_episode_steps!r}")
+        configs = bank.config_list()
+        check_compatible(configs)
+        cfg = configs[0]
+        unsupported = [name for name in UNSUPPORTED if getattr(cfg, name)]
+        if unsupported:
+            raise ValueError(f"the functional core does not compute the optional observation slots "
+                             f"{', '.join(f'{n}={getattr(cfg, n)!r}' for n in unsupported)}; set them to 0")
+        self.config: EnvConfig = cfg
+        self.dtype = dtype
+        self.max_episode_steps = max_episode_steps
+        self.layout = ObservationLayout.from_config(cfg)
+        self.obs_size = self.layout.size
+        self.reward_terms = REWARD_TERMS + (("clearance",) if cfg.shaping_clearance else ()) + (
+            ("shaping",) if cfg.shaping_progress or cfg.shaping_deviation else ())
+        self.n_obstacles, self.n_threats = bank.obstacles.shape[1], bank.trigger.shape[1]
+        self.max_window = int(bank.window.max())
+        fastest = float(bank.threat_speed.max(initial=0.0))
+        self.max_substeps = max(1, math.ceil((cfg.max_speed + fastest) * cfg.dt / cfg.uav_radius))
+        self.bank_size = len(bank)
+        self.params = self._params(bank)
+
+    # --- params ----------------------------------------------------------------------------------------
+    def _params(self, bank: Bank) -> Params:
+        f, i = self.dtype, jnp.int32
+        k, t = self.n_obstacles, self.n_threats
+        obstacle_mask = np.arange(k)[None, :] < bank.n_obstacles[:, None]
+        threat_mask = np.arange(t)[None, :] < bank.n_threats[:, None]
+        length = bank.s[np.arange(len(bank)), bank.n_points - 1]
+        p = Params(obstacles=jnp.asarray(bank.obstacles, f), obstacle_mask=jnp.asarray(obstacle_mask),
+                   goal=jnp.asarray(bank.goal, f), points=jnp.asarray(bank.points, f),
+                   headings=jnp.asarray(bank.headings, f), s=jnp.asarray(bank.s, f),
+                   inv_l2=jnp.asarray(bank.inv_l2, f), last=jnp.asarray(bank.n_points - 1, i),
+                   length=jnp.asarray(length, f), window=jnp.asarray(bank.window, i),
+                   stride=jnp.asarray(bank.stride, i), trigger=jnp.asarray(bank.trigger, f),
+                   spawn=jnp.asarray(bank.spawn, f), velocity=jnp.asarray(bank.velocity, f),
+                   threat_speed=jnp.asarray(bank.threat_speed, f), threat_radius=jnp.asarray(bank.threat_radius, f),
+                   dynamic=jnp.asarray(bank.dynamic, f), threat_mask=jnp.asarray(threat_mask),
+                   speed_scale=jnp.asarray(bank.speed_scale, f), first=None, first_obs=None)
+        start = jnp.asarray(bank.start, f)
+        rows = jnp.arange(len(bank), dtype=i)
+        first = jax.jit(jax.vmap(self._start, in_axes=(0, 0, None)))(rows, start, p)
+        first_obs = jax.jit(jax.vmap(self.observation, in_axes=(0, None)))(first, p)
+        return p._replace(first=first, first_obs=first_obs)
+
+    # --- reset -----------------------------------------------------------------------------------------
+    def _start(self, row, start, p: Params) -> State:
+        """``env.reset``'s starting state of bank row ``row``: at the route's start, heading along it, at
+        cruise speed, projected with the env's window from segment 0, and the threats due at once appeared."""
+        f, cfg = self.dtype, self.config
+        t = self.n_threats
+        zero = jnp.zeros((), f)
+        state = State(row=row, pos=start, heading=p.headings[row, 0], speed=jnp.asarray(cfg.cruise_speed, f),
+                      time=zero, steps=jnp.zeros((), jnp.int32), route_s=zero, cross=zero,
+                      index=jnp.zeros((), jnp.int32), next_threat=jnp.zeros((), jnp.int32),
+                      threat_pos=jnp.zeros((t, 2), f), threat_body=jnp.zeros((t, 2), f),
+                      collision=jnp.zeros((), jnp.int32), success=jnp.zeros((), bool),
+                      terminated=jnp.zeros((), bool), appeared=jnp.zeros((), bool),
+                      terms=jnp.zeros(len(self.reward_terms), f), reward=zero)
+        route_s, cross, index = self._project(p, row, start, jnp.zeros((), jnp.int32))
+        state = state._replace(route_s=route_s, cross=cross, index=index)
+        return self._trigger(p, state)
+
+    def reset(self, key, p: Params) -> tuple[State, jax.Array]:
+        """A new episode on a uniformly drawn bank row: (state, first observation)."""
+        row = jax.random.randint(key, (), 0, self.bank_size, dtype=jnp.int32)
+        return self.reset_to(row, p)
+
+    def reset_to(self, row, p: Params) -> tuple[State, jax.Array]:
+        """The episode of bank row ``row``: (state, first observation)."""
+        return jax.tree.map(lambda x: x[row], p.first), p.first_obs[row]
+
+    # --- step ------------------------------------------------------------------------------------------
+    def transition(self, state: State, action, p: Params) -> State:
+        """``env.step(action)`` without autoreset: the next state, holding the step's reward, terms, collision
+        and termination. ``action`` (2,) in [-1, 1] (not checked: keep it there, as the env requires)."""
+        cfg, f = self.config, self.dtype
+        row = state.row
+        accel, yaw = action[0].astype(f), action[1].astype(f)
+        appeared = jnp.arange(self.n_threats) < state.next_threat
+        fastest_threat = jnp.max(jnp.where(appeared, p.threat_speed[row], 0.0), initial=0.0)
+        acceleration = accel * cfg.max_acceleration
+        speed = state.speed
+        fastest = jnp.minimum(jnp.maximum(speed, speed + acceleration * cfg.dt), cfg.max_speed) + fastest_threat
+        substeps = jnp.maximum(1, jnp.ceil(fastest * cfg.dt / cfg.uav_radius)).astype(jnp.int32)
+        pos, heading, speed, body, contact, taken = self._integrate(p, state, acceleration, yaw * cfg.max_yaw_rate,
+                                                                   substeps, appeared)
+        h = cfg.dt / substeps.astype(f)
+        elapsed = jnp.where(taken == substeps, jnp.asarray(cfg.dt, f), taken.astype(f) * h)
+        threat_pos = jnp.where(appeared[:, None], state.threat_pos + p.velocity[row] * elapsed, state.threat_pos)
+        route_s, cross, index = self._project(p, row, pos, state.index)
+        moved = state._replace(pos=pos, heading=heading, speed=speed, time=state.time + elapsed,
+                               steps=state.steps + 1, route_s=route_s, cross=cross, index=index,
+                               threat_pos=threat_pos, threat_body=body)
+        moved = self._trigger(p, moved)
+        goal = p.goal[row]
+        gx, gy = goal[0] - pos[0], goal[1] - pos[1]
+        reached = jnp.sqrt(gx * gx + gy * gy) <= cfg.goal_radius
+        collided = contact != NONE
+        success = reached & ~collided
+        terminated = reached | collided
+        terms = [cfg.reward_progress * (route_s - state.route_s),
+                 jnp.where(success, cfg.reward_goal, 0.0).astype(f),
+                 jnp.where(collided, cfg.reward_collision, 0.0).astype(f),
+                 cfg.reward_control * (accel * accel + yaw * yaw),
+                 cfg.reward_deviation * jnp.abs(cross)]
+        if cfg.shaping_clearance:
+            closeness = 1.0 - self._min_clearance(p, moved) / cfg.shaping_clearance_distance
+            terms.append(cfg.shaping_clearance * jnp.maximum(0.0, closeness))
+        if cfg.shaping_progress or cfg.shaping_deviation:
+            potential = jnp.where(terminated, 0.0, self._potential(route_s, cross))
+            terms.append(cfg.shaping_gamma * potential - self._potential(state.route_s, state.cross))
+        reward = jnp.zeros((), f)
+        for term in terms:  # sum(rewards.values()), in its order
+            reward = reward + term
+        return moved._replace(collision=contact, success=success, terminated=terminated, terms=jnp.stack(terms),
+                              reward=reward)
+
+    def _potential(self, route_s, cross):
+        cfg = self.config
+        return cfg.shaping_progress * route_s - cfg.shaping_deviation * jnp.abs(cross)
+
+    def _integrate(self, p: Params, state: State, acceleration, yaw_rate, substeps, appeared):
+        """``Physics.step``: ``max_substeps`` masked sub-steps of pymunk's integration and narrow phase; stops
+        at the first contact. Returns position, heading (wrapped), speed, threat bodies, contact code, sub-steps
+        taken."""
+        cfg, f = self.config, self.dtype
+        row = state.row
+        h = cfg.dt / substeps.astype(f)
+        obstacles = p.obstacles[row]
+        r = cfg.uav_radius
+        mind2_o = jnp.where(p.obstacle_mask[row], (r + obstacles[:, 2]) * (r + obstacles[:, 2]), -1.0)
+        radius_t = p.threat_radius[row]
+        mind2_t = jnp.where(appeared, (r + radius_t) * (r + radius_t), -1.0)
+        velocity = jnp.where(appeared[:, None], p.velocity[row], 0.0)
+        w = cfg.world_size
+        seg_a = jnp.asarray([(0.0, 0.0), (w, 0.0), (w, w), (0.0, w)], f)
+        seg_d = jnp.roll(seg_a, -1, axis=0) - seg_a
+        seg_l2 = seg_d[:, 0] * seg_d[:, 0] + seg_d[:, 1] * seg_d[:, 1]
+        pos, heading, speed, body = state.pos, state.heading, state.speed, state.threat_body
+        contact = jnp.zeros((), jnp.int32)
+        taken = jnp.zeros((), jnp.int32)
+        for j in range(self.max_substeps):
+            live = (j < substeps) & (contact == NONE)
+            new_speed = jnp.minimum(jnp.maximum(speed + acceleration * h, 0.0), cfg.max_speed)
+            new_heading = heading + yaw_rate * h
+            vx, vy = new_speed * jnp.cos(new_heading), new_speed * jnp.sin(new_heading)
+            new_pos = jnp.stack([pos[0] + vx * h, pos[1] + vy * h])
+            new_body = body + velocity * h
+            px, py = new_pos[0], new_pos[1]
+            dx, dy = obstacles[:, 0] - px, obstacles[:, 1] - py
+            hit_o = jnp.any(dx * dx + dy * dy < mind2_o)
+            dx, dy = new_body[:, 0] - px, new_body[:, 1] - py
+            hit_t = jnp.any(dx * dx + dy * dy < mind2_t)
+            rx, ry = px - seg_a[:, 0], py - seg_a[:, 1]
+            tt = jnp.clip((seg_d[:, 0] * rx + seg_d[:, 1] * ry) / seg_l2, 0.0, 1.0)
+            ex, ey = seg_a[:, 0] + seg_d[:, 0] * tt - px, seg_a[:, 1] + seg_d[:, 1] * tt - py
+            hit_b = jnp.any(ex * ex + ey * ey < r * r)
+            kind = jnp.where(hit_t, THREAT, jnp.where(hit_o, OBSTACLE, jnp.where(hit_b, BOUNDARY, NONE)))
+            speed = jnp.where(live, new_speed, speed)
+            heading = jnp.where(live, new_heading, heading)
+            pos = jnp.where(live, new_pos, pos)
+            body = jnp.where(live, new_body, body)
+            taken = taken + live.astype(jnp.int32)
+            contact = jnp.where(live, kind, contact).astype(jnp.int32)
+        heading = jnp.arctan2(jnp.sin(heading), jnp.cos(heading))
+        return pos, heading, speed, body, contact, taken
+
+    def _project(self, p: Params, row, pos, hint):
+        """``Route.project(pos, hint, window)``: the nearest point of segments hint - window .. hint + window
+        (the first of equal distances): (s, signed lateral, segment index)."""
+        window, last_segment = p.window[row], p.last[row] - 1
+        lo = jnp.maximum(hint - window, 0)
+        hi = jnp.minimum(hint + window, last_segment)
+        seg = jnp.minimum(lo + jnp.arange(2 * self.max_window + 1, dtype=jnp.int32), hi)
+        a, b = p.points[row, seg], p.points[row, seg + 1]
+        dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+        rx, ry = pos[0] - a[:, 0], pos[1] - a[:, 1]
+        t = jnp.clip((rx * dx + ry * dy) * p.inv_l2[row, seg], 0.0, 1.0)
+        ex, ey = rx - t * dx, ry - t * dy
+        d2 = ex * ex + ey * ey
+        best = jnp.argmin(d2)
+        s0, s1 = p.s[row, seg[best]], p.s[row, seg[best] + 1]
+        s = s0 + t[best] * (s1 - s0)
+        cross = dx[best] * ry[best] - dy[best] * rx[best]
+        lateral = jnp.sqrt(d2[best])
+        return s, jnp.where(cross >= 0.0, lateral, -lateral), seg[best]
+
+    def _trigger(self, p: Params, state: State) -> State:
+        """``env._trigger_threats`` (progress triggers): every threat whose trigger the route progress has
+        passed appears at its spawn point."""
+        row = state.row
+        due = jnp.sum(p.trigger[row] <= state.route_s).astype(jnp.int32)  # triggers are sorted, padding inf
+        next_threat = jnp.maximum(state.next_threat, due)
+        ids = jnp.arange(self.n_threats)
+        new = ((ids >= state.next_threat) & (ids < next_threat))[:, None]
+        spawn = p.spawn[row]
+        return state._replace(next_threat=next_threat, threat_pos=jnp.where(new, spawn, state.threat_pos),
+                              threat_body=jnp.where(new, spawn, state.threat_body),
+                              appeared=next_threat > state.next_threat)
+
+    # --- sensing and observation -----------------------------------------------------------------------
+    def _sense(self, p: Params, state: State):
+        """``env._sense``: world-frame offsets and boundary clearances of the obstacles and of the threats, and
+        which threats are visible (appeared, boundary within sensor range)."""
+        cfg, row = self.config, state.row
+        obstacles = p.obstacles[row]
+        offset_o = obstacles[:, :2] - state.pos
+        clear_o = jnp.sqrt(offset_o[:, 0] ** 2 + offset_o[:, 1] ** 2) - (obstacles[:, 2] + cfg.uav_radius)
+        offset_t = state.threat_pos - state.pos
+        clear_t = jnp.sqrt(offset_t[:, 0] ** 2 + offset_t[:, 1] ** 2) - (p.threat_radius[row] + cfg.uav_radius)
+        appeared = jnp.arange(self.n_threats) < state.next_threat
+        visible = appeared & (clear_t <= cfg.sensor_range - cfg.uav_radius)
+        return offset_o, clear_o, offset_t, clear_t, visible
+
+    def _min_clearance(self, p: Params, state: State):
+        _, clear_o, _, clear_t, visible = self._sense(p, state)
+        nearest = jnp.min(jnp.where(p.obstacle_mask[state.row], clear_o, jnp.inf), initial=jnp.inf)
+        return jnp.minimum(nearest, jnp.min(jnp.where(visible, clear_t, jnp.inf), initial=jnp.inf))
+
+    def observation(self, state: State, p: Params) -> jax.Array:
+        """``ObservationBuilder.build`` of a state: the (obs_size,) float32 observation."""
+        cfg, layout, f, row = self.config, self.layout, self.dtype, state.row
+        offset_o, clear_o, offset_t, clear_t, visible = self._sense(p, state)
+        heading, speed, pos = state.heading, state.speed, state.pos
+        c, s = jnp.cos(heading), jnp.sin(heading)
+        inv = 1.0 / layout.position_scale
+        error = heading - p.headings[row, state.index]
+        goal = p.goal[row]
+        gx, gy = goal[0] - pos[0], goal[1] - pos[1]
+        goal_distance = jnp.sqrt(gx * gx + gy * gy)
+        far = goal_distance > 0
+        safe = jnp.where(far, goal_distance, 1.0)
+        gx, gy = jnp.where(far, gx / safe, gx), jnp.where(far, gy / safe, gy)
+        ego = jnp.stack([speed / layout.max_speed, jnp.sin(error), jnp.cos(error), state.cross * inv,
+                         state.route_s / p.length[row], c * gx + s * gy, c * gy - s * gx,
+                         goal_distance / layout.world_diagonal])
+        r00, r01, r10, r11 = c * inv, -s * inv, s * inv, c * inv  # world offset . rot = body offset / scale
+
+        def body(offset):
+            return jnp.stack([offset[..., 0] * r00 + offset[..., 1] * r10, offset[..., 0] * r01 + offset[..., 1] * r11],
+                             axis=-1)
+
+        ahead = jnp.minimum(state.index + p.stride[row] * jnp.arange(1, cfg.route_lookahead_points + 1),
+                            p.last[row])
+        route = body(p.points[row, ahead] - pos).reshape(-1)
+        obstacle_rows = jnp.concatenate([body(offset_o), (clear_o * inv)[:, None],
+                                         jnp.minimum(p.obstacles[row, :, 2] / layout.position_scale, 1.0)[:, None],
+                                         jnp.ones((self.n_obstacles, 1), f)], axis=1)
+        obstacle_block = _nearest(obstacle_rows, jnp.where(p.obstacle_mask[row], clear_o, jnp.inf),
+                                  p.obstacle_mask[row], layout.observed_obstacles)
+        relative = body(p.velocity[row])
+        relative = relative.at[:, 0].add(-speed * inv) * (layout.position_scale / p.speed_scale[row])
+        threat_rows = jnp.concatenate([body(offset_t), relative, (clear_t * inv)[:, None],
+                                       jnp.minimum(p.threat_radius[row] / layout.position_scale, 1.0)[:, None],
+                                       p.dynamic[row][:, None], jnp.ones((self.n_threats, 1), f)], axis=1)
+        threat_block = _nearest(threat_rows, jnp.where(visible, clear_t, jnp.inf), visible, layout.observed_threats)
+        out = jnp.concatenate([ego, route, obstacle_block, threat_block])
+        return jnp.clip(out, -1.0, 1.0).astype(jnp.float32)
+
+    def info(self, state: State, p: Params) -> dict:
+        """``info`` of the env's step for a state ``transition`` returned (the reset's for a first state)."""
+        clearance = self._min_clearance(p, state)
+        _, _, _, _, visible = self._sense(p, state)
+        return {"rewards": {name: state.terms[i] for i, name in enumerate(self.reward_terms)},
+                "cost": jnp.where(clearance < self.config.safety_margin, 1.0, 0.0), "is_success": state.success,
+                "collision": state.collision, "min_clearance": clearance,
+                "route_progress": state.route_s / p.length[state.row], "time": state.time,
+                "visible_threats": jnp.sum(visible).astype(jnp.int32), "threat_appeared": state.appeared}
+
+    # --- the trainer's step ----------------------------------------------------------------------------
+    def step(self, state: State, action, key, p: Params):
+        """One step with autoreset: ``(state, obs, reward, terminated, truncated, info)``. A copy that ends
+        (terminated, or ``max_episode_steps`` reached) starts a new episode on a random bank row in the same
+        call: ``state`` and ``obs`` are then the new episode's first, and ``info["final_obs"]`` is the ended
+        episode's last observation (equal to ``obs`` otherwise); ``info`` holds the env's info of the step."""
+        moved = self.transition(state, action, p)
+        obs = self.observation(moved, p)
+        truncated = (moved.steps >= self.max_episode_steps if self.max_episode_steps is not None
+                     else jnp.zeros((), bool))
+        done = moved.terminated | truncated
+        fresh, fresh_obs = self.reset(key, p)
+        info = self.info(moved, p)
+        info["final_obs"] = obs
+        info["bank_row"] = state.row
+        next_state = jax.tree.map(lambda new, old: jnp.where(done, new, old), fresh, moved)
+        return next_state, jnp.where(done, fresh_obs, obs), moved.reward, moved.terminated, truncated, info
+
+    def reset_batch(self, key, p: Params, num_envs: int) -> tuple[State, jax.Array]:
+        """``num_envs`` new episodes: (states, observations), batched along axis 0."""
+        return jax.vmap(self.reset, in_axes=(0, None))(jax.random.split(key, num_envs), p)
+
+    def step_batch(self, state: State, action, key, p: Params):
+        """``step`` of every copy (actions ``(N, 2)``), one key split across the copies."""
+        keys = jax.random.split(key, action.shape[0])
+        return jax.vmap(self.step, in_axes=(0, 0, 0, None))(state, action, keys, p)
+
+
+def _nearest(rows, clearance, present, count: int):
+    """The ``count`` rows of least clearance, nearest first, flattened; rows past the number present are 0."""
+    picked = []
+    remaining = clearance
+    for k in range(count):
+        if k >= rows.shape[0]:
+            picked.append(jnp.zeros(rows.shape[1], rows.dtype))
+            continue
+        i = jnp.argmin(remaining)
+        shown = k < jnp.sum(present)
+        picked.append(jnp.where(shown, rows[i], 0.0))
+        remaining = remaining.at[i].set(jnp.inf)
+    return jnp.concatenate(picked)
