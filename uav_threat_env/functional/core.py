@@ -56,7 +56,8 @@ class Params(NamedTuple):
     points: jax.Array  # (B, M, 2)
     headings: jax.Array  # (B, M)
     s: jax.Array  # (B, M)
-    inv_l2: jax.Array  # (B, M)
+    segments: jax.Array  # (B, M, 7) per segment i: x0, y0, dx, dy, 1/length^2, s0, ds (Route's table)
+    mind2: jax.Array  # (B, K) (uav_radius + r)^2 of each obstacle, -1 for padding (never touched)
     last: jax.Array  # (B,) int32: index of the last route point
     length: jax.Array  # (B,) route length (m)
     window: jax.Array  # (B,) int32
@@ -108,9 +109,10 @@ class Core:
         dtype = jnp.dtype(dtype)
         if dtype not in (jnp.dtype(jnp.float64), jnp.dtype(jnp.float32)):
             raise ValueError(f"dtype must be float64 or float32, got {dtype}")
-        if dtype == jnp.float64 and not jax.config.jax_enable_x64:
-            raise ValueError("dtype float64 needs 64-bit JAX: call jax.config.update('jax_enable_x64', True) "
-                             "before building the Core, or pass dtype=jnp.float32")
+        if dtype == jnp.float64 and jnp.zeros((), jnp.float64).dtype != jnp.float64:  # x64 off (or its context)
+            raise ValueError("dtype float64 needs 64-bit JAX: call jax.config.update('jax_enable_x64', True) (or "
+                             "enter jax.enable_x64(True)) before building and using the Core, or pass "
+                             "dtype=jnp.float32")
         if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
                 max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
             raise ValueError(f"max_episode_steps must be None or an integer >= 1, got {max_episode_steps!r}")
@@ -142,10 +144,13 @@ class Core:
         obstacle_mask = np.arange(k)[None, :] < bank.n_obstacles[:, None]
         threat_mask = np.arange(t)[None, :] < bank.n_threats[:, None]
         length = bank.s[np.arange(len(bank)), bank.n_points - 1]
+        reach = self.config.uav_radius + bank.obstacles[:, :, 2]
+        mind2 = np.where(obstacle_mask, reach * reach, -1.0)
         p = Params(obstacles=jnp.asarray(bank.obstacles, f), obstacle_mask=jnp.asarray(obstacle_mask),
                    goal=jnp.asarray(bank.goal, f), points=jnp.asarray(bank.points, f),
                    headings=jnp.asarray(bank.headings, f), s=jnp.asarray(bank.s, f),
-                   inv_l2=jnp.asarray(bank.inv_l2, f), last=jnp.asarray(bank.n_points - 1, i),
+                   segments=jnp.asarray(_segments(bank), f), mind2=jnp.asarray(mind2, f),
+                   last=jnp.asarray(bank.n_points - 1, i),
                    length=jnp.asarray(length, f), window=jnp.asarray(bank.window, i),
                    stride=jnp.asarray(bank.stride, i), trigger=jnp.asarray(bank.trigger, f),
                    spawn=jnp.asarray(bank.spawn, f), velocity=jnp.asarray(bank.velocity, f),
@@ -178,8 +183,7 @@ class Core:
 
     def reset(self, key, p: Params) -> tuple[State, jax.Array]:
         """A new episode on a uniformly drawn bank row: (state, first observation)."""
-        row = jax.random.randint(key, (), 0, self.bank_size, dtype=jnp.int32)
-        return self.reset_to(row, p)
+        return self.reset_to(self._row(key, ()), p)
 
     def reset_to(self, row, p: Params) -> tuple[State, jax.Array]:
         """The episode of bank row ``row``: (state, first observation)."""
@@ -244,7 +248,7 @@ class Core:
         h = cfg.dt / substeps.astype(f)
         obstacles = p.obstacles[row]
         r = cfg.uav_radius
-        mind2_o = jnp.where(p.obstacle_mask[row], (r + obstacles[:, 2]) * (r + obstacles[:, 2]), -1.0)
+        mind2_o = p.mind2[row]
         radius_t = p.threat_radius[row]
         mind2_t = jnp.where(appeared, (r + radius_t) * (r + radius_t), -1.0)
         velocity = jnp.where(appeared[:, None], p.velocity[row], 0.0)
@@ -279,7 +283,8 @@ class Core:
             taken = taken + live.astype(jnp.int32)
             contact = jnp.where(live, kind, contact).astype(jnp.int32)
         heading = jnp.arctan2(jnp.sin(heading), jnp.cos(heading))
-        return pos, heading, speed, body, contact, taken
+        # materialised here: XLA would otherwise fuse (recompute) the sub-steps into every consumer
+        return jax.lax.optimization_barrier((pos, heading, speed, body, contact, taken))
 
     def _project(self, p: Params, row, pos, hint):
         """``Route.project(pos, hint, window)``: the nearest point of segments hint - window .. hint + window
@@ -288,18 +293,20 @@ class Core:
         lo = jnp.maximum(hint - window, 0)
         hi = jnp.minimum(hint + window, last_segment)
         seg = jnp.minimum(lo + jnp.arange(2 * self.max_window + 1, dtype=jnp.int32), hi)
-        a, b = p.points[row, seg], p.points[row, seg + 1]
-        dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-        rx, ry = pos[0] - a[:, 0], pos[1] - a[:, 1]
-        t = jnp.clip((rx * dx + ry * dy) * p.inv_l2[row, seg], 0.0, 1.0)
+        ax, ay, dx, dy, inv_l2, s0, ds = p.segments[row, seg].T
+        rx, ry = pos[0] - ax, pos[1] - ay
+        t = jnp.clip((rx * dx + ry * dy) * inv_l2, 0.0, 1.0)
         ex, ey = rx - t * dx, ry - t * dy
         d2 = ex * ex + ey * ey
-        best = jnp.argmin(d2)
-        s0, s1 = p.s[row, seg[best]], p.s[row, seg[best] + 1]
-        s = s0 + t[best] * (s1 - s0)
-        cross = dx[best] * ry[best] - dy[best] * rx[best]
-        lateral = jnp.sqrt(d2[best])
-        return s, jnp.where(cross >= 0.0, lateral, -lateral), seg[best]
+        best = jnp.arange(seg.shape[0]) == jnp.argmin(d2)  # one-hot: sums below pick without a gather
+
+        def pick(v):
+            return jnp.sum(jnp.where(best, v, 0.0))
+
+        s = pick(s0) + pick(t) * pick(ds)
+        cross = pick(dx) * pick(ry) - pick(dy) * pick(rx)
+        lateral = jnp.sqrt(pick(d2))
+        return s, jnp.where(cross >= 0.0, lateral, -lateral), jnp.sum(jnp.where(best, seg, 0))
 
     def _trigger(self, p: Params, state: State) -> State:
         """``env._trigger_threats`` (progress triggers): every threat whose trigger the route progress has
@@ -389,26 +396,33 @@ class Core:
         (terminated, or ``max_episode_steps`` reached) starts a new episode on a random bank row in the same
         call: ``state`` and ``obs`` are then the new episode's first, and ``info["final_obs"]`` is the ended
         episode's last observation (equal to ``obs`` otherwise); ``info`` holds the env's info of the step."""
+        return self.step_to(state, action, self._row(key, ()), p)
+
+    def step_to(self, state: State, action, row, p: Params):
+        """``step`` with the bank row of the next episode given (used where the copy ends)."""
         moved = self.transition(state, action, p)
         obs = self.observation(moved, p)
         truncated = (moved.steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else jnp.zeros((), bool))
         done = moved.terminated | truncated
-        fresh, fresh_obs = self.reset(key, p)
+        fresh, fresh_obs = self.reset_to(row, p)
         info = self.info(moved, p)
         info["final_obs"] = obs
         info["bank_row"] = state.row
         next_state = jax.tree.map(lambda new, old: jnp.where(done, new, old), fresh, moved)
         return next_state, jnp.where(done, fresh_obs, obs), moved.reward, moved.terminated, truncated, info
 
+    def _row(self, key, shape):
+        return jax.random.randint(key, shape, 0, self.bank_size, dtype=jnp.int32)
+
     def reset_batch(self, key, p: Params, num_envs: int) -> tuple[State, jax.Array]:
-        """``num_envs`` new episodes: (states, observations), batched along axis 0."""
-        return jax.vmap(self.reset, in_axes=(0, None))(jax.random.split(key, num_envs), p)
+        """``num_envs`` new episodes on random bank rows: (states, observations), batched along axis 0."""
+        return jax.vmap(self.reset_to, in_axes=(0, None))(self._row(key, (num_envs,)), p)
 
     def step_batch(self, state: State, action, key, p: Params):
-        """``step`` of every copy (actions ``(N, 2)``), one key split across the copies."""
-        keys = jax.random.split(key, action.shape[0])
-        return jax.vmap(self.step, in_axes=(0, 0, 0, None))(state, action, keys, p)
+        """``step`` of every copy (actions ``(N, 2)``); one draw of the N next rows from ``key``."""
+        rows = self._row(key, (action.shape[0],))
+        return jax.vmap(self.step_to, in_axes=(0, 0, 0, None))(state, action, rows, p)
 
 
 def _nearest(rows, clearance, present, count: int):
@@ -419,8 +433,20 @@ def _nearest(rows, clearance, present, count: int):
         if k >= rows.shape[0]:
             picked.append(jnp.zeros(rows.shape[1], rows.dtype))
             continue
-        i = jnp.argmin(remaining)
+        one = jnp.arange(rows.shape[0]) == jnp.argmin(remaining)
         shown = k < jnp.sum(present)
-        picked.append(jnp.where(shown, rows[i], 0.0))
-        remaining = remaining.at[i].set(jnp.inf)
+        picked.append(jnp.where(shown, jnp.sum(jnp.where(one[:, None], rows, 0.0), axis=0), 0.0))
+        remaining = jnp.where(one, jnp.inf, remaining)
     return jnp.concatenate(picked)
+
+
+def _segments(bank: Bank) -> np.ndarray:
+    """(B, M, 7) the route segment table of ``Route`` (x0, y0, dx, dy, 1/length^2, s0, ds) per bank row; rows
+    past a route's last segment repeat nothing (zeros; the projection never reads them)."""
+    out = np.zeros(bank.points.shape[:2] + (7,))
+    out[:, :-1, 0:2] = bank.points[:, :-1]
+    out[:, :-1, 2:4] = np.diff(bank.points, axis=1)
+    out[:, :, 4] = bank.inv_l2
+    out[:, :-1, 5] = bank.s[:, :-1]
+    out[:, :-1, 6] = np.diff(bank.s, axis=1)
+    return out

@@ -1,0 +1,158 @@
+"""The functional JAX core (``uav_threat_env.functional``) against gymnasium's sync vector env of
+``UAVSuddenThreat-v0`` and against CartPole-v1, measured in the same run, interleaved repeats, medians (the
+machine is shared: read the ratios).
+
+    XLA_FLAGS=--xla_force_host_platform_device_count=1 OMP_NUM_THREADS=1 \\
+        python bench/bench_functional.py [--envs 1,32,1024,16384] [--steps 200] [--repeats 3]
+                                         [--bank 1024] [--dtype float32] [--sync-envs 32]
+
+Core: ``--steps`` batch steps of ``Core.step_batch`` inside one ``jax.jit(jax.lax.scan)``, random actions drawn
+inside the scan, autoreset on termination and at 400 steps (resets included, as a gather of a bank row), default
+config, a bank of ``--bank`` maps (training seeds, cached on disk; its build time is reported when it is built).
+Sync: ``gym.make_vec(ENV_ID, num_envs=--sync-envs, vectorization_mode="sync")`` with pre-drawn random actions.
+CartPole: ``gym.make("CartPole-v1")`` stepped with pre-drawn random actions, reset on episode end. Memory per
+copy: the bytes of one copy's ``State`` plus its observation (the bank is shared by all copies).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
+
+import gymnasium as gym  # noqa: E402
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import uav_threat_env  # noqa: E402,F401  (registers the env)
+from uav_threat_env import ENV_ID, EnvConfig  # noqa: E402
+from uav_threat_env.functional import Core, build_bank, cached_bank  # noqa: E402
+
+
+def core_runner(core: Core, n: int, steps: int):
+    """A jitted rollout of ``steps`` batch steps of ``n`` copies, and its first carry."""
+    params = core.params
+
+    def body(carry, _):
+        state, key = carry
+        key, k_action, k_reset = jax.random.split(key, 3)
+        action = jax.random.uniform(k_action, (n, 2), core.dtype, -1.0, 1.0)
+        state, obs, reward, terminated, truncated, _ = core.step_batch(state, action, k_reset, params)
+        return (state, key), (reward.sum(), (terminated | truncated).sum())
+
+    @jax.jit
+    def rollout(state, key):
+        (state, key), (rewards, ends) = jax.lax.scan(body, (state, key), None, length=steps)
+        return state, key, rewards.sum(), ends.sum()
+
+    state, _ = core.reset_batch(jax.random.PRNGKey(0), params, n)
+    return rollout, (state, jax.random.PRNGKey(1))
+
+
+def core_rate(rollout, carry, n: int, steps: int) -> tuple[float, tuple, int]:
+    """(copy-steps/s, the next carry, episodes ended) of one timed rollout."""
+    start = time.perf_counter()
+    state, key, _, ends = jax.block_until_ready(rollout(*carry))
+    return n * steps / (time.perf_counter() - start), (state, key), int(ends)
+
+
+def sync_rate(n: int, steps: int, seed: int) -> float:
+    """copy-steps/s of the sync vector env of the reference env, random actions, resets included."""
+    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
+    envs.reset(seed=seed)
+    actions = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 2)).astype(np.float32)
+    start = time.perf_counter()
+    for action in actions:
+        envs.step(action)
+    elapsed = time.perf_counter() - start
+    envs.close()
+    return n * steps / elapsed
+
+
+def cartpole_rate(steps: int, seed: int) -> float:
+    """steps/s of one CartPole-v1 through gym.make, random actions, reset on episode end."""
+    env = gym.make("CartPole-v1")
+    env.reset(seed=seed)
+    actions = np.random.default_rng(seed).integers(0, 2, steps).tolist()
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    elapsed = time.perf_counter() - start
+    env.close()
+    return steps / elapsed
+
+
+def per_copy_bytes(core: Core) -> int:
+    state, obs = core.reset_to(0, core.params)
+    return sum(leaf.nbytes for leaf in jax.tree.leaves(state)) + obs.nbytes
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--envs", default="1,32,1024,16384")
+    parser.add_argument("--steps", type=int, default=200, help="batch steps per timed rollout")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--bank", type=int, default=1024, help="maps in the bank (training seeds 0..bank-1)")
+    parser.add_argument("--dtype", default="float32", choices=("float32", "float64"))
+    parser.add_argument("--sync-envs", type=int, default=32)
+    parser.add_argument("--cache-dir", default=None, help="bank cache directory (default: the bank module's)")
+    parser.add_argument("--time-bank", type=int, default=200, help="maps built uncached to time the bank build")
+    args = parser.parse_args(argv)
+    counts = [int(n) for n in args.envs.split(",")]
+    if not counts or min(counts) < 1 or args.repeats < 1 or args.steps < 1 or args.bank < 1:
+        parser.error(f"--envs must be integers >= 1, --repeats, --steps and --bank >= 1; got {args.envs!r}, "
+                     f"{args.repeats}, {args.steps}, {args.bank}")
+    if args.dtype == "float64":
+        jax.config.update("jax_enable_x64", True)
+    cfg = EnvConfig()
+    start = time.perf_counter()
+    build_bank([(cfg, seed) for seed in range(args.time_bank)])
+    build_seconds = (time.perf_counter() - start) / args.time_bank * 1000
+    bank = cached_bank([(cfg, seed) for seed in range(args.bank)], cache_dir=args.cache_dir)
+    print(f"bank: {len(bank)} maps, {bank.nbytes / 1e6:.1f} MB on disk arrays ({bank.nbytes / len(bank) / 1e3:.1f} kB "
+          f"per map); building costs {build_seconds:.1f} s per 1,000 maps (timed on {args.time_bank})", flush=True)
+    core = Core(bank, dtype=getattr(jnp, args.dtype))
+    runners = {}
+    for n in counts:
+        start = time.perf_counter()
+        rollout, carry = core_runner(core, n, args.steps)
+        _, carry, _ = core_rate(rollout, carry, n, args.steps)  # compiles
+        runners[n] = [rollout, carry]
+        print(f"  compiled N={n} in {time.perf_counter() - start:.1f} s", flush=True)
+    rates = {n: [] for n in counts}
+    ends = dict.fromkeys(counts, 0)
+    sync, cartpole = [], []
+    cart_steps = max(2000, args.steps * 50)
+    for r in range(args.repeats):  # interleaved, so load changes hit every column alike
+        cartpole.append(cartpole_rate(cart_steps, seed=r))
+        sync.append(sync_rate(args.sync_envs, max(20, args.steps // 4), seed=r))
+        for n in counts:
+            rate, runners[n][1], ended = core_rate(*runners[n], n, args.steps)
+            rates[n].append(rate)
+            ends[n] += ended
+        print(f"  repeat {r + 1}: CartPole {cartpole[-1]:,.0f}/s, sync {sync[-1]:,.0f}/s, core "
+              + ", ".join(f"N={n} {rates[n][-1]:,.0f}/s" for n in counts), flush=True)
+    cart, sync_median = statistics.median(cartpole), statistics.median(sync)
+    copy_bytes = per_copy_bytes(core)
+    print(f"\nCopy-steps/s, default config, random actions, autoreset (resets included), {args.dtype}, median of "
+          f"{args.repeats} x {args.steps} steps; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print("| env | N | copy-steps/s | x CartPole-v1 | x sync | episodes ended | memory per copy |")
+    print("|---|---|---|---|---|---|---|")
+    print(f"| CartPole-v1 (gym.make) | 1 | {cart:,.0f} | 1.00 | | | |")
+    print(f"| UAVSuddenThreat-v0 sync vector env | {args.sync_envs} | {sync_median:,.0f} | {sync_median / cart:.3f} "
+          f"| 1.00 | | |")
+    for n in counts:
+        median = statistics.median(rates[n])
+        print(f"| functional core (jit + lax.scan) | {n:,} | {median:,.0f} | {median / cart:.2f} | "
+              f"{median / sync_median:.1f} | {ends[n]:,} | {copy_bytes} B |")
+    print(f"\nbank on the device: {sum(x.nbytes for x in jax.tree.leaves(core.params)) / 1e6:.1f} MB, shared")
+
+
+if __name__ == "__main__":
+    main()
