@@ -13,8 +13,9 @@ See ``API.md`` beside this file.
 """
 
 from uav_threat_env.functional.bank import Bank, build_bank, cached_bank, load_bank, save_bank
-from uav_threat_env.functional.core import COLLISION_NAMES, Core, Params, State
+from uav_threat_env.functional.core import COLLISION_NAMES, Core, Params, State, strict_float_math
 from uav_threat_env.functional.envs import UAVFuncEnv, UAVFunctionalJaxVectorEnv, make_env, make_vector_env
 
 __all__ = ["Bank", "COLLISION_NAMES", "Core", "Params", "State", "UAVFuncEnv", "UAVFunctionalJaxVectorEnv",
-           "build_bank", "cached_bank", "load_bank", "make_env", "make_vector_env", "save_bank"]
+           "build_bank", "cached_bank", "load_bank", "make_env", "make_vector_env", "save_bank",
+           "strict_float_math"]

@@ -21,8 +21,12 @@ How the step follows the reference (``env.py``, ``physics.py``, ``observation.py
 * The optional observation slots (``lidar_rays``, ``approach_threats``) are refused by name.
 
 Floats: the dtype of ``Core(bank, dtype=...)``. float64 (needs ``jax.config.update("jax_enable_x64", True)``)
-follows the reference to ~1e-9 over whole episodes (``tests/test_functional_core.py``); float32 is faster and
-drifts by ~1e-4 m over an episode, which can move a contact or a trigger by a step.
+follows the reference over whole episodes (``tests/test_functional_core.py``) when XLA rounds every product
+before adding it, as numpy and Python do: XLA's CPU backend contracts ``a * b + c`` into fused multiply-adds
+on CPUs that have them, which moves states by ~1e-14 and then flips near-ties (chiefly which of two route
+segments meeting at a vertex the projection picks, and so the observation's route slots by one sample). Set
+``XLA_FLAGS=--xla_cpu_max_isa=AVX`` before jax starts for float64 runs that must match (``strict_float_math()``
+tells). float32 is for training speed: it drifts from the reference by ~1e-4 m over an episode.
 """
 
 from __future__ import annotations
@@ -109,7 +113,7 @@ class Core:
         dtype = jnp.dtype(dtype)
         if dtype not in (jnp.dtype(jnp.float64), jnp.dtype(jnp.float32)):
             raise ValueError(f"dtype must be float64 or float32, got {dtype}")
-        if dtype == jnp.float64 and jnp.zeros((), jnp.float64).dtype != jnp.float64:  # x64 off (or its context)
+        if dtype == jnp.float64 and not _x64():
             raise ValueError("dtype float64 needs 64-bit JAX: call jax.config.update('jax_enable_x64', True) (or "
                              "enter jax.enable_x64(True)) before building and using the Core, or pass "
                              "dtype=jnp.float32")
@@ -450,3 +454,20 @@ def _segments(bank: Bank) -> np.ndarray:
     out[:, :-1, 5] = bank.s[:, :-1]
     out[:, :-1, 6] = np.diff(bank.s, axis=1)
     return out
+
+
+def strict_float_math() -> bool:
+    """True when XLA on the default backend rounds a product before adding it (no fused multiply-add
+    contraction), so float64 cores follow numpy's arithmetic; False e.g. on an FMA CPU without
+    ``XLA_FLAGS=--xla_cpu_max_isa=AVX``."""
+    a, b, c = 1.0 + 2.0 ** -30, 1.0 - 2.0 ** -30, -1.0  # a * b = 1 - 2^-60: rounds to 1 in float64
+    dtype = jnp.float64 if _x64() else jnp.float32
+    if dtype == jnp.float32:
+        a, b = 1.0 + 2.0 ** -13, 1.0 - 2.0 ** -13  # a * b = 1 - 2^-26: rounds to 1 in float32
+    x = jnp.asarray([a], dtype), jnp.asarray([b], dtype), jnp.asarray([c], dtype)
+    return float(jax.jit(lambda a, b, c: a * b + c)(*x)[0]) == 0.0
+
+
+def _x64() -> bool:
+    """True when 64-bit JAX is on (the config or a ``jax.enable_x64`` context)."""
+    return jax.dtypes.canonicalize_dtype(jnp.float64) == jnp.float64

@@ -1,0 +1,50 @@
+"""Replays action sequences on the functional core in float64, for ``tests/test_functional_core.py``, which runs
+this file in a subprocess so that its XLA flags (no fused multiply-adds) and 64-bit mode cannot meet the test
+session's own JAX:
+
+    JAX_ENABLE_X64=1 XLA_FLAGS=--xla_cpu_max_isa=AVX python tests/functional_replay.py BANK.npz ACTIONS.npy OUT.npz
+
+Row i of the bank is replayed with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
+``Core.transition``'s observation, info, reward and termination, and the time limit of ``Core.step_to``. OUT
+holds the arrays flattened by key path ("obs", "info/rewards/progress", ...).
+"""
+
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from uav_threat_env.functional import Core, load_bank, strict_float_math
+
+
+def replay(core: Core, actions: np.ndarray) -> dict:
+    params = core.params
+
+    def one(row, acts):
+        state, obs0 = core.reset_to(row, params)
+
+        def body(st, action):
+            truncated = core.step_to(st, action, row, params)[4]
+            st = core.transition(st, action, params)
+            return st, {"obs": core.observation(st, params), "info": core.info(st, params), "reward": st.reward,
+                        "terminated": st.terminated, "truncated": truncated}
+
+        return {"obs0": obs0, "info0": core.info(state, params), **jax.lax.scan(body, state, acts)[1]}
+
+    out = jax.jit(jax.vmap(one))(jnp.arange(actions.shape[0]), jnp.asarray(actions))
+    flat = {}
+    for path, leaf in jax.tree_util.tree_flatten_with_path(out)[0]:
+        flat["/".join(str(getattr(k, "key", k)) for k in path)] = np.asarray(leaf)
+    return flat
+
+
+def main(bank_path: str, actions_path: str, out_path: str) -> None:
+    if not strict_float_math():
+        raise SystemExit("XLA contracts multiply-adds here: run with XLA_FLAGS=--xla_cpu_max_isa=AVX")
+    core = Core(load_bank(bank_path), dtype=jnp.float64)
+    np.savez(out_path, **replay(core, np.load(actions_path)))
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
