@@ -30,6 +30,13 @@ class UAVFuncEnv(FuncEnv):
         self.observation_space = self.core.layout.space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
+    def transform(self, func):
+        """``FuncEnv.transform``, and ``transition_info`` too: gymnasium's assigns its transform to ``step_info``,
+        which its envs do not call, so a vmapped env would get unbatched infos."""
+        transition_info = self.transition_info
+        super().transform(func)
+        self.transition_info = func(transition_info)
+
     def get_default_params(self, **kwargs) -> Params:
         return self.core.params
 
@@ -87,7 +94,9 @@ class UAVFunctionalJaxVectorEnv(FunctionalJaxVectorEnv):
 
 def make_env(bank: Bank, dtype=jnp.float64, max_episode_steps: int = MAX_EPISODE_STEPS) -> TimeLimit:
     """One env over the bank with the standard API: ``FunctionalJaxEnv`` in gymnasium's ``TimeLimit``."""
-    env = FunctionalJaxEnv(UAVFuncEnv(bank, dtype), metadata={"render_modes": [], "jax": True})
+    func_env = UAVFuncEnv(bank, dtype)
+    func_env.transform(jax.jit)  # as gymnasium's CartPoleJaxEnv does
+    env = FunctionalJaxEnv(func_env, metadata={"render_modes": [], "jax": True})
     return TimeLimit(env, max_episode_steps=max_episode_steps)
 
 
@@ -96,5 +105,7 @@ def make_vector_env(bank: Bank, num_envs: int, dtype=jnp.float64,
     """``num_envs`` copies over the bank as a gymnasium ``VectorEnv`` (NEXT_STEP autoreset, jax arrays)."""
     if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    return UAVFunctionalJaxVectorEnv(UAVFuncEnv(bank, dtype), num_envs=int(num_envs),
-                                     max_episode_steps=max_episode_steps, **kwargs)
+    func_env = UAVFuncEnv(bank, dtype)
+    func_env.transform(jax.jit)  # then vmapped by the vector env, as gymnasium's CartPoleJaxVectorEnv does
+    return UAVFunctionalJaxVectorEnv(func_env, num_envs=int(num_envs), max_episode_steps=max_episode_steps,
+                                     **kwargs)
