@@ -103,7 +103,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sync-envs", type=int, default=32)
     parser.add_argument("--cache-dir", default=None, help="bank cache directory (default: the bank module's)")
     parser.add_argument("--time-bank", type=int, default=200, help="maps built uncached to time the bank build")
+    parser.add_argument("--cpu", type=int, default=0, help="pin the run to this one CPU core (-1: no pinning)")
     args = parser.parse_args(argv)
+    if args.cpu >= 0:
+        os.sched_setaffinity(0, {args.cpu})  # every thread, XLA's included, on one core
     counts = [int(n) for n in args.envs.split(",")]
     if not counts or min(counts) < 1 or args.repeats < 1 or args.steps < 1 or args.bank < 1:
         parser.error(f"--envs must be integers >= 1, --repeats, --steps and --bank >= 1; got {args.envs!r}, "
@@ -140,8 +143,10 @@ def main(argv: list[str] | None = None) -> None:
               + ", ".join(f"N={n} {rates[n][-1]:,.0f}/s" for n in counts), flush=True)
     cart, sync_median = statistics.median(cartpole), statistics.median(sync)
     copy_bytes = per_copy_bytes(core)
+    pinned = f"pinned to core {args.cpu}" if args.cpu >= 0 else "not pinned"
     print(f"\nCopy-steps/s, default config, random actions, autoreset (resets included), {args.dtype}, median of "
-          f"{args.repeats} x {args.steps} steps; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+          f"{args.repeats} x {args.steps} steps, {pinned}; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores")
     print("| env | N | copy-steps/s | x CartPole-v1 | x sync | episodes ended | memory per copy |")
     print("|---|---|---|---|---|---|---|")
     print(f"| CartPole-v1 (gym.make) | 1 | {cart:,.0f} | 1.00 | | | |")

@@ -4,7 +4,7 @@ session's own JAX:
 
     JAX_ENABLE_X64=1 XLA_FLAGS=--xla_cpu_max_isa=AVX python tests/functional_replay.py BANK.npz ACTIONS.npy OUT.npz
 
-Row i of the bank is replayed with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
+(a fourth argument ``float32`` replays in float32, for measuring its drift.) Row i of the bank is replayed with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
 ``Core.transition``'s observation, info, reward and termination, and the time limit of ``Core.step_to``. OUT
 holds the arrays flattened by key path ("obs", "info/rewards/progress", ...).
 """
@@ -39,10 +39,10 @@ def replay(core: Core, actions: np.ndarray) -> dict:
     return flat
 
 
-def main(bank_path: str, actions_path: str, out_path: str) -> None:
-    if not strict_float_math():
+def main(bank_path: str, actions_path: str, out_path: str, dtype: str = "float64") -> None:
+    if dtype == "float64" and not strict_float_math():
         raise SystemExit("XLA contracts multiply-adds here: run with XLA_FLAGS=--xla_cpu_max_isa=AVX")
-    core = Core(load_bank(bank_path), dtype=jnp.float64)
+    core = Core(load_bank(bank_path), dtype=getattr(jnp, dtype))
     np.savez(out_path, **replay(core, np.load(actions_path)))
 
 

@@ -59,7 +59,6 @@ class Params(NamedTuple):
     goal: jax.Array  # (B, 2)
     points: jax.Array  # (B, M, 2)
     headings: jax.Array  # (B, M)
-    s: jax.Array  # (B, M)
     segments: jax.Array  # (B, M, 7) per segment i: x0, y0, dx, dy, 1/length^2, s0, ds (Route's table)
     mind2: jax.Array  # (B, K) (uav_radius + r)^2 of each obstacle, -1 for padding (never touched)
     last: jax.Array  # (B,) int32: index of the last route point
@@ -152,7 +151,7 @@ class Core:
         mind2 = np.where(obstacle_mask, reach * reach, -1.0)
         p = Params(obstacles=jnp.asarray(bank.obstacles, f), obstacle_mask=jnp.asarray(obstacle_mask),
                    goal=jnp.asarray(bank.goal, f), points=jnp.asarray(bank.points, f),
-                   headings=jnp.asarray(bank.headings, f), s=jnp.asarray(bank.s, f),
+                   headings=jnp.asarray(bank.headings, f),
                    segments=jnp.asarray(_segments(bank), f), mind2=jnp.asarray(mind2, f),
                    last=jnp.asarray(bank.n_points - 1, i),
                    length=jnp.asarray(length, f), window=jnp.asarray(bank.window, i),
