@@ -4,7 +4,8 @@ session's own JAX:
 
     JAX_ENABLE_X64=1 XLA_FLAGS=--xla_cpu_max_isa=AVX python tests/functional_replay.py BANK.npz ACTIONS.npy OUT.npz
 
-(a fourth argument ``float32`` replays in float32, for measuring its drift.) Row i of the bank is replayed with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
+(a fourth argument ``float32`` replays in float32, for measuring its drift). Row i of the bank is replayed
+with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
 ``Core.transition``'s observation, info, reward and termination, and the time limit of ``Core.step_to``. OUT
 holds the arrays flattened by key path ("obs", "info/rewards/progress", ...).
 """
