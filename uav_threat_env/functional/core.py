@@ -374,8 +374,9 @@ class Core:
                                          jnp.ones((self.n_obstacles, 1), f)], axis=1)
         obstacle_block = _nearest(obstacle_rows, jnp.where(p.obstacle_mask[row], clear_o, jnp.inf),
                                   p.obstacle_mask[row], layout.observed_obstacles)
-        relative = body(p.velocity[row])
-        relative = relative.at[:, 0].add(-speed * inv) * (layout.position_scale / p.speed_scale[row])
+        relative = body(p.velocity[row])  # minus the UAV's own velocity, (speed, 0) in its body frame
+        relative = jnp.stack([relative[:, 0] - speed * inv, relative[:, 1]], axis=1) * (
+            layout.position_scale / p.speed_scale[row])
         threat_rows = jnp.concatenate([body(offset_t), relative, (clear_t * inv)[:, None],
                                        jnp.minimum(p.threat_radius[row] / layout.position_scale, 1.0)[:, None],
                                        p.dynamic[row][:, None], jnp.ones((self.n_threats, 1), f)], axis=1)
