@@ -26,7 +26,9 @@ before adding it, as numpy and Python do: XLA's CPU backend contracts ``a * b + 
 on CPUs that have them, which moves states by ~1e-14 and then flips near-ties (chiefly which of two route
 segments meeting at a vertex the projection picks, and so the observation's route slots by one sample). Set
 ``XLA_FLAGS=--xla_cpu_max_isa=AVX`` before jax starts for float64 runs that must match (``strict_float_math()``
-tells). float32 is for training speed: it drifts from the reference by ~1e-4 m over an episode.
+tells). float32 is for training speed: on the equivalence test's 37 episodes it ended every episode at the same
+step the same way as the reference, with observations within ~1e-6 (median over episodes of the largest
+difference; up to 3e-2 on the steps where a route-vertex tie went the other way) and rewards within 6e-3.
 """
 
 from __future__ import annotations
