@@ -11,7 +11,8 @@ inside the scan, autoreset on termination and at 400 steps (resets included, as 
 config, a bank of ``--bank`` maps (training seeds, cached on disk; its build time is reported when it is built).
 Sync: ``gym.make_vec(ENV_ID, num_envs=--sync-envs, vectorization_mode="sync")`` with pre-drawn random actions.
 CartPole: ``gym.make("CartPole-v1")`` stepped with pre-drawn random actions, reset on episode end. Memory per
-copy: the bytes of one copy's ``State`` plus its observation (the bank is shared by all copies).
+copy: the bytes of one copy's ``State`` plus its observation (the bank is shared by all copies). Ratios are
+medians of per-repeat ratios. Pinned to one core (``--cpu``) by default.
 """
 
 from __future__ import annotations
@@ -150,12 +151,15 @@ def main(argv: list[str] | None = None) -> None:
     print("| env | N | copy-steps/s | x CartPole-v1 | x sync | episodes ended | memory per copy |")
     print("|---|---|---|---|---|---|---|")
     print(f"| CartPole-v1 (gym.make) | 1 | {cart:,.0f} | 1.00 | | | |")
-    print(f"| UAVSuddenThreat-v0 sync vector env | {args.sync_envs} | {sync_median:,.0f} | {sync_median / cart:.3f} "
+    sync_to_cart = statistics.median(a / b for a, b in zip(sync, cartpole))
+    print(f"| UAVSuddenThreat-v0 sync vector env | {args.sync_envs} | {sync_median:,.0f} | {sync_to_cart:.3f} "
           f"| 1.00 | | |")
-    for n in counts:
+    for n in counts:  # ratios: medians of the per-repeat ratios (each repeat measures both under one load)
         median = statistics.median(rates[n])
-        print(f"| functional core (jit + lax.scan) | {n:,} | {median:,.0f} | {median / cart:.2f} | "
-              f"{median / sync_median:.1f} | {ends[n]:,} | {copy_bytes} B |")
+        to_cart = statistics.median(a / b for a, b in zip(rates[n], cartpole))
+        to_sync = statistics.median(a / b for a, b in zip(rates[n], sync))
+        print(f"| functional core (jit + lax.scan) | {n:,} | {median:,.0f} | {to_cart:.2f} | "
+              f"{to_sync:.1f} | {ends[n]:,} | {copy_bytes} B |")
     print(f"\nbank on the device: {sum(x.nbytes for x in jax.tree.leaves(core.params)) / 1e6:.1f} MB, shared")
 
 
