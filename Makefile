@@ -22,7 +22,7 @@ $(VENV)/.core: pyproject.toml $(CONSTRAINTS)
 
 $(VENV)/.full: $(VENV)/.core
 	$(PIPC) $(TORCH)
-	$(PIPC) -e ".[train,dev,video,human,distributed]"
+	$(PIPC) -e ".[train,dev,video,human,distributed,jax,fast]"
 	touch $@
 
 demo: $(VENV)/.full  # the demo compares the shipped SB3 models too, so it needs the train extra
