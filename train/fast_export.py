@@ -1,0 +1,104 @@
+"""A policy trained by ``train.fast`` as an SB3 PPO model zip that the benchmark and the recorder fly on the
+reference env: an SB3 ``PPO`` is built on ``UAVSuddenThreat-v0`` from the run's config (``train.model.build_model``,
+the same constructor ``python -m train`` uses, so the network is the one the config names), the JAX weights are
+copied into its policy's ``state_dict`` (strict: every tensor, same shapes) and it is saved with the run's
+metadata by ``train.trainer.save_model``.
+
+Beside ``STEM.zip`` (whose ``policy.pth`` loads with torch's ``weights_only``): the observation statistics twice,
+``STEM.vecnormalize.npz`` (plain arrays: ``mean``, ``var``, ``count``, ``clip_obs``, ``epsilon``, ``norm_obs``,
+``norm_reward``, ``clip_reward``, ``gamma``, ``ret_mean``, ``ret_var``, ``ret_count``; load with
+``allow_pickle=False``) and, for loaders that read SB3's own format, ``STEM.vecnormalize.pkl``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from train.trainer import VECNORMALIZE_SUFFIX
+
+STATS_SUFFIX = ".vecnormalize.npz"
+
+
+def torch_state_dict(params: dict) -> dict:
+    """The JAX parameters as the SB3 policy's ``state_dict``: torch tensors, ``Linear`` weights [out, in]."""
+    import torch
+
+    out = {}
+    for name, value in params.items():
+        array = np.asarray(value, dtype=np.float32)
+        if name.endswith(".weight"):
+            array = array.T
+        out[name] = torch.from_numpy(np.array(array, copy=True, order="C"))
+    return out
+
+
+def stats_arrays(obs_rms, ret_rms, settings) -> dict:
+    """The statistics file's arrays (float64, as SB3's ``RunningMeanStd`` keeps them)."""
+    return {"mean": np.asarray(obs_rms.mean, np.float64), "var": np.asarray(obs_rms.var, np.float64),
+            "count": np.asarray(obs_rms.count, np.float64), "clip_obs": np.float64(settings.clip_obs),
+            "epsilon": np.float64(settings.epsilon), "norm_obs": np.bool_(settings.norm_obs),
+            "norm_reward": np.bool_(settings.norm_reward), "clip_reward": np.float64(settings.clip_reward),
+            "gamma": np.float64(settings.gamma), "ret_mean": np.asarray(ret_rms.mean, np.float64),
+            "ret_var": np.asarray(ret_rms.var, np.float64), "ret_count": np.asarray(ret_rms.count, np.float64)}
+
+
+def load_stats(path: str | Path) -> dict:
+    """The arrays of a ``STEM.vecnormalize.npz`` (never unpickles)."""
+    with np.load(path, allow_pickle=False) as data:
+        return {key: data[key] for key in data.files}
+
+
+def normalize(stats: dict, obs: np.ndarray) -> np.ndarray:
+    """``VecNormalize.normalize_obs`` with the statistics of a ``STEM.vecnormalize.npz``."""
+    if not bool(stats["norm_obs"]):
+        return obs
+    scaled = (obs - stats["mean"]) / np.sqrt(stats["var"] + stats["epsilon"])
+    return np.clip(scaled, -stats["clip_obs"], stats["clip_obs"]).astype(np.float32)
+
+
+def export_model(config: dict, params: dict, obs_rms, ret_rms, settings, stem: str | Path, timesteps: int,
+                 version_info: dict | None = None) -> Path:
+    """Write ``stem.zip`` (+ statistics) for the run ``config`` (``train.config.resolve``) and return its path."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from baselines.sb3_policy import METADATA_KEY
+    from train.config import env_kwargs
+    from train.envs import build_env
+    from train.model import build_model
+    from train.trainer import _atomic, model_metadata, save_model, versions
+
+    stem = Path(stem)
+    venv = DummyVecEnv([lambda: build_env("continuous", env_kwargs(config), {}, seeds=[0])])
+    try:
+        if settings.norm_obs or settings.norm_reward:
+            venv = VecNormalize(venv, training=False, norm_obs=settings.norm_obs, norm_reward=settings.norm_reward,
+                                clip_obs=settings.clip_obs, clip_reward=settings.clip_reward, gamma=settings.gamma,
+                                epsilon=settings.epsilon)
+            arrays = stats_arrays(obs_rms, ret_rms, settings)
+            venv.obs_rms.mean, venv.obs_rms.var, venv.obs_rms.count = arrays["mean"], arrays["var"], \
+                float(arrays["count"])
+            venv.ret_rms.mean, venv.ret_rms.var, venv.ret_rms.count = arrays["ret_mean"], arrays["ret_var"], \
+                float(arrays["ret_count"])
+        with warnings.catch_warnings():  # SB3's batch_size advice is for its rollout buffer, unused here
+            warnings.simplefilter("ignore", UserWarning)
+            model = build_model(config, venv, seed=config["seed"], verbose=0)
+        model.policy.load_state_dict(torch_state_dict(params), strict=True)
+        model.num_timesteps = int(timesteps)
+        setattr(model, METADATA_KEY, model_metadata(config, None, version_info or versions()))
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        if settings.norm_obs or settings.norm_reward:
+            _atomic(str(stem) + STATS_SUFFIX, lambda tmp: _savez(tmp, arrays))
+        return save_model(model, stem)
+    finally:
+        venv.close()
+
+
+def _savez(path: str, arrays: dict) -> None:
+    with open(path, "wb") as f:  # a file object: np.savez would append .npz to a name
+        np.savez(f, **arrays)
+
+
+__all__ = ["STATS_SUFFIX", "VECNORMALIZE_SUFFIX", "export_model", "load_stats", "normalize", "torch_state_dict"]
