@@ -2,14 +2,15 @@
 env (4 DummyVecEnv envs, ``train/configs/ppo.yaml``'s continuous section), measured in the same run.
 
     python bench/bench_fast_ppo.py [--repeats 3] [--updates 3] [--sb3-timesteps 4096]
-                                   [--cell NAME:KEY=VALUE,KEY=VALUE ...] [--bank-size 1024]
+                                   ['--cell NAME:KEY=VALUE;KEY=VALUE' ...] [--bank-size 1024]
 
 A fast cell is the config's continuous section with the cell's ``--set`` items; it is timed over ``--updates``
 whole updates (rollout of ``n_envs x n_steps`` env steps and the PPO epochs on it) after a first, compiling one,
 ``--repeats`` times; the SB3 cell trains a fresh model for ``--sb3-timesteps`` (whole 2048-step rollouts) per
 repeat. Env steps/s are medians of the repeats, and the speed-up is the ratio of medians. Default cells: the
-project's network and epochs on 1,024 copies (``ppo-config``), and a throughput setting (``throughput``: 2
-epochs of 8,192-sample minibatches). The machine is shared: read the ratio, not the absolute figures.
+project's network and epochs on 1,024 copies (``ppo-config``), a throughput setting (``throughput``: 2
+epochs of 8,192-sample minibatches) and the same with 64x64 networks (``small-net``). The machine is shared:
+read the ratio, not the absolute figures.
 """
 
 from __future__ import annotations
@@ -20,16 +21,18 @@ import statistics
 import time
 
 DEFAULT_CELLS = (
-    "ppo-config:n_envs=1024,hyperparams.n_steps=16,hyperparams.batch_size=4096",
-    "throughput:n_envs=2048,hyperparams.n_steps=16,hyperparams.batch_size=8192,hyperparams.n_epochs=2",
+    "ppo-config:n_envs=1024;hyperparams.n_steps=16;hyperparams.batch_size=4096",
+    "throughput:n_envs=2048;hyperparams.n_steps=16;hyperparams.batch_size=8192;hyperparams.n_epochs=2",
+    "small-net:n_envs=2048;hyperparams.n_steps=16;hyperparams.batch_size=8192;hyperparams.n_epochs=2;"
+    "policy_kwargs.net_arch=[64, 64]",
 )
 
 
 def parse_cell(text: str) -> tuple[str, list[str]]:
     name, sep, items = text.partition(":")
     if not sep or not name:
-        raise SystemExit(f"--cell takes NAME:KEY=VALUE,KEY=VALUE, got {text!r}")
-    return name, [item for item in items.split(",") if item]
+        raise SystemExit(f"--cell takes NAME:KEY=VALUE;KEY=VALUE, got {text!r}")
+    return name, [item for item in items.split(";") if item]
 
 
 def fast_cell(sets: list[str], updates: int, repeats: int, bank_size: int, bank_cache) -> tuple[list[float], dict]:
@@ -85,7 +88,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--updates", type=int, default=3, help="timed updates per repeat of a fast cell")
     parser.add_argument("--sb3-timesteps", type=int, default=4096)
-    parser.add_argument("--cell", action="append", help="NAME:KEY=VALUE,... (repeatable; default: two cells)")
+    parser.add_argument("--cell", action="append", help="NAME:KEY=VALUE;... (repeatable; default: three cells)")
     parser.add_argument("--bank-size", type=int, default=1024, help="distinct training maps of the core")
     parser.add_argument("--bank-cache", help="bank cache folder")
     args = parser.parse_args(argv)

@@ -73,6 +73,39 @@ def test_gaussian_log_prob_and_entropy_equal_sb3():
     np.testing.assert_allclose(entropy, dist.entropy().numpy(), rtol=1e-5)
 
 
+def counting_env(terminate_at_limit: bool):
+    """Episodes of 3 steps, observation t / 3, reward 1; truncated at the limit, or also terminated there."""
+    from train.fast_env import BatchedEnv
+
+    def reset(params, key, n):
+        return jnp.zeros(n, jnp.int32), jnp.zeros((n, 1), jnp.float32)
+
+    def step(params, key, t, action):
+        t = t + 1
+        final = (t / 3.0).astype(jnp.float32)[:, None]
+        end = t >= 3
+        terminated = end & terminate_at_limit
+        return (jnp.where(end, 0, t), jnp.where(end[:, None], 0.0, final), jnp.ones(t.shape), terminated, end, final,
+                jnp.zeros(t.shape, bool))
+
+    return BatchedEnv(1, gym.spaces.Box(-1.0, 1.0, (1,), np.float32), 3, None, None, reset, step, None, None)
+
+
+@pytest.mark.parametrize("terminate_at_limit", [False, True])
+def test_only_timeouts_bootstrap_from_the_final_observation(terminate_at_limit):
+    env = counting_env(terminate_at_limit)
+    settings = fp.PPOSettings(n_envs=2, n_steps=4, gamma=0.9)
+    state = fp.init_state(jax.random.PRNGKey(0), settings, env)
+    _, batch, _, episodes = fp.make_rollout(settings, env)(state, None)
+    _, final_value = fp.forward(state.params, jnp.ones((1,)), settings)
+    expected = np.ones((4, 2))
+    if not terminate_at_limit:  # SB3 adds gamma * V(terminal observation) to a TimeLimit.truncated step only
+        expected[2] += 0.9 * float(final_value)
+    np.testing.assert_allclose(batch.reward, expected, rtol=1e-6)
+    np.testing.assert_array_equal(batch.done[:, 0], [False, False, True, False])
+    assert int(episodes["episodes"]) == 2 and float(episodes["return_sum"]) == 6.0
+
+
 def test_evaluation_schedule_is_the_callbacks():
     # SuiteEvalCallback runs after each step of n_envs copies and evaluates when num_timesteps // freq grows
     assert fast._crossings(0, 0, 10, 3, 10) == [12, 21, 30]
@@ -190,6 +223,16 @@ def test_exported_model_flies_in_the_benchmark(uav_run, tmp_path):
                              "--workers", "1", "--out", str(tmp_path / "bench"), "--no-progress"])
     assert [(r["suite"].split("-")[0], r["episodes"], r["complete"]) for r in results] == [("static", 2, True)]
     assert (tmp_path / "bench" / "episodes.csv").is_file()
+
+
+def test_exported_model_is_recorded(uav_run, tmp_path):
+    from baselines import record
+
+    out, _ = uav_run
+    gif = tmp_path / "episode.gif"
+    assert record.main(["--policy", f"sb3:{out / 'model.zip'}", "--seed", "3", "--steps", "5", "--size", "64",
+                        "--out", str(gif), "--no-progress"]) in (0, None)
+    assert gif.stat().st_size > 0
 
 
 @pytest.mark.parametrize("sets, message", [

@@ -263,11 +263,14 @@ def make_rollout(settings: PPOSettings, env):
                 scaled = jnp.clip(reward / jnp.sqrt(ret_rms.var + settings.epsilon), -settings.clip_reward,
                                   settings.clip_reward)
                 returns = jnp.where(done, 0.0, returns)
-            # SB3: a truncated episode's reward gets gamma * V(terminal observation)
+            # SB3: a truncated episode's reward gets gamma * V(terminal observation) (TimeLimit.truncated: not
+            # where the last step also terminated it)
+            timeout = truncated & ~terminated
+
             def bootstrap():
                 _, final_value = forward(state.params, normalize_obs(obs_rms, final_raw, settings), settings)
-                return jnp.where(truncated, settings.gamma * final_value, 0.0)
-            scaled = scaled + jax.lax.cond(jnp.any(truncated), bootstrap, lambda: jnp.zeros_like(scaled))
+                return jnp.where(timeout, settings.gamma * final_value, 0.0)
+            scaled = scaled + jax.lax.cond(jnp.any(timeout), bootstrap, lambda: jnp.zeros_like(scaled))
             ep_return = state.ep_return + reward
             ep_length = state.ep_length + 1
             stats = {"done": done, "ep_return": ep_return, "ep_length": ep_length,
