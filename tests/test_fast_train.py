@@ -193,11 +193,12 @@ def test_export_loads_without_pickle_and_acts_as_the_jax_policy(uav_run):
         weights = torch.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
     np.testing.assert_allclose(weights["action_net.weight"].numpy(), result["params"]["action_net.weight"].T)
     stats = load_stats(out / "model.vecnormalize.npz")
-    np.testing.assert_allclose(stats["mean"], result["obs_rms"].mean, rtol=1e-6)
+    np.testing.assert_allclose(stats["obs_mean"], result["obs_rms"].mean, rtol=1e-6)
+    assert int(stats["format"]) == 1 and bool(stats["norm_obs"]) and float(stats["clip_obs"]) == 10.0
 
     env = gym.make(ENV_ID)
     policy = SB3Policy(f"sb3:{out / 'model.zip'}", env)
-    np.testing.assert_allclose(policy.obs_stats.obs_rms.var, stats["var"])
+    np.testing.assert_allclose(policy.obs_stats.obs_rms.var, stats["obs_var"])
     act = jax.jit(fp.make_policy(result["settings"], env.action_space))
     rng = np.random.default_rng(0)
     observations = []

@@ -5,9 +5,10 @@ copied into its policy's ``state_dict`` (strict: every tensor, same shapes) and 
 metadata by ``train.trainer.save_model``.
 
 Beside ``STEM.zip`` (whose ``policy.pth`` loads with torch's ``weights_only``): the observation statistics twice,
-``STEM.vecnormalize.npz`` (plain arrays: ``mean``, ``var``, ``count``, ``clip_obs``, ``epsilon``, ``norm_obs``,
-``norm_reward``, ``clip_reward``, ``gamma``, ``ret_mean``, ``ret_var``, ``ret_count``; load with
-``allow_pickle=False``) and, for loaders that read SB3's own format, ``STEM.vecnormalize.pkl``.
+``STEM.vecnormalize.npz`` (plain arrays in the layout of the safe loader's statistics files: ``format`` = 1,
+``obs_mean``, ``obs_var``, ``obs_count``, ``ret_mean``, ``ret_var``, ``ret_count``, ``clip_obs``, ``clip_reward``,
+``gamma``, ``epsilon``, ``norm_obs``, ``norm_reward``; load with ``allow_pickle=False``) and, for loaders that
+read SB3's own format, ``STEM.vecnormalize.pkl``.
 """
 
 from __future__ import annotations
@@ -37,12 +38,13 @@ def torch_state_dict(params: dict) -> dict:
 
 def stats_arrays(obs_rms, ret_rms, settings) -> dict:
     """The statistics file's arrays (float64, as SB3's ``RunningMeanStd`` keeps them)."""
-    return {"mean": np.asarray(obs_rms.mean, np.float64), "var": np.asarray(obs_rms.var, np.float64),
-            "count": np.asarray(obs_rms.count, np.float64), "clip_obs": np.float64(settings.clip_obs),
+    return {"format": np.int64(1), "obs_mean": np.asarray(obs_rms.mean, np.float64),
+            "obs_var": np.asarray(obs_rms.var, np.float64), "obs_count": np.float64(obs_rms.count),
+            "ret_mean": np.float64(ret_rms.mean), "ret_var": np.float64(ret_rms.var),
+            "ret_count": np.float64(ret_rms.count), "clip_obs": np.float64(settings.clip_obs),
+            "clip_reward": np.float64(settings.clip_reward), "gamma": np.float64(settings.gamma),
             "epsilon": np.float64(settings.epsilon), "norm_obs": np.bool_(settings.norm_obs),
-            "norm_reward": np.bool_(settings.norm_reward), "clip_reward": np.float64(settings.clip_reward),
-            "gamma": np.float64(settings.gamma), "ret_mean": np.asarray(ret_rms.mean, np.float64),
-            "ret_var": np.asarray(ret_rms.var, np.float64), "ret_count": np.asarray(ret_rms.count, np.float64)}
+            "norm_reward": np.bool_(settings.norm_reward)}
 
 
 def load_stats(path: str | Path) -> dict:
@@ -55,7 +57,7 @@ def normalize(stats: dict, obs: np.ndarray) -> np.ndarray:
     """``VecNormalize.normalize_obs`` with the statistics of a ``STEM.vecnormalize.npz``."""
     if not bool(stats["norm_obs"]):
         return obs
-    scaled = (obs - stats["mean"]) / np.sqrt(stats["var"] + stats["epsilon"])
+    scaled = (obs - stats["obs_mean"]) / np.sqrt(stats["obs_var"] + stats["epsilon"])
     return np.clip(scaled, -stats["clip_obs"], stats["clip_obs"]).astype(np.float32)
 
 
@@ -78,8 +80,8 @@ def export_model(config: dict, params: dict, obs_rms, ret_rms, settings, stem: s
                                 clip_obs=settings.clip_obs, clip_reward=settings.clip_reward, gamma=settings.gamma,
                                 epsilon=settings.epsilon)
             arrays = stats_arrays(obs_rms, ret_rms, settings)
-            venv.obs_rms.mean, venv.obs_rms.var, venv.obs_rms.count = arrays["mean"], arrays["var"], \
-                float(arrays["count"])
+            venv.obs_rms.mean, venv.obs_rms.var, venv.obs_rms.count = arrays["obs_mean"], arrays["obs_var"], \
+                float(arrays["obs_count"])
             venv.ret_rms.mean, venv.ret_rms.var, venv.ret_rms.count = arrays["ret_mean"], arrays["ret_var"], \
                 float(arrays["ret_count"])
         with warnings.catch_warnings():  # SB3's batch_size advice is for its rollout buffer, unused here
