@@ -16,7 +16,7 @@ $(VENV)/.core: pyproject.toml
 
 $(VENV)/.full: $(VENV)/.core
 	$(PIP) install --quiet $(TORCH)
-	$(PIP) install --quiet -e ".[train,dev,video,human,distributed,jax]"
+	$(PIP) install --quiet -e ".[train,dev,video,human,distributed,jax,fast]"
 	touch $@
 
 demo: $(VENV)/.full  # the demo compares the shipped SB3 models too, so it needs the train extra

@@ -4,10 +4,11 @@ env (4 DummyVecEnv envs, ``train/configs/ppo.yaml``'s continuous section), measu
     python bench/bench_fast_ppo.py [--repeats 3] [--updates 3] [--sb3-timesteps 4096]
                                    ['--cell NAME:KEY=VALUE;KEY=VALUE' ...] [--bank-size 1024]
 
-A fast cell is the config's continuous section with the cell's ``--set`` items; it is timed over ``--updates``
-whole updates (rollout of ``n_envs x n_steps`` env steps and the PPO epochs on it) after a first, compiling one,
-``--repeats`` times; the SB3 cell trains a fresh model for ``--sb3-timesteps`` (whole 2048-step rollouts) per
-repeat. Env steps/s are medians of the repeats, and the speed-up is the ratio of medians. Default cells: the
+A fast cell is the config's continuous section with the cell's ``--set`` items, compiled once; it is timed over
+``--updates`` whole updates (rollout of ``n_envs x n_steps`` env steps and the PPO epochs on it) after an untimed
+one; the SB3 cell trains a fresh model for ``--sb3-timesteps`` (whole 2048-step rollouts). Each of ``--repeats``
+rounds times SB3 then every fast cell, interleaved so that the machine's changing load hits all of them. Env
+steps/s are medians of the repeats, and the speed-up is the ratio of medians. Default cells: the
 project's network and epochs on 1,024 copies (``ppo-config``), a throughput setting (``throughput``: 2
 epochs of 8,192-sample minibatches) and the same with 64x64 networks (``small-net``). The machine is shared:
 read the ratio, not the absolute figures.
@@ -35,36 +36,42 @@ def parse_cell(text: str) -> tuple[str, list[str]]:
     return name, [item for item in items.split(";") if item]
 
 
-def fast_cell(sets: list[str], updates: int, repeats: int, bank_size: int, bank_cache) -> tuple[list[float], dict]:
-    """(env steps/s of each repeat, the cell's settings) of ``train.fast``'s update loop on the core."""
-    import jax
+class FastCell:
+    """``train.fast``'s update loop on the core for one cell's settings, compiled once (``build``)."""
 
-    from train import fast, fast_ppo
-    from train.config import resolve
+    def __init__(self, sets: list[str], bank_size: int, bank_cache) -> None:
+        import jax
 
-    config = resolve("ppo", "continuous", sets=sets)
-    settings = fast.fast_settings(config)
-    env = fast.core_env(config, bank_size, bank_cache)
-    rollout = jax.jit(fast_ppo.make_rollout(settings, env), donate_argnums=0)
-    update = jax.jit(fast_ppo.make_update(settings, env), donate_argnums=0)
-    rates = []
-    for repeat in range(repeats):
-        state = fast_ppo.init_state(jax.random.PRNGKey(repeat), settings, env)
-        state, batch, last_value, _ = rollout(state, env.params)  # compiles on the first repeat
-        state, metrics = update(state, batch, last_value)
+        from train import fast, fast_ppo
+        from train.config import resolve
+
+        config = resolve("ppo", "continuous", sets=sets)
+        self.settings = settings = fast.fast_settings(config)
+        self.env = fast.core_env(config, bank_size, bank_cache)
+        self.rollout = jax.jit(fast_ppo.make_rollout(settings, self.env), donate_argnums=0)
+        self.update = jax.jit(fast_ppo.make_update(settings, self.env), donate_argnums=0)
+        self.init = lambda key: fast_ppo.init_state(jax.random.PRNGKey(key), settings, self.env)
+        self.shape = {"n_envs": settings.n_envs, "n_steps": settings.n_steps, "batch_size": settings.batch_size,
+                      "n_epochs": settings.n_epochs, "net": f"{settings.pi_arch}/{settings.vf_arch}"}
+
+    def rate(self, updates: int, repeat: int) -> float:
+        """Env steps/s over ``updates`` updates after an untimed first one (which compiles on the first call)."""
+        import jax
+
+        state = self.init(repeat)
+        state, batch, last_value, _ = self.rollout(state, self.env.params)
+        state, metrics = self.update(state, batch, last_value)
         jax.block_until_ready(metrics)
         start = time.perf_counter()
         for _ in range(updates):
-            state, batch, last_value, _ = rollout(state, env.params)
-            state, metrics = update(state, batch, last_value)
+            state, batch, last_value, _ = self.rollout(state, self.env.params)
+            state, metrics = self.update(state, batch, last_value)
         jax.block_until_ready(metrics)
-        rates.append(updates * settings.rollout_size / (time.perf_counter() - start))
-    return rates, {"n_envs": settings.n_envs, "n_steps": settings.n_steps, "batch_size": settings.batch_size,
-                   "n_epochs": settings.n_epochs, "net": f"{settings.pi_arch}/{settings.vf_arch}"}
+        return updates * self.settings.rollout_size / (time.perf_counter() - start)
 
 
-def sb3_cell(timesteps: int, repeats: int) -> list[float]:
-    """Env steps/s of SB3 PPO (the config's continuous section, 4 DummyVecEnv envs) of each repeat."""
+def sb3_rate(timesteps: int, seed: int) -> float:
+    """Env steps/s of SB3 PPO (the config's continuous section, 4 DummyVecEnv envs) for one fresh model."""
     from functools import partial
 
     from stable_baselines3.common.env_util import make_vec_env
@@ -73,14 +80,11 @@ def sb3_cell(timesteps: int, repeats: int) -> list[float]:
     from bench.bench_train import timed_env, timed_learn
     from train.config import env_kwargs, resolve
 
-    rates = []
-    for seed in range(repeats):
-        config = resolve("ppo", "continuous", n_envs=4, seed=seed)
-        venv = make_vec_env(partial(timed_env, env_kwargs(config)), n_envs=4, seed=seed, vec_env_cls=DummyVecEnv)
-        rate, _ = timed_learn(config, venv, timesteps, seed)
-        venv.close()
-        rates.append(rate)
-    return rates
+    config = resolve("ppo", "continuous", n_envs=4, seed=seed)
+    venv = make_vec_env(partial(timed_env, env_kwargs(config)), n_envs=4, seed=seed, vec_env_cls=DummyVecEnv)
+    rate, _ = timed_learn(config, venv, timesteps, seed)
+    venv.close()
+    return rate
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -95,15 +99,20 @@ def main(argv: list[str] | None = None) -> None:
     from train.fast import enable_compilation_cache
 
     enable_compilation_cache()
-    cells = [parse_cell(text) for text in (args.cell or DEFAULT_CELLS)]
-    sb3 = sb3_cell(args.sb3_timesteps, args.repeats)
+    cells = [(name, FastCell(sets, args.bank_size, args.bank_cache)) for name, sets in
+             (parse_cell(text) for text in (args.cell or DEFAULT_CELLS))]
+    for _, cell in cells:  # compile before anything is timed
+        cell.rate(0, 0)
+    sb3, fast_rates = [], {name: [] for name, _ in cells}
+    for repeat in range(args.repeats):  # interleaved, so that a change of the machine's load hits every cell
+        sb3.append(sb3_rate(args.sb3_timesteps, repeat))
+        for name, cell in cells:
+            fast_rates[name].append(cell.rate(args.updates, repeat))
+        print(f"  repeat {repeat}: sb3 {sb3[-1]:.0f}, " + ", ".join(f"{n} {r[-1]:.0f}" for n, r in fast_rates.items())
+              + " env steps/s", flush=True)
     reference = statistics.median(sb3)
-    print(f"  sb3 dummy x4: {reference:8.0f} env steps/s (median of {args.repeats})", flush=True)
-    rows = []
-    for name, sets in cells:
-        rates, shape = fast_cell(sets, args.updates, args.repeats, args.bank_size, args.bank_cache)
-        rows.append((name, shape, statistics.median(rates), min(rates), max(rates)))
-        print(f"  {name}: {rows[-1][2]:8.0f} env steps/s, {rows[-1][2] / reference:.1f}x SB3", flush=True)
+    rows = [(name, cell.shape, statistics.median(fast_rates[name]), min(fast_rates[name]), max(fast_rates[name]))
+            for name, cell in cells]
     threads = os.environ.get("XLA_FLAGS", "") or "default"
     print(f"\nEnd-to-end PPO, env steps/s, median of {args.repeats} (XLA_FLAGS: {threads})")
     print("| trainer | n_envs x n_steps | batch_size x n_epochs | net (pi/vf) | env steps/s | min–max | vs SB3 |")
