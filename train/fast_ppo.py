@@ -17,7 +17,7 @@ Parameters are a dict of arrays named as the SB3 policy's ``state_dict`` (``trai
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import gymnasium as gym
@@ -60,7 +60,6 @@ class PPOSettings:
     clip_reward: float = 10.0
     epsilon: float = 1e-8
     total_timesteps: int = 100_000
-    extra: dict = field(default_factory=dict)
 
     @property
     def rollout_size(self) -> int:
