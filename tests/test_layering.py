@@ -20,7 +20,7 @@ LAYERS = (
     ("view",),  # the public snapshots PlannerView and EpisodeLog
     ("render",),  # draws (view, log, overlay)
     ("env",),
-    ("record", "vector"),  # vector: the batched env, pinned to env by tests/test_vector.py
+    ("record", "vector", "wrappers"),  # vector: the batched env, pinned to env by tests/test_vector.py
     ("functional.bank",),  # the functional core's map bank (numpy, drawn by env.reset)
     ("functional.core",),  # the JAX core, pinned to env by tests/test_functional_core.py
     ("functional.envs",),  # the core behind gymnasium's FuncEnv and functional jax envs

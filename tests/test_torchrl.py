@@ -12,6 +12,7 @@ from torchrl.envs.utils import check_env_specs
 import uav_threat_env  # noqa: F401  (registers the env)
 from uav_threat_env import ENV_ID
 from uav_threat_env.vector import UAVSuddenThreatVectorEnv
+from uav_threat_env.wrappers import COLLISION_CODES, NumericInfo, numeric_info
 
 
 @pytest.fixture(autouse=True)
@@ -98,3 +99,38 @@ def test_a_torchrl_collector_and_ppo_loss_train_a_few_steps():
     assert frames == 384
     assert any(not torch.equal(a, b) for a, b in zip(before, loss.parameters()))
     assert all(np.isfinite(p.detach().numpy()).all() for p in loss.parameters())
+
+
+@pytest.mark.parametrize("mode", ["vector_entry_point", "sync"])
+def test_numeric_info_lets_torchrl_read_same_step_infos(mode):
+    """Without it torchrl's SAME_STEP reader fails on the nested ``rewards`` and the string ``collision``; with it
+    every info key arrives as a tensor, across episode ends."""
+    def make():
+        same_step = {"autoreset_mode": AutoresetMode.SAME_STEP}
+        if mode == "sync":  # gymnasium's own vector envs take it through vector_kwargs
+            return gym.make_vec(ENV_ID, num_envs=2, vectorization_mode=mode, vector_kwargs=same_step)
+        return gym.make_vec(ENV_ID, num_envs=2, vectorization_mode=mode, **same_step)
+
+    with pytest.raises(Exception):  # noqa: B017  (torchrl raises RuntimeError or KeyError by version)
+        GymWrapper(make()).rollout(60, break_when_any_done=False)
+    env = GymWrapper(NumericInfo(make()))
+    td = env.rollout(60, break_when_any_done=False)
+    assert td["next", "done"].any()
+    keys = set(td["next"].keys())
+    assert {"reward_progress", "reward_collision", "collision", "is_success", "min_clearance"} <= keys
+    assert td["next", "collision"].dtype == torch.int64
+    codes = set(td["next", "collision"].unique().tolist())
+    assert codes <= set(COLLISION_CODES.values())
+    total = sum(td["next", f"reward_{term}"] for term in ("progress", "goal", "collision", "control", "deviation"))
+    assert torch.allclose(total.float(), td["next", "reward"].squeeze(-1), atol=1e-5)
+
+
+def test_numeric_info_flattens_rewards_and_codes_collisions():
+    info = {"rewards": {"progress": np.array([1.0, 2.0]), "_progress": np.array([True, True])},
+            "_rewards": np.array([True, True]), "collision": np.array(["", "threat"], dtype=object),
+            "final_info": {"collision": np.array([None, "boundary"], dtype=object)}, "cost": np.array([0.0, 3.0])}
+    out = numeric_info(info)
+    assert sorted(out) == ["_reward_progress", "collision", "cost", "final_info", "reward_progress"]
+    assert out["collision"].tolist() == [0, 2] and out["final_info"]["collision"].tolist() == [0, 3]
+    with pytest.raises(ValueError, match=r"holds \['smoke'\]; known"):
+        numeric_info({"collision": np.array(["smoke"], dtype=object)})
