@@ -77,7 +77,7 @@ def sb3_rate(timesteps: int, seed: int) -> float:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from bench.bench_train import timed_env, timed_learn
+    from bench_train import timed_env, timed_learn  # bench/ is on the path when run as a script
     from train.config import env_kwargs, resolve
 
     config = resolve("ppo", "continuous", n_envs=4, seed=seed)

@@ -15,6 +15,11 @@ BENCH = ROOT / "bench"
 #: script -> (the smallest run's arguments, a string its output must contain)
 SMOKE = {
     "bench_candidate.py": (["--steps", "3", "--repeats", "1"], "env steps per agent step"),
+    "bench_fast_ppo.py": (["--repeats", "1", "--updates", "1", "--sb3-timesteps", "64", "--bank-size", "4", "--cell",
+                           "tiny:n_envs=8;hyperparams.n_steps=8;hyperparams.batch_size=32;hyperparams.n_epochs=1;"
+                           "policy_kwargs.net_arch=[16]"], "tiny"),
+    "bench_functional.py": (["--envs", "2", "--steps", "2", "--repeats", "1", "--bank", "2", "--sync-envs", "2",
+                             "--time-bank", "1", "--cpu", "-1"], "copy-steps/s"),
     "bench_env.py": (["--duration", "0.02", "--repeats", "1"], "500 obstacles"),
     "bench_lidar.py": (["--repeat", "1"], "pymunk / numpy"),
     "bench_route.py": (["--maps", "2"], "2 maps"),

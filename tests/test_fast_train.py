@@ -188,7 +188,7 @@ def test_export_loads_without_pickle_and_acts_as_the_jax_policy(uav_run):
     out, result = uav_run
     metadata = check_model(out / "model.zip")
     assert (metadata["algo"], metadata["action"], metadata["vecnormalize"]) == ("ppo", "continuous",
-                                                                                  "model.vecnormalize.pkl")
+                                                                                  "model.vecnormalize.npz")
     with zipfile.ZipFile(out / "model.zip") as archive:
         weights = torch.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
     np.testing.assert_allclose(weights["action_net.weight"].numpy(), result["params"]["action_net.weight"].T)

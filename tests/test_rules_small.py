@@ -89,15 +89,16 @@ def test_a_model_package_unpacks_into_its_digest_folder_and_names_the_spec(tmp_p
     assert (folder / "m.zip").read_bytes() == b"ZIP?" and (folder / "spec-stats" / "v.pkl").read_bytes() == b"stats"
 
 
-def test_check_address_probes_host_port_only():
+def test_check_address_leaves_ray_forms_to_ray_and_refuses_what_is_not_ray():
     for address in (None, "auto", "ray://127.0.0.1:1", "localhost"):
         check_address(address)  # left to ray.init
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen(1)
     port = server.getsockname()[1]
-    try:
-        check_address(f"127.0.0.1:{port}")  # something answers
+    try:  # something answers the TCP probe, but not as Ray's GCS would
+        with pytest.raises(ConnectionError, match=f"something answers at 127.0.0.1:{port}, but not a Ray cluster"):
+            check_address(f"127.0.0.1:{port}", timeout=2.0)
     finally:
         server.close()
     with pytest.raises(ConnectionError, match=f"nothing answers at 127.0.0.1:{port}"):

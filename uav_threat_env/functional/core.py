@@ -47,7 +47,7 @@ from uav_threat_env.observation import ObservationLayout
 
 #: Collision codes of ``State.collision`` and ``info["collision"]``; the env's names by code.
 NONE, OBSTACLE, THREAT, BOUNDARY = 0, 1, 2, 3
-COLLISION_NAMES = (None, "obstacle", "threat", "boundary")
+COLLISION_NAMES = ("", "obstacle", "threat", "boundary")
 #: Options of EnvConfig (off when 0) the core does not compute.
 UNSUPPORTED = ("lidar_rays", "approach_threats")
 
