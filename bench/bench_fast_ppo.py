@@ -74,10 +74,10 @@ def sb3_rate(timesteps: int, seed: int) -> float:
     """Env steps/s of SB3 PPO (the config's continuous section, 4 DummyVecEnv envs) for one fresh model."""
     from functools import partial
 
+    from bench_train import timed_env, timed_learn  # bench/ is on the path when run as a script
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from bench_train import timed_env, timed_learn  # bench/ is on the path when run as a script
     from train.config import env_kwargs, resolve
 
     config = resolve("ppo", "continuous", n_envs=4, seed=seed)
