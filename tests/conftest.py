@@ -21,7 +21,15 @@ RAY_FILES = {"test_ray_benchmark.py", "test_sweep.py"}
 RAY_TESTS = {"test_bench_script_runs_as_written[bench_ray.py]"}
 
 
+#: Test files whose module-scoped fixtures cost the most (JAX compiles, a training run, a docs build, the paper's
+#: figures): each runs whole on one xdist worker, so the fixture is built once, not once per worker.
+HEAVY_FIXTURE_FILES = {"test_functional_core.py", "test_functional_envs.py", "test_fast_train.py",
+                       "test_paper_figures_cli.py", "test_docs_browser.py", "test_docs_tables.py"}
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name in RAY_FILES or item.name in RAY_TESTS:
             item.add_marker(pytest.mark.xdist_group("ray"))
+        elif item.path.name in HEAVY_FIXTURE_FILES:
+            item.add_marker(pytest.mark.xdist_group(item.path.name))

@@ -114,8 +114,9 @@ def test_numeric_info_lets_torchrl_read_same_step_infos(mode):
     with pytest.raises(Exception):  # noqa: B017  (torchrl raises RuntimeError or KeyError by version)
         GymWrapper(make()).rollout(60, break_when_any_done=False)
     env = GymWrapper(NumericInfo(make()))
-    td = env.rollout(60, break_when_any_done=False)
-    assert td["next", "done"].any()
+    env.set_seed(0)
+    td = env.rollout(410, break_when_any_done=False)  # past the 400-step time limit: every copy's episode ends
+    assert td["next", "done"].any(dim=1).all()
     keys = set(td["next"].keys())
     assert {"reward_progress", "reward_collision", "collision", "is_success", "min_clearance"} <= keys
     assert td["next", "collision"].dtype == torch.int64
