@@ -163,23 +163,12 @@ def leaderboard_markdown(results: Iterable[Mapping], interval_name: str = WILSON
     return "\n".join(lines)
 
 
-#: The columns of the full table.
-FULL_COLUMNS = ("policy", "suite", "n", "success [95% CI]", "threat hit", "obstacle/edge hit", "timeout",
-                "min clearance m (p5)", "path length ratio", "∫κ² ds", "decision ms p50 / p99")
-
-
 def full_table_markdown(results: Iterable[Mapping]) -> str:
-    """Every headline column of every policy × suite, in run order (the table ``uav-threat-bench`` 0.4 prints)."""
-    lines = ["| " + " | ".join(FULL_COLUMNS) + " |", "|" + "---|" * len(FULL_COLUMNS)]
-    for r in results:
-        lines.append("| " + " | ".join([
-            r["policy"], r["suite"], str(r["episodes"]) + ("" if r.get("complete", True) else " (partial)"),
-            f"{r['success_rate']:.2f} [{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]",
-            f"{r['threat_collision_rate']:.2f}", f"{r['obstacle_boundary_collision_rate']:.2f}",
-            f"{r['timeout_rate']:.2f}", f"{r['mean_min_clearance']:.2f} ({r['p5_min_clearance']:.2f})",
-            f"{r['mean_path_length_ratio']:.3f}", f"{r['mean_curvature_sq']:.3f}",
-            f"{r['decision_ms_p50']:.3f} / {r['decision_ms_p99']:.2f}"]) + " |")
-    return "\n".join(lines)
+    """Every headline column of every policy × suite, in run order: the benchmark's own Markdown table
+    (``baselines.benchmark.markdown_table``), whose columns the committed 0.4 results all have."""
+    from baselines.benchmark import markdown_table
+
+    return markdown_table(list(results))
 
 
 #: The columns of the speed table.
