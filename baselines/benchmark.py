@@ -289,13 +289,16 @@ def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
 
 def make_tasks(policies: list[str], suites: list[str], episodes: int, seed_offset: int, chunk: int,
                torch_threads: int | None = 1, split: str = "test", trust_pickle: bool = False) -> list[Task]:
+    """Tasks of ``chunk`` episodes, chunk-major (every policy × suite's first chunk, then every second chunk, …),
+    so a run stopped part-way leaves every cell with about the same number of episodes."""
+    seeds = {name: get_suite(name).seeds(episodes, seed_offset, split) for name in suites}
     tasks = []
-    for policy in policies:
-        for name in suites:
-            seeds = get_suite(name).seeds(episodes, seed_offset, split)
-            for lo in range(0, episodes, chunk):
-                ids = tuple(range(lo, min(lo + chunk, episodes)))
-                tasks.append(Task(policy, name, ids, tuple(seeds[i] for i in ids), torch_threads, trust_pickle))
+    for lo in range(0, episodes, chunk):
+        ids = tuple(range(lo, min(lo + chunk, episodes)))
+        for policy in policies:
+            for name in suites:
+                tasks.append(Task(policy, name, ids, tuple(seeds[name][i] for i in ids), torch_threads,
+                                  trust_pickle))
     return tasks
 
 

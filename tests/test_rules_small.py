@@ -28,14 +28,15 @@ def test_wilson_interval_matches_the_closed_form_and_is_exact_at_the_ends():
     assert lows.tolist() == [0.0, pytest.approx(0.5 - half), pytest.approx(1 - high)]
 
 
-def test_tasks_chunk_each_policy_and_suite_in_order_with_the_suites_seeds():
+def test_tasks_chunk_every_cell_chunk_by_chunk_with_the_suites_seeds():
     from baselines.suites import get_suite
 
-    tasks = benchmark.make_tasks(["paper", "dwa"], ["static"], 5, 2, 2)
-    seeds = get_suite("static").seeds(5, 2, "test")  # the benchmark's default split
-    assert [(t.policy, t.episodes) for t in tasks] == [("paper", (0, 1)), ("paper", (2, 3)), ("paper", (4,)),
-                                                       ("dwa", (0, 1)), ("dwa", (2, 3)), ("dwa", (4,))]
-    assert tasks[1].seeds == (seeds[2], seeds[3])
+    tasks = benchmark.make_tasks(["paper", "dwa"], ["static", "fast"], 5, 2, 2)
+    seeds = get_suite("fast").seeds(5, 2, "test")  # the benchmark's default split
+    # chunk-major: a run stopped after k tasks has every cell within one chunk of every other
+    assert [(t.policy, t.suite, t.episodes) for t in tasks] == [
+        (p, s, ids) for ids in [(0, 1), (2, 3), (4,)] for p in ("paper", "dwa") for s in ("static", "fast")]
+    assert tasks[5].seeds == (seeds[2], seeds[3])
 
 
 def test_path_metrics_of_a_quarter_circle():
