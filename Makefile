@@ -26,10 +26,10 @@ $(VENV)/.full: $(VENV)/.core
 	touch $@
 
 demo: $(VENV)/.full  # the demo compares the shipped SB3 models too, so it needs the train extra
-	$(PY) -m baselines.demo
+	$(PY) -m baselines.bench.demo
 
 demo-full: $(VENV)/.full  # 30 episodes per cell and every policy's GIF: about 15 min on two cores
-	$(PY) -m baselines.demo --episodes 30 --gifs all
+	$(PY) -m baselines.bench.demo --episodes 30 --gifs all
 
 test: $(VENV)/.full
 	$(PY) -m ruff check .

@@ -3,7 +3,7 @@
 ``baselines.planners`` (the policies), ``baselines.agents`` (one ``predict`` and one name resolver for every
 policy, SB3 models included), ``baselines.bench`` (suites, benchmark, statistics, oracle, recording, figures);
 imports run bench -> agents -> planners. Everything here reads the env only through
-``env.unwrapped.planner_view()`` and the overlay API. The 0.4 module paths (``baselines.dwa``, ...) still
+``env.unwrapped.planner_view()`` and the overlay API. The 0.4 module paths (``baselines.planners.dwa``, ...) still
 import, with a ``DeprecationWarning``, for one release (``baselines._aliases``).
 """
 

@@ -87,7 +87,8 @@ class _AliasLoader(importlib.abc.Loader):
         """The new module's code, for ``runpy`` (``python -m OLD``), with the warning shown as ``__main__``'s."""
         import multiprocessing
 
-        if multiprocessing.parent_process() is None:  # not again in each spawned worker
+        # not again in each spawned worker, which reruns the main module (named before it does)
+        if multiprocessing.current_process().name == "MainProcess":
             old, new = fullname.removesuffix(".__main__"), self.new.removesuffix(".__main__")
             warnings.warn_explicit(f"python -m {old} is deprecated and will be removed in 0.6; run python -m {new} "
                                    "instead", DeprecationWarning, "<command line>", 0, module="__main__")

@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.wrappers import PILOTS, CandidateActionWrapper
+from baselines.agents.wrappers import PILOTS, CandidateActionWrapper
 from uav_threat_env import ENV_ID
 
 

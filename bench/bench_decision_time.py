@@ -4,7 +4,7 @@ Each policy flies the same N episodes of each suite (training seeds ``--seed-off
 settings and presets), the policies interleaved episode by episode so that a change in the machine's load hits
 them alike. A decision is timed with ``time.thread_time()`` (CPU time of this thread: other processes' load does
 not inflate it, as it does wall-clock time) and ``time.perf_counter()`` (wall); the figures are percentiles over
-all the decisions of a policy on a suite (every step is a decision), and, as ``baselines.benchmark`` reports
+all the decisions of a policy on a suite (every step is a decision), and, as ``baselines.bench.benchmark`` reports
 it, the p99 over the episodes of each episode's p99; with the episodes' success count.
 Run: PYTHONPATH=$PWD .venv/bin/python bench/bench_decision_time.py [--policies paper,paper-multi,dwa,vo]
      [--suites multi] [--episodes 50] [--seed-offset 0]
@@ -19,8 +19,8 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import make_policy
-from baselines.suites import SUITES, TRAIN_SEEDS, get_suite
+from baselines.agents.policies import make_policy
+from baselines.bench.suites import SUITES, TRAIN_SEEDS, get_suite
 from uav_threat_env import ENV_ID
 
 DEFAULT_POLICIES = "paper,paper-multi,dwa,vo"

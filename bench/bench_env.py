@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.utils.performance import benchmark_init, benchmark_step
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID
 
 

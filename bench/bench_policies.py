@@ -1,6 +1,6 @@
 """Decision time of every built-in policy and every shipped SB3 model, alone and next to a busy process.
 
-Each policy flies the first N episodes of the `mixed` suite in this process (``baselines.benchmark.run_episode``,
+Each policy flies the first N episodes of the `mixed` suite in this process (``baselines.bench.benchmark.run_episode``,
 one env and policy built once); a figure is the decision time per ``predict()`` over all steps (mean, and the
 median of the per-episode medians), the median over R repeats. SB3 models are timed with torch set to one thread
 (what the benchmark and the recorder use) and with torch's default thread count. "busy" repeats the timing while
@@ -20,9 +20,9 @@ from pathlib import Path
 import gymnasium as gym
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import run_episode
-from baselines.policies import POLICIES, make_policy
-from baselines.suites import get_suite
+from baselines.agents.policies import POLICIES, make_policy
+from baselines.bench.benchmark import run_episode
+from baselines.bench.suites import get_suite
 from uav_threat_env import ENV_ID
 
 MODELS = Path(__file__).resolve().parent.parent / "models"

@@ -1,6 +1,6 @@
 """Overhead of the benchmark's Ray backend against the local one, on the same run.
 
-Both backends run the same ``baselines.benchmark.run_benchmark`` arguments (policies, suite, episodes,
+Both backends run the same ``baselines.bench.benchmark.run_benchmark`` arguments (policies, suite, episodes,
 workers) R times, alternating; a figure is the median wall time over the repeats. The local backend starts
 its worker processes afresh in every run (as the command line does); the Ray backend runs on one local Ray
 started once with ``--workers`` CPUs, whose worker processes stay warm between runs (as on a cluster that
@@ -15,7 +15,7 @@ import argparse
 import statistics
 import time
 
-from baselines.benchmark import TIMING_COLUMNS, LocalExecutor, run_benchmark, run_task
+from baselines.bench.benchmark import TIMING_COLUMNS, LocalExecutor, run_benchmark, run_task
 
 
 def _timed(policies: list[str], suite: str, episodes: int, executor) -> tuple[float, list[dict]]:
@@ -33,7 +33,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     policies = args.policies.split(",")
-    from baselines.ray_backend import RayExecutor
+    from baselines.bench.ray_backend import RayExecutor
 
     start = time.perf_counter()
     ray_executor = RayExecutor.connect(run_task, args.workers)

@@ -1,4 +1,4 @@
-"""Latency of one full re-planning of the paper's planner: baselines.paper.evaluate_cluster.
+"""Latency of one full re-planning of the paper's planner: baselines.planners.paper.evaluate_cluster.
 
 Scene (seeded): a smooth 400-point route over 100 m, 20 known obstacles (radius 0.5-2 m) around it,
 the UAV on the route, a static sudden threat of radius 1.5 m on the route 9 m ahead, the 17-candidate
@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from baselines.paper import evaluate_cluster, paper_omegas
+from baselines.planners.paper import evaluate_cluster, paper_omegas
 
 UAV_RADIUS = 0.5  # m
 THREAT_RADIUS = 1.5  # m

@@ -1,5 +1,5 @@
 """Grid search of a reactive anchor's parameters (``dwa``: ``DWAParameters``, ``vo``: ``VOParameters``) on the
-suites' ``train`` split (``baselines.suites.TRAIN_SEEDS``, the default) or ``validation`` split, never ``test``
+suites' ``train`` split (``baselines.bench.suites.TRAIN_SEEDS``, the default) or ``validation`` split, never ``test``
 (the published tables' sealed seeds: refused), with the benchmark suites' env overrides.
 
 Every grid point flies the same episodes (``--episodes`` seeds from ``--seed-offset`` of ``--split`` per
@@ -24,10 +24,10 @@ from pathlib import Path
 import gymnasium as gym
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import run_episode, write_csv
-from baselines.dwa import DWAParameters, DynamicWindowPolicy
-from baselines.suites import get_suite
-from baselines.vo import VelocityObstaclePolicy, VOParameters
+from baselines.bench.benchmark import run_episode, write_csv
+from baselines.bench.suites import get_suite
+from baselines.planners.dwa import DWAParameters, DynamicWindowPolicy
+from baselines.planners.vo import VelocityObstaclePolicy, VOParameters
 from uav_threat_env import ENV_ID
 
 PLANNERS = {"dwa": (DynamicWindowPolicy, DWAParameters), "vo": (VelocityObstaclePolicy, VOParameters)}

@@ -165,8 +165,8 @@ def leaderboard_markdown(results: Iterable[Mapping], interval_name: str = WILSON
 
 def full_table_markdown(results: Iterable[Mapping]) -> str:
     """Every headline column of every policy × suite, in run order: the benchmark's own Markdown table
-    (``baselines.benchmark.markdown_table``), whose columns the committed 0.4 results all have."""
-    from baselines.benchmark import markdown_table
+    (``baselines.bench.benchmark.markdown_table``), whose columns the committed 0.4 results all have."""
+    from baselines.bench.benchmark import markdown_table
 
     return markdown_table(list(results))
 
@@ -196,10 +196,10 @@ def speed_markdown(episodes: list[dict]) -> str:
 
 def demo_time_markdown(episodes: list[dict], per_cell: int | None = None, workers: int = 2) -> str:
     """What ``make demo``'s benchmark costs: the episode time of the first ``per_cell`` episodes of every
-    policy × suite in the committed runs (``baselines.demo.EPISODES`` by default), spread over ``workers``
+    policy × suite in the committed runs (``baselines.bench.demo.EPISODES`` by default), spread over ``workers``
     processes."""
     if per_cell is None:
-        from baselines.demo import EPISODES as per_cell
+        from baselines.bench.demo import EPISODES as per_cell
     seconds = sum(r["episode_s"] for r in episodes if r["episode"] < per_cell)
     cells = len({(r["policy"], r["suite"]) for r in episodes})
     return (f"its {cells * per_cell:,} episodes took {seconds / workers / 60:.1f} min on {workers} workers in the "
@@ -308,8 +308,8 @@ TEST_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("
 
 def test_split_markdown(run: Path = TEST_RUN, pairs=TEST_PAIRS) -> str:
     """The headline: success [exact 95 % interval] per policy × suite of the test-split run, and every paired
-    verdict of ``pairs`` that is not a tie (``baselines.leaderboard_stats``)."""
-    from baselines.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
+    verdict of ``pairs`` that is not a tie (``baselines.bench.leaderboard_stats``)."""
+    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
 
     episodes, results = load_results([run])
     rows = leaderboard_rows(episodes, result_rows=results)

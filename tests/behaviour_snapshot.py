@@ -58,7 +58,7 @@ def _suites() -> list[str]:
 def benchmark_rows(policies=POLICIES, episodes: int = EPISODES, workers: int = 2, suites=SUITES) -> list[dict]:
     """Every non-timing column of ``run_benchmark`` for ``policies`` × ``suites`` that the snapshot was recorded
     with (``RECORDED_COLUMNS``: columns added since are not part of it)."""
-    from baselines.benchmark import TIMING_COLUMNS, run_benchmark
+    from baselines.bench.benchmark import TIMING_COLUMNS, run_benchmark
 
     cwd = os.getcwd()
     os.chdir(ROOT)  # the model paths are relative to the repository
@@ -82,8 +82,8 @@ def _evaluation(ev) -> dict:
 
 
 def paper_numbers() -> dict:
-    """Per case of ``baselines.paper_figures``: the evaluations, the f_dynamic-free choices, the flights."""
-    from baselines.paper_figures import cases as paper_figures
+    """Per case of ``baselines.bench.paper_figures``: the evaluations, the f_dynamic-free choices, the flights."""
+    from baselines.bench.paper_figures import cases as paper_figures
 
     results = paper_figures.compute_results()
     cases = {}

@@ -3,7 +3,7 @@
 import csv
 from pathlib import Path
 
-from baselines import benchmark
+from baselines.bench import benchmark
 
 
 def episodes(out: Path) -> list[dict]:

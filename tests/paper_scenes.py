@@ -1,4 +1,4 @@
-"""Shared scenes and reference geometry for the tests of the baselines/paper package."""
+"""Shared scenes and reference geometry for the tests of the baselines/planners/paper package."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Hand-made planner views for the tests of the reactive anchors (baselines.dwa, baselines.vo)."""
+"""Hand-made planner views for the tests of the reactive anchors (baselines.planners.dwa, baselines.planners.vo)."""
 
 from types import SimpleNamespace
 

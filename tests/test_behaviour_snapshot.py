@@ -68,7 +68,7 @@ def test_exact_fields_stay_exact():
 
 def test_a_tiny_behaviour_change_is_caught(recorded, monkeypatch):
     """The controller's look-ahead changed by one part in a million: the route-follower's rows differ."""
-    from baselines import control
+    from baselines.planners import control
 
     expected = [row for row in recorded["benchmark"] if row["episode"] < 1 and row["policy"] == "route-follow"]
     assert snap.differences(expected, snap.benchmark_rows(["route-follow"], episodes=1, workers=1)) == []

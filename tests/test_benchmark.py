@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from baselines import benchmark
-from baselines.policies import POLICIES
-from baselines.suites import SUITES, get_suite
+from baselines.agents.policies import POLICIES
+from baselines.bench import benchmark
+from baselines.bench.suites import SUITES, get_suite
 
 
 def _strip_timing(rows):
@@ -47,7 +47,7 @@ def test_suites_demand_avoidance():
 
 
 def test_suite_seeds_are_disjoint_and_outside_training_ranges():
-    from baselines.suites import EVAL_SEEDS, TRAIN_SEEDS
+    from baselines.bench.suites import EVAL_SEEDS, TRAIN_SEEDS
 
     seen = set()
     for suite in SUITES.values():
@@ -72,7 +72,7 @@ def test_wilson_interval():
     (["--policies", "sb3:/nonexistent/model.zip"], "/nonexistent/model.zip"),
 ])
 def test_bad_input_exits_2_with_a_clear_message(args, fragment, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", *args, "--out", str(tmp_path / "x")],
+    done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark", *args, "--out", str(tmp_path / "x")],
                           capture_output=True, text=True)
     assert done.returncode == 2
     assert fragment in done.stderr

@@ -15,8 +15,8 @@ from pathlib import Path
 import bench_outputs as outputs
 import pytest
 
-from baselines import benchmark, journal
-from baselines.policies import POLICIES
+from baselines.agents.policies import POLICIES
+from baselines.bench import benchmark, journal
 
 ROOT = Path(__file__).resolve().parent.parent
 #: 24 episodes of two cheap policies: long enough to be killed mid-run, short enough to rerun.
@@ -37,7 +37,7 @@ def uninterrupted(tmp_path_factory) -> Path:
 
 
 def _start(args: list[str], out: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "baselines.benchmark", *args, "--out", str(out)], cwd=ROOT,
+    return subprocess.Popen([sys.executable, "-m", "baselines.bench.benchmark", *args, "--out", str(out)], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONPATH": str(ROOT)})
 
@@ -355,7 +355,7 @@ def test_a_disk_that_fills_mid_run_stops_it_and_resume_completes_it(uninterrupte
 
 
 def test_the_recorder_says_disk_full_and_exits_1(tmp_path, capsys):
-    from baselines.record import main
+    from baselines.bench.record import main
 
     gif = tmp_path / "episode.gif"
     _full(tmp_path / f".episode.gif.{os.getpid()}.tmp")  # the recorder's temporary file

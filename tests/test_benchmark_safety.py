@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from baselines import benchmark, journal
-from baselines.suites import get_suite
+from baselines.bench import benchmark, journal
+from baselines.bench.suites import get_suite
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -156,7 +156,7 @@ def test_a_failing_policy_keeps_the_episodes_before_it(tmp_path, monkeypatch):
 def test_sigint_to_a_parallel_run_keeps_finished_episodes(tmp_path):
     """A real SIGINT to the parent of two workers, once the progress bar shows finished episodes."""
     out, episodes = tmp_path / "bench", 4000
-    process = subprocess.Popen([sys.executable, "-m", "baselines.benchmark", "--policies", "random", "--suites",
+    process = subprocess.Popen([sys.executable, "-m", "baselines.bench.benchmark", "--policies", "random", "--suites",
                                 "static", "--episodes", str(episodes), "--workers", "2", "--out", str(out)],
                                cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env={**os.environ, "PYTHONPATH": str(ROOT)},

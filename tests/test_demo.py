@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines import demo
+from baselines.bench import demo
 
 
 @pytest.fixture

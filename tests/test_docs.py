@@ -90,7 +90,7 @@ def test_envconfig_table_fails_on_a_field_without_docstring(monkeypatch):
 
 
 def test_api_reference_and_reading_of_the_paper_come_from_the_docstrings():
-    import baselines.paper
+    import baselines.planners.paper
     import uav_threat_env.env
 
     env_page = page_text("api/env/index.html")
@@ -99,7 +99,7 @@ def test_api_reference_and_reading_of_the_paper_come_from_the_docstrings():
     assert "Observation Space" in env_page and "{observation_table}" not in env_page
     assert uav_threat_env.env.UAVSuddenThreatEnv.__doc__ is not None
     reading = page_text("planners/reading/index.html")
-    section = " ".join(baselines.paper.__doc__.split("Where we read the paper")[1].split())
+    section = " ".join(baselines.planners.paper.__doc__.split("Where we read the paper")[1].split())
     for sentence in ("outside is unsafe", "Gauss-Legendre"):
         assert sentence in section and sentence in reading
 

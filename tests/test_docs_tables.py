@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from baselines.benchmark import wilson_interval
+from baselines.bench.benchmark import wilson_interval
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("gen_tables", ROOT / "docs" / "gen_tables.py")
@@ -147,7 +147,7 @@ def test_demo_time_counts_the_first_episodes_of_each_cell():
                 for e in range(40)]
     text = gen.demo_time_markdown(episodes, per_cell=30, workers=2)
     assert text.startswith("its 120 episodes took 1.0 min on 2 workers")
-    from baselines.demo import EPISODES
+    from baselines.bench.demo import EPISODES
 
     default = gen.demo_time_markdown(episodes, workers=2)  # make demo's own episodes per cell
     assert default.startswith(f"its {4 * EPISODES} episodes took {4 * EPISODES / 2 / 60:.1f} min")

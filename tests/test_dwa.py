@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from reactive_views import straight_view
 
-from baselines.dwa import DWAParameters, DynamicWindowPolicy
+from baselines.planners.dwa import DWAParameters, DynamicWindowPolicy
 
 DT, A_MAX, W_MAX = 0.1, 4.0, 1.5
 

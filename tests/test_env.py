@@ -13,7 +13,7 @@ from episodes import fly_episode
 from gymnasium.utils.env_checker import check_env
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID, PlannerView
 
 MIXED = dict(num_static_threats=1, num_dynamic_threats=1)

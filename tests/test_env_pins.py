@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import uav_threat_env
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID
 from uav_threat_env.route import arc_lengths as route_arc_lengths
 

@@ -190,7 +190,7 @@ HEAD_ON = dict(num_static_threats=0, num_dynamic_threats=2, dynamic_mode="mixed"
 def test_a_pickled_env_meets_moving_threats_where_the_original_does(seed, after):
     """Pickled ``after`` steps past a moving threat's appearance, the copy's physics must hold the threat where
     it has moved to: a route follower (who flies into most moving threats) ends both episodes alike."""
-    from baselines.policies import RouteFollowPolicy
+    from baselines.agents.policies import RouteFollowPolicy
 
     env = gym.make(ENV_ID, **HEAD_ON)
     env.reset(seed=seed)

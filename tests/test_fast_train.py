@@ -181,7 +181,7 @@ def test_short_uav_run_writes_the_run_folder(uav_run):
 
 
 def test_export_loads_without_pickle_and_acts_as_the_jax_policy(uav_run):
-    from baselines.sb3_policy import SB3Policy, check_model
+    from baselines.agents.sb3_policy import SB3Policy, check_model
     from train.fast_export import load_stats, normalize
     from uav_threat_env import ENV_ID
 
@@ -217,7 +217,7 @@ def test_export_loads_without_pickle_and_acts_as_the_jax_policy(uav_run):
 
 
 def test_exported_model_flies_in_the_benchmark(uav_run, tmp_path):
-    from baselines import benchmark
+    from baselines.bench import benchmark
 
     out, _ = uav_run
     results = benchmark.run(["--policies", f"sb3:{out / 'model.zip'}", "--suites", "static", "--episodes", "2",
@@ -227,7 +227,7 @@ def test_exported_model_flies_in_the_benchmark(uav_run, tmp_path):
 
 
 def test_exported_model_is_recorded(uav_run, tmp_path):
-    from baselines import record
+    from baselines.bench import record
 
     out, _ = uav_run
     gif = tmp_path / "episode.gif"

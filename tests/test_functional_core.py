@@ -1,4 +1,4 @@
-"""The functional JAX core against ``gym.make("UAVSuddenThreat-v0")`` on every suite of ``baselines.suites``:
+"""The functional JAX core against ``gym.make("UAVSuddenThreat-v0")`` on every suite of ``baselines.bench.suites``:
 for the same seeds the bank holds the reference env's maps, routes and threat schedules (exactly), and for the
 same actions (random, route-following with noise, and a stop that runs into the time limit) whole episodes
 agree: observations, rewards and every reward term, termination, collision kind, success and the info entries.
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401  (registers the env)
-from baselines.suites import SUITES
+from baselines.bench.suites import SUITES
 from uav_threat_env import ENV_ID, EnvConfig
 from uav_threat_env.functional import COLLISION_NAMES, build_bank, save_bank
 

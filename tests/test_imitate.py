@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import run_episode
-from baselines.sb3_policy import SB3Policy
-from baselines.suites import get_suite
+from baselines.agents.sb3_policy import SB3Policy
+from baselines.bench.benchmark import run_episode
+from baselines.bench.suites import get_suite
 from train import imitate
 from uav_threat_env import ENV_ID
 
@@ -122,7 +122,7 @@ def test_a_run_can_start_from_an_imitation_model(tmp_path):
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from baselines.sb3_policy import load_vecnormalize
+    from baselines.agents.sb3_policy import load_vecnormalize
     from train.config import resolve
     from train.envs import make_venv
     from train.model import build_model, start_from

@@ -29,6 +29,12 @@ LAYERS = (
 )
 #: Packages each package must never import.
 FORBIDDEN = {"uav_threat_env": ("baselines", "train"), "baselines": ("train",)}
+#: Inside ``baselines``: each role's package and the packages it must never import (bench -> agents -> planners;
+#: ``train`` may import all three).
+ROLES = {"baselines.planners": ("baselines.agents", "baselines.bench"), "baselines.agents": ("baselines.bench",),
+         "baselines.bench": ()}
+#: The modules of ``baselines`` outside the role packages: the package's face and its table of deprecated paths.
+ROLE_FREE = ("baselines", "baselines._aliases")
 
 
 def _module_name(path: Path) -> str:
@@ -77,10 +83,11 @@ GRAPH = _graph()
 
 def test_the_walk_sees_function_level_relative_and_importlib_imports():
     assert "uav_threat_env.render" in GRAPH["uav_threat_env.env"]
-    code = "import importlib\ndef f():\n    from . import render\n    importlib.import_module('baselines.benchmark')\n"
+    code = ("import importlib\ndef f():\n    from . import render\n"
+            "    importlib.import_module('baselines.bench.benchmark')\n")
     found = _imports_in(ast.parse(code), "uav_threat_env", {"uav_threat_env.render"})
-    assert found == {"importlib", "uav_threat_env.render", "baselines.benchmark"}
-    assert "baselines.sb3_policy" in GRAPH["baselines.policies"]
+    assert found == {"importlib", "uav_threat_env.render", "baselines.bench.benchmark"}
+    assert "baselines.agents.sb3_policy" in GRAPH["baselines.agents.policies"]
 
 
 def _cycle(package: str) -> list[str] | None:
@@ -135,3 +142,30 @@ def test_env_package_modules_import_only_lower_layers():
     bad = [f"{module} (layer {rank[module]}) imports {target} (layer {rank[target]})"
            for module in sorted(modules) for target in sorted(GRAPH[module]) if rank[target] >= rank[module]]
     assert not bad, bad
+
+
+def _inside(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def test_every_baselines_module_has_a_role():
+    modules = {m for m in GRAPH if m.split(".")[0] == "baselines"}
+    homeless = sorted(m for m in modules if m not in ROLE_FREE and not any(_inside(m, role) for role in ROLES))
+    assert not homeless, f"put these in baselines.planners, .agents or .bench: {homeless}"
+
+
+@pytest.mark.parametrize("role", sorted(ROLES))
+def test_roles_import_one_way(role):
+    bad = [f"{module} imports {target}" for module, targets in sorted(GRAPH.items()) if _inside(module, role)
+           for target in sorted(targets) if any(_inside(target, banned) for banned in ROLES[role])]
+    assert not bad, bad
+
+
+def test_the_alias_table_imports_nothing_of_ours():
+    assert GRAPH["baselines._aliases"] == set()
+
+
+def test_the_role_check_finds_a_planner_importing_the_benchmark(monkeypatch):
+    monkeypatch.setitem(GRAPH, "baselines.planners.dwa", GRAPH["baselines.planners.dwa"] | {"baselines.bench.suites"})
+    with pytest.raises(AssertionError, match="baselines.planners.dwa imports baselines.bench.suites"):
+        test_roles_import_one_way("baselines.planners")

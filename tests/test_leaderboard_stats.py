@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from baselines import benchmark, leaderboard_stats
-from baselines.stats import success_interval
+from baselines.bench import benchmark, leaderboard_stats
+from baselines.bench.stats import success_interval
 
 
 def _rows(policy, suite, outcomes, curvature=1.0, seeds=None, guard=""):

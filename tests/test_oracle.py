@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401
-from baselines import oracle
-from baselines.oracle import Maneuver, SearchLimits, search
-from baselines.policies import RouteFollowPolicy
-from baselines.suites import get_suite
+from baselines.agents.policies import RouteFollowPolicy
+from baselines.bench import oracle
+from baselines.bench.oracle import Maneuver, SearchLimits, search
+from baselines.bench.suites import get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.threats import ThreatSpec, schedule_from_specs
 

@@ -1,4 +1,4 @@
-"""Tests of baselines/paper/cluster.py against the paper: section 2, eqs. (1)-(7): the candidate cluster."""
+"""Tests of baselines/planners/paper/cluster.py against the paper: section 2, eqs. (1)-(7): the candidate cluster."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from paper_scenes import hermite, min_dist_to_polyline, mirror
 from scipy.optimize import minimize_scalar
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 
 class TestCluster:

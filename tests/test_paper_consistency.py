@@ -1,4 +1,4 @@
-"""Tests of baselines/paper/consistency.py against the paper: section 3.3, eq. (12): consistency."""
+"""Tests of baselines/planners/paper/consistency.py against the paper: section 3.3, eq. (12): consistency."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from paper_scenes import min_dist_to_polyline, straight_route
 from scipy.integrate import quad
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 
 class TestConsistency:

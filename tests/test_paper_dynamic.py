@@ -1,4 +1,4 @@
-"""Tests of baselines/paper/dynamic.py against the paper: section 3.4, eqs. (13)-(19): dynamic safety."""
+"""Tests of baselines/planners/paper/dynamic.py against the paper: section 3.4, eqs. (13)-(19): dynamic safety."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from paper_scenes import fig17_threat
 from scipy.integrate import quad
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 
 class TestDynamicSafety:

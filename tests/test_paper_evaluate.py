@@ -1,4 +1,4 @@
-"""Tests of baselines/paper/evaluate.py against the paper: one planning step (evaluate_cluster)."""
+"""Tests of baselines/planners/paper/evaluate.py against the paper: one planning step (evaluate_cluster)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from paper_scenes import scene
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 RNG_SEEDS = range(150)
 

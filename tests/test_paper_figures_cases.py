@@ -1,4 +1,4 @@
-"""baselines/paper_figures/cases.py: the cases' numbers say what the paper's figures say they should."""
+"""baselines/bench/paper_figures/cases.py: the cases' numbers say what the paper's figures say they should."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from baselines import paper
-from baselines.paper_figures import cases
+from baselines.bench.paper_figures import cases
+from baselines.planners import paper
 
 
 @pytest.fixture(scope="module")

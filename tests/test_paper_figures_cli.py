@@ -1,4 +1,4 @@
-"""baselines/paper_figures/cli.py: the command writes every figure, Table 1 and the README, small and readable."""
+"""baselines/bench/paper_figures/cli.py: the command writes every figure, Table 1 and the README, small and readable."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from baselines.paper_figures import cli
+from baselines.bench.paper_figures import cli
 
 MAX_PNG_BYTES = 150 * 1024
 MAX_FOLDER_BYTES = 3 * 1024 * 1024

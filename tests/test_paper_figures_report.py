@@ -1,4 +1,4 @@
-"""baselines/paper_figures/report.py: the Markdown is filled from the templates with exactly the computed numbers,
+"""baselines/bench/paper_figures/report.py: the Markdown is filled from the templates with exactly the computed numbers,
 and says what the data says."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from baselines.paper_figures import cases, report
+from baselines.bench.paper_figures import cases, report
 
 TEMPLATES = ("table1.md.template", "README.md.template")
 

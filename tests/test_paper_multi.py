@@ -9,13 +9,13 @@ from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
 from baselines import MultiThreatSplinePolicy
-from baselines.dwa import DynamicWindowPolicy
-from baselines.paper import evaluate_cluster, paper_omegas
-from baselines.paper.pilot import ClusterPilot
-from baselines.paper_multi import MultiThreatPilot
-from baselines.paper_policy import PaperSplinePolicy
-from baselines.policies import make_policy
-from baselines.suites import SUITES, TRAIN_SEEDS
+from baselines.agents.policies import make_policy
+from baselines.bench.suites import SUITES, TRAIN_SEEDS
+from baselines.planners.dwa import DynamicWindowPolicy
+from baselines.planners.paper import evaluate_cluster, paper_omegas
+from baselines.planners.paper.pilot import ClusterPilot
+from baselines.planners.paper_multi import MultiThreatPilot
+from baselines.planners.paper_policy import PaperSplinePolicy
 from uav_threat_env import ENV_ID
 from uav_threat_env.env import PlannerView
 
@@ -160,8 +160,8 @@ def test_paper_multi_is_a_built_in_policy_and_rejects_bad_settings():
 
 def test_a_candidate_agent_copying_the_selector_over_paper_multi_flies_its_episodes():
     # seed TRAIN_SEEDS[0]: paper collides, paper-multi succeeds (above); the wrapper's loop is the policy's
-    from baselines.paper.pilot import cost_selector
-    from baselines.wrappers import CandidateActionWrapper
+    from baselines.agents.wrappers import CandidateActionWrapper
+    from baselines.planners.paper.pilot import cost_selector
 
     for seed in (TRAIN_SEEDS[0], 57):
         env = gym.make(ENV_ID, **SUITES["multi"].overrides)

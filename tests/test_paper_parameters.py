@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from baselines import paper as P
-from baselines.paper.pilot import ClusterPilot
-from baselines.wrappers import settings_parameters
+from baselines.agents.wrappers import settings_parameters
+from baselines.planners import paper as P
+from baselines.planners.paper.pilot import ClusterPilot
 
 
 def test_defaults_are_the_papers_constants():

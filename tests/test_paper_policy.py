@@ -6,10 +6,10 @@ import pytest
 from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
-from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, cost_selector
-from baselines.paper_policy import PaperSplinePolicy
-from baselines.policies import RouteFollowPolicy, make_policy
-from baselines.wrappers import CandidateActionWrapper
+from baselines.agents.policies import RouteFollowPolicy, make_policy
+from baselines.agents.wrappers import CandidateActionWrapper
+from baselines.planners.paper.pilot import LONGER_CLUSTERS, ClusterPilot, cost_selector
+from baselines.planners.paper_policy import PaperSplinePolicy
 from uav_threat_env import ENV_ID
 from uav_threat_env.env import PlannerView
 
@@ -180,8 +180,8 @@ def test_a_new_route_starts_a_new_episode():
 def test_printed_sum_lets_f_dynamic_decide_the_literal_planners_choice():
     """Eq. (20) as printed (raw sub-costs, no per-candidate normalisation): in the paper's case a (map 1,
     9 candidates, moving threat on the left) f_dynamic moves the literal planner's choice from r3 to r7."""
-    from baselines import paper
-    from baselines.paper_figures.cases import decision_env, fly
+    from baselines.bench.paper_figures.cases import decision_env, fly
+    from baselines.planners import paper
 
     n = 9
     env, view = decision_env("paper-1-left")

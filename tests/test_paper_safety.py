@@ -1,4 +1,4 @@
-"""Tests of baselines/paper/safety.py against the paper: section 3.1, eqs. (8)-(9): R and static safety."""
+"""Tests of baselines/planners/paper/safety.py against the paper: section 3.1, eqs. (8)-(9): R and static safety."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 
 class TestStaticSafety:

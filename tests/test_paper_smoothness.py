@@ -1,4 +1,5 @@
-"""Tests of baselines/paper/smoothness.py against the paper: section 3.2, eqs. (10)-(11): smoothness and deflection."""
+"""Tests of baselines/planners/paper/smoothness.py against the paper: section 3.2, eqs. (10)-(11): smoothness and
+deflection."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 
 class TestSmoothness:

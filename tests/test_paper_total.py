@@ -1,4 +1,4 @@
-"""Tests of baselines/paper/total.py against the paper: section 3.5, eqs. (20)-(21): total and selection."""
+"""Tests of baselines/planners/paper/total.py against the paper: section 3.5, eqs. (20)-(21): total and selection."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines import paper as P
+from baselines.planners import paper as P
 
 
 class TestTotalAndSelection:

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines import benchmark
-from baselines.suites import get_suite
+from baselines.bench import benchmark
+from baselines.bench.suites import get_suite
 
 
 def test_the_default_split_is_test_and_each_row_says_its_split(tmp_path):
@@ -32,7 +32,7 @@ def test_split_validation_flies_the_development_seeds():
 
 
 def test_an_unknown_split_exits_2_naming_the_choices(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", "--split", "holdout", "--out",
+    done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark", "--split", "holdout", "--out",
                            str(tmp_path / "x")], capture_output=True, text=True)
     assert done.returncode == 2 and "invalid choice: 'holdout'" in done.stderr
     assert "'train', 'validation', 'test'" in done.stderr and not (tmp_path / "x").exists()
@@ -96,7 +96,7 @@ class _Sleeper:
     """Route-follow that sleeps 20 ms per decision: wall time, not CPU time."""
 
     def __init__(self, env):
-        from baselines.control import RouteFollowPolicy
+        from baselines.planners.control import RouteFollowPolicy
 
         self.inner = RouteFollowPolicy(env)
 
@@ -120,7 +120,7 @@ def test_decision_time_columns_count_cpu_time_of_the_deciding_thread():
 
 # --- honest names: paper-multi's guard ---------------------------------------------------------------
 def test_paper_multi_reports_its_guard_steps_per_episode_and_noguard_never_uses_it():
-    from baselines.policies import DESCRIPTIONS, POLICIES
+    from baselines.agents.policies import DESCRIPTIONS, POLICIES
 
     assert "paper-multi-noguard" in POLICIES and set(DESCRIPTIONS) == set(POLICIES)
     seeds = tuple(get_suite("crossing").seeds(2))

@@ -14,8 +14,8 @@ import pytest
 import ray
 from ray_cluster import local_ray
 
-from baselines import benchmark, ray_backend
-from baselines.sb3_policy import SB3Policy
+from baselines.agents.sb3_policy import SB3Policy
+from baselines.bench import benchmark, ray_backend
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = "sb3:models/ppo_continuous.zip"
@@ -68,10 +68,10 @@ def test_an_address_where_something_else_answers_exits_2_in_seconds(not_ray, aut
     env["PYTHONPATH"] = str(ROOT)
     if auth:
         env["RAY_AUTH_MODE"] = auth
-    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", "--policies", "random", "--suites", "static",
-                           "--episodes", "1", "--no-progress", "--backend", "ray", "--address", not_ray,
-                           "--out", str(tmp_path / "x")], cwd=ROOT, capture_output=True, text=True, timeout=180,
-                          env=env)
+    done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark", "--policies", "random",
+                           "--suites", "static", "--episodes", "1", "--no-progress", "--backend", "ray",
+                           "--address", not_ray, "--out", str(tmp_path / "x")], cwd=ROOT, capture_output=True,
+                          text=True, timeout=180, env=env)
     assert done.returncode == 2, done.stderr
     assert f"something answers at {not_ray}, but not a Ray cluster" in done.stderr
     assert not (tmp_path / "x" / "episodes.csv").exists()
@@ -79,7 +79,7 @@ def test_an_address_where_something_else_answers_exits_2_in_seconds(not_ray, aut
 
 def test_missing_ray_names_the_distributed_extra(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
-    monkeypatch.delitem(sys.modules, "baselines.ray_backend")
+    monkeypatch.delitem(sys.modules, "baselines.bench.ray_backend")
     with pytest.raises(SystemExit) as exit_info:
         benchmark.run(["--policies", "random", "--suites", "static", "--episodes", "1", "--no-progress",
                        "--backend", "ray", "--out", str(tmp_path)])
@@ -135,7 +135,7 @@ def test_ray_backend_gives_the_local_backends_results(cluster, tmp_path):
 def test_join_a_running_cluster_with_address(cluster, tmp_path):
     common = ["--policies", "route-follow", "--suites", "static", "--episodes", "2", "--no-progress"]
     benchmark.run([*common, "--workers", "1", "--out", str(tmp_path / "local")])
-    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", *common, "--backend", "ray",
+    done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark", *common, "--backend", "ray",
                            "--address", cluster.address_info["gcs_address"], "--out", str(tmp_path / "ray")],
                           cwd=ROOT, capture_output=True, text=True, timeout=120,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})

@@ -8,9 +8,9 @@ from episodes import fly_episode
 from reactive_views import straight_view, view_only_env
 
 import uav_threat_env  # noqa: F401
-from baselines.dwa import DWAParameters, DynamicWindowPolicy
-from baselines.policies import POLICIES, RouteFollowPolicy, make_policy
-from baselines.vo import VelocityObstaclePolicy, VOParameters
+from baselines.agents.policies import POLICIES, RouteFollowPolicy, make_policy
+from baselines.planners.dwa import DWAParameters, DynamicWindowPolicy
+from baselines.planners.vo import VelocityObstaclePolicy, VOParameters
 from uav_threat_env import ENV_ID
 
 PLANNERS = [DynamicWindowPolicy, VelocityObstaclePolicy]

@@ -20,7 +20,7 @@ README = (ROOT / "README.md").read_text()
 SHELL_BLOCKS = re.findall(r"^```(?:sh|bash|console|shell)?\n(.*?)^```", README, flags=re.S | re.M)
 #: inline code spans that are commands
 INLINE = re.findall(r"`((?:make [a-z]|python3? (?:-m |bench/|tests/)|uav-threat-bench |sh train/)[^`]*)`", README)
-ENTRY_POINTS = {"uav-threat-bench": "baselines.benchmark"}
+ENTRY_POINTS = {"uav-threat-bench": "baselines.bench.benchmark"}
 COMMAND = re.compile(r"(make|python3?|\.venv/bin/python|uav-threat-bench|sh)\b")
 
 

@@ -1,4 +1,4 @@
-"""Episode rollouts to GIF: record_episode, policy resolution and the command line (baselines.record)."""
+"""Episode rollouts to GIF: record_episode, policy resolution and the command line (baselines.bench.record)."""
 
 import subprocess
 import sys
@@ -10,8 +10,8 @@ import pytest
 from PIL import Image, ImageSequence
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import POLICIES, RandomPolicy, RouteFollowPolicy, make_policy
-from baselines.record import main
+from baselines.agents.policies import POLICIES, RandomPolicy, RouteFollowPolicy, make_policy
+from baselines.bench.record import main
 from uav_threat_env import ENV_ID
 from uav_threat_env.record import record_episode
 
@@ -77,14 +77,14 @@ def test_records_without_tqdm(tmp_path, monkeypatch):
 def test_make_policy_resolves_names_and_import_paths_lazily():
     env = gym.make(ENV_ID)
     assert isinstance(make_policy("route-follow", env), RouteFollowPolicy)
-    assert isinstance(make_policy("baselines.policies:RouteFollowPolicy", env), RouteFollowPolicy)
+    assert isinstance(make_policy("baselines.agents.policies:RouteFollowPolicy", env), RouteFollowPolicy)
     assert isinstance(make_policy("random", env, seed=0), RandomPolicy)
     with pytest.raises(ValueError, match=r"unknown policy 'nope'.*random, route-follow, paper"):
         make_policy("nope", env)
     with pytest.raises(ImportError, match="no_such_module_xyz"):
         make_policy("no_such_module_xyz:Policy", env)
     with pytest.raises(ImportError, match="has no attribute 'Nope'"):
-        make_policy("baselines.policies:Nope", env)
+        make_policy("baselines.agents.policies:Nope", env)
     with pytest.raises(ValueError, match="missing_model.zip"):
         make_policy("sb3:missing_model.zip", env)
     env.close()
@@ -130,7 +130,7 @@ def test_cli_reports_bad_arguments_with_exit_2(argv, message, capsys, tmp_path, 
     def no_episode(*args, **kwargs):
         raise AssertionError("the episode ran")
 
-    monkeypatch.setattr("baselines.record.record_episode", no_episode)
+    monkeypatch.setattr("baselines.bench.record.record_episode", no_episode)
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2
@@ -166,7 +166,7 @@ def test_cli_records_an_sb3_model_named_with_the_benchmark_spec(tmp_path, monkey
 
 def test_cli_writes_a_gif_with_threat_preset_and_overrides(tmp_path):
     out = tmp_path / "cli.gif"
-    result = subprocess.run([sys.executable, "-m", "baselines.record", "--policy", "route-follow",
+    result = subprocess.run([sys.executable, "-m", "baselines.bench.record", "--policy", "route-follow",
                              "--seed", "3", "--threats", "dynamic", "--set", "dynamic_mode='crossing'",
                              "--size", "160", "--steps", "8", "--no-progress", "--out", str(out)],
                             check=False, capture_output=True, text=True, timeout=120)
@@ -188,7 +188,7 @@ def test_the_old_recorder_command_hands_over_to_the_new_one(tmp_path):
     out = tmp_path / "ep.gif"
     help_text = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--help"], capture_output=True,
                                text=True, timeout=60)
-    assert help_text.returncode == 0 and "python -m baselines.record" in help_text.stdout
+    assert help_text.returncode == 0 and "python -m baselines.bench.record" in help_text.stdout
     result = subprocess.run([sys.executable, "-m", "uav_threat_env.record", "--policy", "random", "--steps", "3",
                              "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
@@ -197,7 +197,7 @@ def test_the_old_recorder_command_hands_over_to_the_new_one(tmp_path):
 
 def test_cli_flies_a_suite_episode_as_the_benchmark_does(tmp_path, monkeypatch):
     """--suite/--episode give the benchmark's env settings and seed: the same first observation."""
-    from baselines.suites import SUITES
+    from baselines.bench.suites import SUITES
 
     seen = {}
 
@@ -206,7 +206,7 @@ def test_cli_flies_a_suite_episode_as_the_benchmark_does(tmp_path, monkeypatch):
         seen["config"] = env.unwrapped.config
         raise SystemExit(0)
 
-    monkeypatch.setattr("baselines.record.record_episode", first_reset)
+    monkeypatch.setattr("baselines.bench.record.record_episode", first_reset)
     with pytest.raises(SystemExit):
         main(["--policy", "route-follow", "--suite", "crossing", "--episode", "4", "--out", str(tmp_path / "c.gif")])
     suite = SUITES["crossing"]

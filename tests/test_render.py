@@ -14,7 +14,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID, EnvConfig, EpisodeLog, PlannerView
 from uav_threat_env.arrays import readonly
 from uav_threat_env.render import COLORS, Overlay, Renderer

@@ -10,7 +10,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 from training import Crash, tiny
 
-from baselines.sb3_policy import check_model
+from baselines.agents.sb3_policy import check_model
 from train import __main__ as cli
 from train.trainer import NothingToTrain, save_model, train
 

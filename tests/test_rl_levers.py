@@ -10,10 +10,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import uav_threat_env
-from baselines.benchmark import run_episode
-from baselines.policies import RouteFollowPolicy
-from baselines.sb3_policy import SB3Policy
-from baselines.suites import get_suite
+from baselines.agents.policies import RouteFollowPolicy
+from baselines.agents.sb3_policy import SB3Policy
+from baselines.bench.benchmark import run_episode
+from baselines.bench.suites import get_suite
 from tests.training import tiny
 from uav_threat_env import DEPRECATED_ENV_ID, ENV_ID, ENV_ID_LIDAR, LIDAR_DEFAULTS, lidar
 from uav_threat_env.env import REWARD_TERMS
@@ -191,7 +191,7 @@ def test_a_model_with_extra_slots_sees_its_training_observation_on_a_plain_env(l
 
 
 def test_residual_model_adds_its_correction_to_the_route_follower(tmp_path):
-    from baselines.wrappers import ResidualActionWrapper
+    from baselines.agents.wrappers import ResidualActionWrapper
     from train.trainer import train
 
     with pytest.raises(ValueError, match="scale"):
@@ -235,7 +235,7 @@ def test_seed_stats_iqm_and_intervals():
     assert np.mean(np.array(rows_means) < low) == pytest.approx(0.025, abs=0.03)
     # suite s, 27 of 30 over three seeds of the same 10 episodes: the two-level interval is never narrower than
     # the exact one of 9 of 10 (the pooled iid one, 0.9 -+ 1.96 sqrt(0.09 / 30), was)
-    from baselines.stats import success_interval
+    from baselines.bench.stats import success_interval
 
     mean, lo, hi = seed_stats.suite_interval([9, 8, 10], [10, 10, 10])
     exact = success_interval(9, 10)
@@ -258,7 +258,7 @@ def test_seed_rows_from_benchmark_episodes():
 
 
 def test_model_env_config_reads_the_env_id_and_overrides():
-    from baselines.sb3_policy import model_env_config
+    from baselines.agents.sb3_policy import model_env_config
 
     config = model_env_config({"env_id": ENV_ID_LIDAR, "env": {"num_dynamic_threats": 2}})
     assert config.lidar_rays == LIDAR_DEFAULTS["lidar_rays"] and config.num_dynamic_threats == 2
@@ -270,8 +270,8 @@ def test_model_env_config_reads_the_env_id_and_overrides():
 
 
 def test_observe_choice_appends_the_selectors_one_hot_and_the_policy_rebuilds_it(tmp_path):
-    from baselines.paper.pilot import cost_selector
-    from baselines.wrappers import CandidateActionWrapper
+    from baselines.agents.wrappers import CandidateActionWrapper
+    from baselines.planners.paper.pilot import cost_selector
     from train.trainer import train
 
     env = CandidateActionWrapper(gym.make(ENV_ID, **get_suite("static").overrides), observe_costs=True,
@@ -353,7 +353,7 @@ def test_a_suite_mix_trains_each_copy_on_every_suite_and_evaluates_on_the_first(
 
 
 def test_a_candidate_model_over_paper_multi_flies_paper_multis_loop_in_the_benchmark(tmp_path):
-    from baselines.paper_multi import MultiThreatPilot
+    from baselines.planners.paper_multi import MultiThreatPilot
     from train.trainer import train
 
     train(tiny("ppo", "candidate", 8, extra=["wrapper.pilot=paper-multi", "wrapper.observe_choice=true",

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-import baselines.policies
+import baselines.agents.policies
 from train import imitate
 from train.envs import make_venv
 
@@ -48,7 +48,7 @@ class Labeller:
 @pytest.fixture()
 def expert(monkeypatch):
     Labeller.made = 0
-    monkeypatch.setattr(baselines.policies, "make_policy", lambda name, env: Labeller(env))
+    monkeypatch.setattr(baselines.agents.policies, "make_policy", lambda name, env: Labeller(env))
 
 
 def _learner(obs):

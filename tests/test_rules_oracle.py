@@ -1,4 +1,4 @@
-"""Rules of the feasibility oracle's search (``baselines.oracle``) on a toy corridor whose outcomes follow by
+"""Rules of the feasibility oracle's search (``baselines.bench.oracle``) on a toy corridor whose outcomes follow by
 hand: when a repair may branch (not before the threat it dodges appeared; only the route-follower before
 any threat), where it branches (steps back from the failure), which failures are repaired (progress, top),
 the rollout budget, the two stages, and the summary."""
@@ -9,8 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import baselines.oracle as oracle
-from baselines.oracle import Maneuver, SearchLimits, search, stages, summary
+import baselines.bench.oracle as oracle
+from baselines.bench.oracle import Maneuver, SearchLimits, search, stages, summary
 
 DT = 0.1
 

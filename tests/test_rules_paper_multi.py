@@ -1,4 +1,4 @@
-"""Rules of ``baselines.paper_multi`` pinned on hand-made views: which conflicts trigger a re-plan (near misses
+"""Rules of ``baselines.planners.paper_multi`` pinned on hand-made views: which conflicts trigger a re-plan (near misses
 inside the buffer only with a new threat), where conflicts are predicted, the end-point family and its
 pruning, the screen's tiers and flyability (a too-curved candidate is refused), when the paper's own cluster is
 kept, the fallback when nothing passes, the candidate choice, and the step guard's braking arc."""
@@ -9,8 +9,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from baselines.paper import paper_omegas
-from baselines.paper_multi import MultiThreatPilot
+from baselines.planners.paper import paper_omegas
+from baselines.planners.paper_multi import MultiThreatPilot
 from uav_threat_env.view import PlannerView
 
 UAV, SPEED = 0.5, 8.0

@@ -1,7 +1,7 @@
 """Rules of the reactive anchors pinned on hand-made views, each expected value derived by hand from the rule:
-``baselines.reactive`` (discs, rollout, clearance timing, look-ahead point), ``baselines.dwa`` (braking
-rollout held to the horizon, the heading term, the fallback), ``baselines.vo`` (candidates, preferred
-velocity, the choice when every velocity is inside some VO, the command)."""
+``baselines.planners.reactive`` (discs, rollout, clearance timing, look-ahead point), ``baselines.planners.dwa``
+(braking rollout held to the horizon, the heading term, the fallback), ``baselines.planners.vo`` (candidates,
+preferred velocity, the choice when every velocity is inside some VO, the command)."""
 
 import math
 
@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from reactive_views import straight_view
 
-from baselines.dwa import DWAParameters, DynamicWindowPolicy
-from baselines.reactive import RouteTracker, clearance, discs, rollout
-from baselines.vo import VelocityObstaclePolicy, VOParameters
+from baselines.planners.dwa import DWAParameters, DynamicWindowPolicy
+from baselines.planners.reactive import RouteTracker, clearance, discs, rollout
+from baselines.planners.vo import VelocityObstaclePolicy, VOParameters
 
 DT, A_MAX, W_MAX = 0.1, 4.0, 1.5
 
 
-# --- baselines.reactive ---------------------------------------------------------------------------------
+# --- baselines.planners.reactive ---------------------------------------------------------------------------------
 def test_discs_inflate_by_uav_radius_and_margin_and_keep_obstacles_within_reach():
     # UAV at (10, 50), radius 0.5. Obstacle A: boundary 9 m from the centre; B: 20 m; threats always kept.
     view = straight_view(obstacles=[[20.0, 50.0, 1.0], [31.0, 50.0, 1.0]], threats=[[90.0, 90.0, 1.0, 2.0, 3.0]])
@@ -59,7 +59,7 @@ def test_lookahead_point_is_arc_length_past_the_projection_capped_at_the_goal():
     assert point == pytest.approx([60.0, 50.0])
 
 
-# --- baselines.dwa --------------------------------------------------------------------------------------
+# --- baselines.planners.dwa --------------------------------------------------------------------------------------
 def _dwa(view, **parameters):
     return DynamicWindowPolicy(None, DWAParameters(**parameters)).decide(view)
 
@@ -130,7 +130,7 @@ def test_dwa_speed_term_prefers_cruise_speed_over_the_maximum():
     assert d.speeds[d.chosen] == pytest.approx(9.6) and d.acceleration == pytest.approx(-A_MAX)
 
 
-# --- baselines.vo ---------------------------------------------------------------------------------------
+# --- baselines.planners.vo ---------------------------------------------------------------------------------------
 def _vo(view, **parameters):
     return VelocityObstaclePolicy(None, VOParameters(**parameters)).decide(view)
 

@@ -1,5 +1,5 @@
-"""Small rules of the benchmark (``baselines.benchmark``: Wilson interval, tasks, path metrics, aggregation),
-its Ray backend (``baselines.ray_backend``: model packages, address check), ``train.seed_stats`` and
+"""Small rules of the benchmark (``baselines.bench.benchmark``: Wilson interval, tasks, path metrics, aggregation),
+its Ray backend (``baselines.bench.ray_backend``: model packages, address check), ``train.seed_stats`` and
 ``train.model``, each with hand-derived values."""
 
 import math
@@ -8,13 +8,13 @@ import socket
 import numpy as np
 import pytest
 
-from baselines import benchmark
-from baselines.ray_backend import ModelPackage, check_address, unpack_model
+from baselines.bench import benchmark
+from baselines.bench.ray_backend import ModelPackage, check_address, unpack_model
 from train import model as train_model
 from train import seed_stats
 
 
-# --- baselines.benchmark ---------------------------------------------------------------------------------
+# --- baselines.bench.benchmark ---------------------------------------------------------------------------------
 def test_wilson_interval_matches_the_closed_form_and_is_exact_at_the_ends():
     z = 1.959963984540054
     # 5 of 10: centre (0.5 + z²/20) / (1 + z²/10) = 0.5; half z sqrt(0.025 + z²/400) / (1 + z²/10)
@@ -29,7 +29,7 @@ def test_wilson_interval_matches_the_closed_form_and_is_exact_at_the_ends():
 
 
 def test_tasks_chunk_every_cell_chunk_by_chunk_with_the_suites_seeds():
-    from baselines.suites import get_suite
+    from baselines.bench.suites import get_suite
 
     tasks = benchmark.make_tasks(["paper", "dwa"], ["static", "fast"], 5, 2, 2)
     seeds = get_suite("fast").seeds(5, 2, "test")  # the benchmark's default split
@@ -73,7 +73,7 @@ def test_aggregate_rates_per_policy_and_suite():
     assert (a["success_ci_low"], a["success_ci_high"]) == benchmark.wilson_interval(1, 4)
 
 
-# --- baselines.ray_backend -------------------------------------------------------------------------------
+# --- baselines.bench.ray_backend -------------------------------------------------------------------------------
 def test_a_model_package_unpacks_into_its_digest_folder_and_names_the_spec(tmp_path):
     package = ModelPackage("d1g", {"m.zip": b"zip!", "spec-stats/v.pkl": b"stats"}, "m.zip", "ppo",
                            "spec-stats/v.pkl")

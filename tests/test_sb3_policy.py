@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401
-from baselines import benchmark
-from baselines.sb3_policy import METADATA_KEY, SB3Policy, check_model, load_vecnormalize
-from baselines.suites import SUITES
-from baselines.wrappers import CandidateActionWrapper, settings_parameters
+from baselines.agents.sb3_policy import METADATA_KEY, SB3Policy, check_model, load_vecnormalize
+from baselines.agents.wrappers import CandidateActionWrapper, settings_parameters
+from baselines.bench import benchmark
+from baselines.bench.suites import SUITES
 from train.config import resolve
 from train.trainer import train
 from uav_threat_env import ENV_ID
@@ -125,7 +125,7 @@ def test_benchmark_rejects_a_model_that_does_not_fit_the_suites_env(tmp_path):
 
     out = tmp_path / "narrow"
     train(resolve("ppo", "continuous", timesteps=64, n_envs=1, sets=[*TINY, "env.observed_threats=1"]), out)
-    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", "--policies", f"sb3:{out / 'model.zip'}",
+    done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark", "--policies", f"sb3:{out / 'model.zip'}",
                            "--suites", "static", "--episodes", "1", "--out", str(tmp_path / "bench")],
                           capture_output=True, text=True)
     assert done.returncode == 2
@@ -207,7 +207,7 @@ def test_shipped_model_loads_and_completes_an_episode(path):
 @pytest.mark.parametrize("threads", [0, 257, 100_000])
 def test_torch_threads_out_of_range_are_refused_before_any_output(threads, tmp_path, capsys):
     """torch.set_num_threads(100000) segfaults: the benchmark refuses it (exit 2) before --out is made."""
-    from baselines.sb3_policy import set_torch_threads
+    from baselines.agents.sb3_policy import set_torch_threads
 
     with pytest.raises(ValueError, match=f"torch threads must be an integer in \\[1, 256\\], got {threads}"):
         set_torch_threads(threads)

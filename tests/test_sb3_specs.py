@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401
-from baselines import benchmark
-from baselines.sb3_policy import (
+from baselines.agents.sb3_policy import (
     METADATA_KEY,
     SB3Policy,
     UntrustedFileError,
@@ -24,7 +23,8 @@ from baselines.sb3_policy import (
     parse_spec,
     save_statistics,
 )
-from baselines.suites import SUITES
+from baselines.bench import benchmark
+from baselines.bench.suites import SUITES
 from uav_threat_env import ENV_ID
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -60,7 +60,7 @@ def plain(tmp_path_factory):
     from sb3_contrib import TQC
 
     TQC("MlpPolicy", env, buffer_size=10, policy_kwargs={"net_arch": [8]}, seed=0).save(root / "tqc")
-    from baselines.wrappers import CandidateActionWrapper
+    from baselines.agents.wrappers import CandidateActionWrapper
 
     PPO("MlpPolicy", CandidateActionWrapper(gym.make(ENV_ID), n_candidates=17), n_steps=16, batch_size=16,
         policy_kwargs={"net_arch": [8]}, seed=0).save(root / "candidate17")
@@ -262,8 +262,8 @@ def test_a_metadata_path_out_of_the_folder_is_never_unpickled(tmp_path, monkeypa
 
 def test_a_truncated_model_exits_2_without_a_traceback(tmp_path):
     model = _doctor(tmp_path, policy_bytes=lambda b: b[:1000])
-    done = subprocess.run([sys.executable, "-m", "baselines.benchmark", *_bench_args(f"sb3:{model}", tmp_path / "o")],
-                          capture_output=True, text=True, cwd=ROOT)
+    done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark",
+                           *_bench_args(f"sb3:{model}", tmp_path / "o")], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 2
     assert "cannot be loaded as PPO" in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "o").exists()
@@ -272,8 +272,8 @@ def test_a_truncated_model_exits_2_without_a_traceback(tmp_path):
 def test_loading_a_model_sets_one_torch_thread_in_the_worker_code():
     """run_task is what a benchmark worker runs: it leaves torch at --torch-threads (default 1)."""
     code = ("import torch\n"
-            "from baselines import benchmark\n"
-            "from baselines.suites import SUITES\n"
+            "from baselines.bench import benchmark\n"
+            "from baselines.bench.suites import SUITES\n"
             "torch.set_num_threads(2)\n"
             "seed = SUITES['static'].seeds(1)[0]\n"
             "for threads in (1, 2, 1):\n"

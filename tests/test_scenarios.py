@@ -6,7 +6,7 @@ import pytest
 from episodes import fly_episode
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID
 from uav_threat_env.scenarios import MOVING_LATERAL, SCENARIOS
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines import stats
+from baselines.bench import stats
 
 
 def test_clopper_pearson_at_none_and_all_successes_is_the_binomial_tail():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401
-from baselines.suites import (
+from baselines.bench.suites import (
     BENCHMARK_SEED_BASE,
     EVAL_SEEDS,
     SEEDS_PER_SUITE,
@@ -173,7 +173,7 @@ def test_paper_v2_episodes_hold_the_papers_setting():
 
 @pytest.mark.parametrize("name", ["crossing", "fast", "dense"])
 def test_route_follow_hits_a_threat(name):
-    from baselines.benchmark import run_episode
+    from baselines.bench.benchmark import run_episode
 
     for episode, seed in enumerate(get_suite(name).seeds(3)):
         row = run_episode("route-follow", name, episode, seed)

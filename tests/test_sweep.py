@@ -9,7 +9,7 @@ import yaml
 from ray_cluster import local_ray
 from training import COMMON, TINY
 
-from baselines.sb3_policy import check_model
+from baselines.agents.sb3_policy import check_model
 from train import sweep
 
 BASE = ["--algo", "ppo", "--action", "continuous", "--timesteps", "1024", "--n-envs", "1",

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import uav_threat_env  # noqa: F401
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
 from uav_threat_env import ENV_ID, EnvConfig
 
 WIDE = (math.radians(30), math.radians(150))

@@ -9,8 +9,8 @@ import pytest
 import yaml
 from training import COMMON, TINY, Crash, tiny
 
-from baselines.paper import CostParameters
-from baselines.sb3_policy import check_model, load_statistics
+from baselines.agents.sb3_policy import check_model, load_statistics
+from baselines.planners.paper import CostParameters
 from train import __main__ as cli
 from train.config import SUPPORTED, ConfigError, check_combination, parse_set
 from train.trainer import train
@@ -235,7 +235,7 @@ def test_learning_curve_figure(tmp_path):
 def test_export_and_learning_curve_of_a_run(tmp_path):
     import gymnasium as gym
 
-    from baselines.sb3_policy import SB3Policy
+    from baselines.agents.sb3_policy import SB3Policy
     from train.export import export_model
     from train.learning_curve import main as plot
     from uav_threat_env import ENV_ID

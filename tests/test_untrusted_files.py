@@ -15,9 +15,9 @@ import pytest
 from training import Crash, tiny
 
 import uav_threat_env  # noqa: F401
-from baselines import benchmark, record
-from baselines.sb3_policy import SB3Policy, UntrustedFileError, check_model, load_vecnormalize
-from baselines.suites import SUITES
+from baselines.agents.sb3_policy import SB3Policy, UntrustedFileError, check_model, load_vecnormalize
+from baselines.bench import benchmark, record
+from baselines.bench.suites import SUITES
 from train import __main__ as train_cli
 from train import export, imitate
 from train.trainer import train
@@ -180,7 +180,7 @@ def test_rl_zoo_statistics_convert_once_and_then_load_without_trust(tmp_path, ca
     assert np.array_equal(converted.predict(obs)[0], trusted.predict(obs)[0])
 
 
-# --- python -m baselines.record -------------------------------------------------------------------------------
+# --- python -m baselines.bench.record -------------------------------------------------------------------------------
 @pytest.mark.parametrize("kind", DOCTORED)
 def test_recorder_refuses_a_doctored_model(kind, tmp_path, capsys):
     make, fragment = DOCTORED[kind]

@@ -10,7 +10,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import uav_threat_env  # registers the env
-from baselines.suites import SUITES
+from baselines.bench.suites import SUITES
 from uav_threat_env import ENV_ID
 from uav_threat_env.vector import UAVSuddenThreatVectorEnv
 

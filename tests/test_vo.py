@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from reactive_views import straight_view
 
-from baselines.vo import VelocityObstaclePolicy, VOParameters, edge_time, time_to_collision
+from baselines.planners.vo import VelocityObstaclePolicy, VOParameters, edge_time, time_to_collision
 
 
 def _decide(view, **parameters):

@@ -9,8 +9,8 @@ import pytest
 import torch.nn as nn
 import yaml
 
-from baselines.sb3_policy import algo_class
-from baselines.suites import SUITES
+from baselines.agents.sb3_policy import algo_class
+from baselines.bench.suites import SUITES
 from train.config import CONFIG_DIR, resolve
 from uav_threat_env import ENV_ID
 

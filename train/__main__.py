@@ -7,7 +7,7 @@
     python -m train --resume --out runs/NAME [--timesteps N] [--trust-pickle]
 
 ``continuous`` trains on the raw Box action (ppo, a2c, sac, td3); ``candidate`` on
-``baselines.wrappers.CandidateActionWrapper`` (Discrete: ppo, a2c, dqn). Hyperparameters come from
+``baselines.agents.wrappers.CandidateActionWrapper`` (Discrete: ppo, a2c, dqn). Hyperparameters come from
 ``train/configs/<algo>.yaml`` (section per action type; see ``train.config``). The final model is
 ``runs/NAME/model.zip`` (+ ``model.vecnormalize.pkl``), ready for ``uav-threat-bench --policies sb3:...``.
 ``--vec batched`` steps the K envs in one batched call (``continuous`` only; ``train.batched_vec_env``).
@@ -25,7 +25,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from baselines.sb3_policy import TRUST_FLAG
+from baselines.agents.sb3_policy import TRUST_FLAG
 from train.config import SUPPORTED, VEC_ENVS, ConfigError, check_out, resolve, validate
 
 ACTION_CHOICES = ("continuous", "candidate", "residual")

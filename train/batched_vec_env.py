@@ -22,7 +22,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env import VecEnv
 
-from baselines.suites import TRAIN_SEEDS
+from baselines.bench.suites import TRAIN_SEEDS
 from uav_threat_env.vector import UAVSuddenThreatVectorEnv
 
 

@@ -39,7 +39,7 @@ from typing import Any
 
 import yaml
 
-from baselines.sb3_policy import ACTIONS, ALGOS, MAX_TORCH_THREADS
+from baselines.agents.sb3_policy import ACTIONS, ALGOS, MAX_TORCH_THREADS
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -168,7 +168,7 @@ def _dotted_keys(config: dict) -> list[str]:
     fields (to suggest ``hyperparams.gamma`` for ``gamma``)."""
     from dataclasses import fields
 
-    from baselines.sb3_policy import algo_class
+    from baselines.agents.sb3_policy import algo_class
     from uav_threat_env.config import EnvConfig
 
     keys = list(DEFAULTS)
@@ -315,7 +315,7 @@ def _check_init_from(config: dict) -> None:
     source = config["init_from"]
     if source is None:
         return
-    from baselines.sb3_policy import check_model
+    from baselines.agents.sb3_policy import check_model
 
     if not isinstance(source, str):
         raise ConfigError(f"init_from must be null or the path of a model zip, got {source!r}")
@@ -411,7 +411,7 @@ def _hyperparam_error(algo: str, key: str, value: Any) -> str | None:
 
 
 def _check_hyperparams(config: dict) -> None:
-    from baselines.sb3_policy import algo_class
+    from baselines.agents.sb3_policy import algo_class
 
     cls = algo_class(config["algo"])
     accepted = set(inspect.signature(cls.__init__).parameters) - {"self", *RESERVED}
@@ -446,7 +446,7 @@ def _check_hyperparams(config: dict) -> None:
 
 def training_suites(config: dict) -> list[str | None]:
     """``env_suite`` as a list: one suite (or None) or the suites of a mix, checked."""
-    from baselines.suites import SUITES
+    from baselines.bench.suites import SUITES
 
     suite = config["env_suite"]
     names = list(suite) if isinstance(suite, list) else [suite]
@@ -462,7 +462,7 @@ def training_suites(config: dict) -> list[str | None]:
 def training_env_kwargs(config: dict) -> dict | list[dict]:
     """The ``gym.make`` overrides of the training env (the suite's, then the config's ``env``); for a mix of
     suites, a list of them, one per suite (``train.envs.SuiteMix``)."""
-    from baselines.suites import SUITES
+    from baselines.bench.suites import SUITES
 
     mix = [{**(SUITES[name].overrides if name else {}), **config["env"]} for name in training_suites(config)]
     return mix if len(mix) > 1 else mix[0]

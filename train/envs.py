@@ -1,5 +1,5 @@
 """Training and evaluation envs: the raw env or the candidate wrapper, seeded from the reserved ranges of
-``baselines.suites`` (training episodes from TRAIN_SEEDS, the evaluation suite from EVAL_SEEDS), vectorised
+``baselines.bench.suites`` (training episodes from TRAIN_SEEDS, the evaluation suite from EVAL_SEEDS), vectorised
 with SB3's ``make_vec_env``."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401  (registers the env id, also in subprocesses)
-from baselines.suites import EVAL_SEEDS, TRAIN_SEEDS
+from baselines.bench.suites import EVAL_SEEDS, TRAIN_SEEDS
 from uav_threat_env import ENV_ID
 
 
@@ -93,11 +93,11 @@ def build_env(action: str, env_kwargs: dict | Sequence[dict], wrapper: dict,
     else:
         env = SuiteMix([gym.make(ENV_ID, **kwargs) for kwargs in env_kwargs])
     if action == "candidate":
-        from baselines.wrappers import CandidateActionWrapper
+        from baselines.agents.wrappers import CandidateActionWrapper
 
         env = CandidateActionWrapper(env, **wrapper)
     elif action == "residual":
-        from baselines.wrappers import ResidualActionWrapper
+        from baselines.agents.wrappers import ResidualActionWrapper
 
         env = ResidualActionWrapper(env, **wrapper)
     return TrainSeeds(env) if seeds is None else FixedSeeds(env, seeds)

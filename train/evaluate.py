@@ -4,7 +4,7 @@ ablations and model selection — never on the benchmark's seeds.
     python -m train.evaluate runs/NAME/model.zip [--suites static,dynamic,mixed,multi] [--episodes 50]
                              [--out runs/NAME/ablation.csv]
 
-Episodes are ``baselines.benchmark.run_episode`` rows on the suites' env settings, seeded from
+Episodes are ``baselines.bench.benchmark.run_episode`` rows on the suites' env settings, seeded from
 ``EVAL_SEEDS[EVAL_OFFSET + 1000 × suite index + i]`` (past the training callback's fixed seeds). For a
 candidate-action model it also prints how often its choice was the cost selector's (``selector_agreement``).
 """
@@ -16,8 +16,8 @@ import csv
 import sys
 from pathlib import Path
 
-from baselines.sb3_policy import TRUST_FLAG, UntrustedFileError
-from baselines.suites import EVAL_SEEDS, get_suite
+from baselines.agents.sb3_policy import TRUST_FLAG, UntrustedFileError
+from baselines.bench.suites import EVAL_SEEDS, get_suite
 
 #: Where the seeds of this evaluation start within EVAL_SEEDS (the EvalCallback uses the first ones).
 EVAL_OFFSET = 50_000
@@ -32,11 +32,11 @@ def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | No
              trust_pickle: bool = False) -> list[dict]:
     """``run_episode`` rows of ``model`` (a zip, an ``sb3:`` spec or a built-in policy name such as
     ``paper``) on each suite's evaluation seeds; a candidate model's decision records (``SB3Policy.decisions``)
-    are appended to ``decisions`` when it is given. ``trust_pickle``: as ``baselines.sb3_policy.SB3Policy``."""
+    are appended to ``decisions`` when it is given. ``trust_pickle``: as ``baselines.agents.sb3_policy.SB3Policy``."""
     import gymnasium as gym
 
-    from baselines.benchmark import run_episode
-    from baselines.policies import POLICIES, make_policy
+    from baselines.agents.policies import POLICIES, make_policy
+    from baselines.bench.benchmark import run_episode
     from uav_threat_env import ENV_ID
 
     spec = model if model.startswith("sb3:") or model in POLICIES else f"sb3:{model}"

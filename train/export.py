@@ -24,7 +24,7 @@ import shutil
 import zipfile
 from pathlib import Path
 
-from baselines.sb3_policy import (
+from baselines.agents.sb3_policy import (
     METADATA_KEY,
     PICKLE_SUFFIX,
     STATISTICS_SUFFIX,

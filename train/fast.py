@@ -13,7 +13,7 @@ on disk; evaluation flies the deterministic policy on the core over the fixed ev
 timesteps and at the end.
 
 The run folder has ``python -m train``'s layout: ``config.yaml``, ``model.zip`` (an SB3 PPO zip: ``sb3:`` spec
-of ``uav-threat-bench`` and ``python -m baselines.record``) with ``model.vecnormalize.pkl`` and the same
+of ``uav-threat-bench`` and ``python -m baselines.bench.record``) with ``model.vecnormalize.pkl`` and the same
 statistics as plain arrays in ``model.vecnormalize.npz``, ``checkpoints/model_<N>_steps.zip`` every
 ``checkpoint.freq`` timesteps, ``eval/evaluations.npz`` (``timesteps``, ``results``, ``ep_lengths``,
 ``successes``, as SB3's EvalCallback), ``progress.csv`` (one row per update) and ``summary.yaml``. Settings
@@ -104,7 +104,7 @@ def check_bank_size(bank_size) -> None:
 
 
 def _train_seeds():
-    from baselines.suites import TRAIN_SEEDS
+    from baselines.bench.suites import TRAIN_SEEDS
 
     return TRAIN_SEEDS
 

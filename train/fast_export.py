@@ -66,7 +66,7 @@ def export_model(config: dict, params: dict, obs_rms, ret_rms, settings, stem: s
     """Write ``stem.zip`` (+ statistics) for the run ``config`` (``train.config.resolve``) and return its path."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from baselines.sb3_policy import METADATA_KEY
+    from baselines.agents.sb3_policy import METADATA_KEY
     from train.config import env_kwargs
     from train.envs import build_env
     from train.model import build_model

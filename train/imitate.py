@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.sb3_policy import TRUST_FLAG
+from baselines.agents.sb3_policy import TRUST_FLAG
 from train.config import ConfigError, check_out, resolve
 
 EXCLUDED_EXPERTS = ("random", "route-follow")
@@ -39,7 +39,7 @@ INCOMPLETE = "incomplete"
 
 def experts() -> list[str]:
     """Built-in policies that can teach: all but those that do not avoid threats."""
-    from baselines.policies import POLICIES
+    from baselines.agents.policies import POLICIES
 
     return [name for name in POLICIES if name not in EXCLUDED_EXPERTS]
 
@@ -55,7 +55,7 @@ class ExpertStream:
     def collect(self, act, steps: int, beta: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """``steps`` (observation, expert action) pairs: each step flies the expert with probability ``beta``,
         else ``act(observation)``."""
-        from baselines.policies import make_policy
+        from baselines.agents.policies import make_policy
 
         observations, labels = [], []
         for _ in range(steps):
@@ -122,7 +122,7 @@ def imitate(config: dict, out: Path, expert: str, iterations: int, steps: int, e
     import yaml
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from baselines.sb3_policy import METADATA_KEY
+    from baselines.agents.sb3_policy import METADATA_KEY
     from train.config import env_kwargs, training_env_kwargs
     from train.envs import build_env, eval_seeds, make_venv
     from train.model import build_model, set_torch_threads

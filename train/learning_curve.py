@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.benchmark import wilson_interval
+from baselines.bench.benchmark import wilson_interval
 
 
 def load(path: str | Path) -> dict:
@@ -42,7 +42,7 @@ def baseline_success(npz: str | Path, policy: str) -> float:
     import gymnasium as gym
     import yaml
 
-    from baselines.policies import make_policy
+    from baselines.agents.policies import make_policy
     from train.envs import eval_seeds
     from uav_threat_env import ENV_ID
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.sb3_policy import ALGOS, algo_class
+from baselines.agents.sb3_policy import ALGOS, algo_class
 from train.config import ConfigError, training_env_kwargs
 from train.envs import build_env
 
@@ -50,7 +50,7 @@ def _policy_kwargs(config: dict) -> dict:
 def set_torch_threads(config: dict) -> None:
     """The process's torch CPU threads per ``config["torch_threads"]``; called before any model is built or
     loaded (evaluation runs in the same process; SubprocVecEnv workers run no torch)."""
-    from baselines.sb3_policy import set_torch_threads as set_threads
+    from baselines.agents.sb3_policy import set_torch_threads as set_threads
 
     set_threads(config["torch_threads"])
 
@@ -100,7 +100,7 @@ def start_from(model, algo: str, path: str, trust_pickle: bool = False) -> None:
     VecNormalize observation statistics into ``model``'s VecNormalize env when both have one; ConfigError
     when the networks differ or (without ``trust_pickle``) a file would need unpickling. The weights are
     ``policy.pth`` read by ``torch.load(weights_only=True)``; with ``trust_pickle``, ``ALGO.load``."""
-    from baselines.sb3_policy import UntrustedFileError, check_model, check_untrusted, load_vecnormalize
+    from baselines.agents.sb3_policy import UntrustedFileError, check_model, check_untrusted, load_vecnormalize
 
     try:
         if trust_pickle:

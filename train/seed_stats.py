@@ -4,14 +4,14 @@
                                      --out models/seeds.csv
     python -m train.seed_stats table [--seeds models/seeds.csv] [--out docs/seed_stats.md]
 
-``seeds`` turns benchmark episode rows (``baselines.benchmark``'s ``episodes.csv``) into one row per
+``seeds`` turns benchmark episode rows (``baselines.bench.benchmark``'s ``episodes.csv``) into one row per
 (configuration, training seed, suite): episodes, successes, success, collision rate, mean minimum
 clearance, mean ∫κ². ``table`` writes Markdown: per configuration and suite the mean success over seeds
 and episodes with a 95 % two-level bootstrap interval (training seeds resampled, then each drawn seed's
 episodes; never narrower than the exact interval of one seed's episodes at that rate: the seeds fly the same
 episodes), the per-seed rates, and per configuration the interquartile mean (IQM, Agarwal et al. 2021) and
 mean of the (seed × suite) success rates with 95 % intervals resampling seeds and, within each drawn seed,
-each suite's episodes (rliable's stratified bootstrap, written out in ``baselines.stats``: rliable's ``arch``
+each suite's episodes (rliable's stratified bootstrap, written out in ``baselines.bench.stats``: rliable's ``arch``
 dependency does not import with this project's pandas). Every bootstrap is seeded.
 """
 
@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from baselines.stats import iqm, seeds_success_interval
-from baselines.suites import SUITE_VERSIONS
+from baselines.bench.stats import iqm, seeds_success_interval
+from baselines.bench.suites import SUITE_VERSIONS
 
 SEED_COLUMNS = ("configuration", "training_seed", "model", "suite", "episodes", "successes", "success_rate",
                 "collision_rate", "mean_min_clearance", "mean_curvature_sq")
@@ -68,7 +68,7 @@ def suite_interval(successes: list[int], episodes: list[int],
     """(mean success over seeds, 95 % low, high) of one configuration and suite, seed i having ``successes[i]``
     of ``episodes[i]``: the two-level bootstrap (seeds, then each drawn seed's episodes), widened to the exact
     interval of ``distinct_episodes`` (default one seed's episodes; ``paper-v1``: 6) at that rate
-    (``baselines.stats.seeds_success_interval``)."""
+    (``baselines.bench.stats.seeds_success_interval``)."""
     per_seed = [np.r_[np.ones(s), np.zeros(n - s)] for s, n in zip(successes, episodes)]
     return seeds_success_interval(per_seed, distinct_episodes, shared_episodes=False)
 

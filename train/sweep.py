@@ -368,7 +368,7 @@ def _connect(address: str | None) -> None:
         raise ConfigError(f"python -m train.sweep needs Ray Tune, which cannot be imported ({error}); install the "
                           "distributed extra: pip install -e \".[distributed]\"") from error
     if not ray.is_initialized():
-        from baselines.ray_backend import check_address
+        from baselines.bench.ray_backend import check_address
 
         try:
             check_address(address)
@@ -391,7 +391,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     if not args.resume:
         out.mkdir(parents=True, exist_ok=True)
         text = yaml.safe_dump(sweep, sort_keys=False, default_flow_style=None)
-        from baselines.benchmark import _replace_atomically
+        from baselines.bench.benchmark import _replace_atomically
 
         _replace_atomically(out / SWEEP_FILE, lambda tmp: tmp.write_text(text))
     results = run_sweep(sweep, resume=args.resume)

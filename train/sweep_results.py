@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.benchmark import _replace_atomically
+from baselines.bench.benchmark import _replace_atomically
 from train.learning_curve import load
 
 EVALUATIONS = Path("eval") / "evaluations.npz"

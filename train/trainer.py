@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
-from baselines.sb3_policy import (
+from baselines.agents.sb3_policy import (
     FORMAT,
     METADATA_KEY,
     UntrustedFileError,
@@ -91,7 +91,7 @@ def versions() -> dict:
 
 
 def model_metadata(config: dict, wrapper_settings: dict | None, version_info: dict) -> dict:
-    """The ``uav_threat_env`` attribute a saved model carries (see ``baselines.sb3_policy``)."""
+    """The ``uav_threat_env`` attribute a saved model carries (see ``baselines.agents.sb3_policy``)."""
     return {"format": FORMAT, "algo": config["algo"], "action": config["action"], "wrapper": wrapper_settings,
             "env": env_kwargs(config), "vecnormalize": None, "versions": version_info}
 
@@ -207,7 +207,7 @@ def _checkpoint_objects(cls, config: dict, zip_path: Path, spaces: tuple) -> dic
     UntrustedFileError for an entry SB3 does not write; ValueError when the spaces do not fit."""
     import json
 
-    from baselines.sb3_policy import pickled_entries
+    from baselines.agents.sb3_policy import pickled_entries
 
     with zipfile.ZipFile(zip_path) as archive:
         data = json.loads(archive.read("data"))

@@ -3,7 +3,7 @@ threat's closest approach.
 
 Both are functions of what ``PlannerView`` holds (UAV pose and speed, the known obstacles, the visible
 threats' states), so the env (``EnvConfig.lidar_rays``, ``observe_threat_approach``) and a policy that
-flies a model on an env built without them (``baselines.sb3_policy``) compute the same numbers from the
+flies a model on an env built without them (``baselines.agents.sb3_policy``) compute the same numbers from the
 same arrays.
 
 The scan is an exact ray-circle intersection in numpy, vectorised over rays × circles, rather than

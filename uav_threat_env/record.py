@@ -5,7 +5,7 @@ One frame is captured after reset and one after every env step, drawn by this mo
 with Pillow: one GIF frame per step, ``1000 / render_fps`` ms each, looping forever. A policy is anything
 with Stable-Baselines3's ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action,
 state)``. The GIF is written atomically (a temporary file renamed onto the path). The command line that
-resolves policies by name is ``python -m baselines.record``.
+resolves policies by name is ``python -m baselines.bench.record``.
 """
 
 from __future__ import annotations
@@ -141,4 +141,4 @@ if __name__ == "__main__":
     # as a new program (this package imports nothing from baselines).
     import sys
 
-    os.execv(sys.executable, [sys.executable, "-m", "baselines.record", *sys.argv[1:]])
+    os.execv(sys.executable, [sys.executable, "-m", "baselines.bench.record", *sys.argv[1:]])

@@ -2,7 +2,7 @@
 policy specs that the benchmark, the recorder and the demo share.
 
 A spec is a built-in name (``POLICIES``), a trained model ``sb3:PATH.zip[:ALGO][:STATS.pkl]`` (see
-``baselines.sb3_policy``) or an import path ``module:Class`` naming a class or function that builds a
+``baselines.agents.sb3_policy``) or an import path ``module:Class`` naming a class or function that builds a
 policy from the env. The classical policies read only ``env.unwrapped.planner_view()`` (the env's public
 planner surface), never its internals, so the benchmark can treat them and SB3 models alike.
 """
@@ -15,11 +15,11 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.control import RouteFollowPolicy
-from baselines.dwa import DynamicWindowPolicy
-from baselines.sb3_policy import PREFIX as SB3_PREFIX
-from baselines.sb3_policy import SPEC_SYNTAX
-from baselines.vo import VelocityObstaclePolicy
+from baselines.agents.sb3_policy import PREFIX as SB3_PREFIX
+from baselines.agents.sb3_policy import SPEC_SYNTAX
+from baselines.planners.control import RouteFollowPolicy
+from baselines.planners.dwa import DynamicWindowPolicy
+from baselines.planners.vo import VelocityObstaclePolicy
 
 
 class RandomPolicy:
@@ -38,22 +38,23 @@ class RandomPolicy:
 
 
 def _paper(env: gym.Env, seed=None, **options):
-    from baselines.paper_policy import PaperSplinePolicy
+    from baselines.planners.paper_policy import PaperSplinePolicy
 
     return PaperSplinePolicy(env, **options)
 
 
 #: Built-in classical policies by name, each built with the env (and a seed where it draws randomly).
 #: "paper-literal" tests moving threats in R at their current position, as the paper does; "paper" tests
-#: them where they will be (our extension, see ``baselines.paper.predicted_collision_indicator``).
+#: them where they will be (our extension, see ``baselines.planners.paper.predicted_collision_indicator``).
 POLICIES = {
     "random": lambda env, seed=None: RandomPolicy(env, seed=seed),
     "route-follow": lambda env, seed=None: RouteFollowPolicy(env),
     "paper": lambda env, seed=None: _paper(env),
     "paper-literal": lambda env, seed=None: _paper(env, moving_threats="current", total_sum="printed"),
-    "paper-multi": lambda env, seed=None: importlib.import_module("baselines.paper_multi").MultiThreatSplinePolicy(env),
+    "paper-multi": lambda env, seed=None: importlib.import_module(
+        "baselines.planners.paper_multi").MultiThreatSplinePolicy(env),
     "paper-multi-noguard": lambda env, seed=None: importlib.import_module(
-        "baselines.paper_multi").MultiThreatSplinePolicy(env, guard=0.0),
+        "baselines.planners.paper_multi").MultiThreatSplinePolicy(env, guard=0.0),
     "dwa": lambda env, seed=None: DynamicWindowPolicy(env),
     "vo": lambda env, seed=None: VelocityObstaclePolicy(env),
 }
@@ -113,7 +114,7 @@ def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = (), trust_
     or a model that is missing, malformed or does not fit; ``ImportError`` / ``TypeError`` as ``make_policy``
     for an import path."""
     if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy, describe_model
+        from baselines.agents.sb3_policy import SB3Policy, describe_model
         from uav_threat_env import ENV_ID
 
         try:
@@ -140,7 +141,7 @@ def make_policy(spec: str, env: gym.Env, seed: int | None = None, torch_threads:
     does not fit ``env``; ``ImportError`` when an import path's module or attribute cannot be imported;
     ``TypeError`` when it names something that does not build a policy with ``predict`` from the env."""
     if spec.startswith(SB3_PREFIX):
-        from baselines.sb3_policy import SB3Policy
+        from baselines.agents.sb3_policy import SB3Policy
 
         try:
             return SB3Policy(spec, env, torch_threads=torch_threads, trust_pickle=trust_pickle)

@@ -19,7 +19,7 @@ zip's ``data`` and restores on load::
 
 so ``sb3:PATH.zip`` needs nothing else. The wrapper settings hold the cost selector's constants as
 ``"parameters"`` (``CostParameters.to_dict()``); zips recorded before that hold a ``"cost_options"`` subset of
-the same fields instead, and load the same way (``baselines.wrappers.settings_parameters``).
+the same fields instead, and load the same way (``baselines.agents.wrappers.settings_parameters``).
 
 A zip saved by plain SB3 or rl-zoo3 has no such metadata: its
 algorithm is read from the module of its stored policy class (PPO, A2C and TRPO share one, so those need
@@ -607,7 +607,7 @@ def model_observation_shape(metadata: dict | None, env_shape: tuple[int, ...], e
     size = env_shape[0] + extra
     if metadata and metadata["action"] == "candidate" and (wrapper.get("observe_costs") or
                                                            wrapper.get("observe_choice")):
-        from baselines.wrappers import cost_feature_size
+        from baselines.agents.wrappers import cost_feature_size
 
         n = int(wrapper["n_candidates"])
         return (size + cost_feature_size(n) * bool(wrapper.get("observe_costs")) +
@@ -658,7 +658,7 @@ class SB3Policy:
         self.pilot = self.residual = None
         self.decisions: list[dict] = []
         if self.action_type == "candidate":
-            from baselines.wrappers import make_pilot, settings_parameters
+            from baselines.agents.wrappers import make_pilot, settings_parameters
 
             wrapper = self.metadata["wrapper"]
             self.n_candidates = int(wrapper["n_candidates"])
@@ -679,7 +679,7 @@ class SB3Policy:
                                     "continuous one (a candidate-action model needs its wrapper settings: train it "
                                     "with `python -m train`)"))
         if self.action_type == "residual":
-            from baselines.control import RouteFollowPolicy
+            from baselines.planners.control import RouteFollowPolicy
 
             self.residual = (RouteFollowPolicy(env), float(self.metadata["wrapper"]["scale"]))
         # the network reads a Box observation's shape and dtype only; its bounds are the env's where they can be
@@ -727,7 +727,7 @@ class SB3Policy:
         if self.adapter is not None:
             observation = self.adapter(observation)
         if self.residual is not None:
-            from baselines.wrappers import residual_action
+            from baselines.agents.wrappers import residual_action
 
             follower, scale = self.residual
             return residual_action(follower, self._model_action(observation, deterministic), scale), state
@@ -736,7 +736,7 @@ class SB3Policy:
         env = self.env.unwrapped
 
         def choose(decision) -> int:
-            from baselines.wrappers import decision_observation
+            from baselines.agents.wrappers import decision_observation
 
             seen = decision_observation(observation, decision, self.n_candidates, self.observe_costs,
                                         self.observe_choice)

@@ -8,7 +8,7 @@ route up to the first decision point. If an episode ends before any decision (no
 route), ``reset()`` returns its last observation and the next ``step()`` reports the end with zero reward
 and ``info["no_decision"] = True``. An agent that always picks ``cost_selector(wrapper.decision)`` flies
 ``PaperSplinePolicy``'s episode: both run ``ClusterPilot``'s one decision loop. With ``pilot="paper-multi"``
-the decisions, clusters and path following are ``MultiThreatPilot``'s (``baselines.paper_multi``: clusters
+the decisions, clusters and path following are ``MultiThreatPilot``'s (``baselines.planners.paper_multi``: clusters
 screened against every visible threat, re-plans at any conflict, the step guard), and the selector's
 choice flies ``MultiThreatSplinePolicy``'s episode.
 """
@@ -19,9 +19,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from baselines.paper.parameters import CostParameters
-from baselines.paper.pilot import ClusterPilot, Decision
-from baselines.paper.total import normalise_cost
+from baselines.planners.paper.parameters import CostParameters
+from baselines.planners.paper.pilot import ClusterPilot, Decision
+from baselines.planners.paper.total import normalise_cost
 
 COST_FEATURES = ("f_safe", "f_smooth", "f_coherence", "f_dynamic")
 #: The decision loops a candidate agent can choose in: the paper's (``ClusterPilot``) and paper-multi's.
@@ -33,7 +33,7 @@ def make_pilot(pilot: str, n_candidates: int, margin: float, parameters: CostPar
     if pilot == "paper":
         return ClusterPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
     if pilot == "paper-multi":
-        from baselines.paper_multi import MultiThreatPilot
+        from baselines.planners.paper_multi import MultiThreatPilot
 
         return MultiThreatPilot(n_candidates=n_candidates, margin=margin, parameters=parameters)
     raise ValueError(f"pilot must be one of {', '.join(PILOTS)}, got {pilot!r}")
@@ -173,7 +173,7 @@ class ResidualActionWrapper(gym.ActionWrapper):
         super().__init__(env)
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= 2:
             raise ValueError(f"ResidualActionWrapper scale must be a number in (0, 2], got {scale!r}")
-        from baselines.control import RouteFollowPolicy
+        from baselines.planners.control import RouteFollowPolicy
 
         self.follower = RouteFollowPolicy(env)
         self.scale = float(scale)

@@ -11,7 +11,7 @@ zip from plain SB3 or rl-zoo3 needs ``:ALGO`` when its policy class is shared (p
 to ``DIR/MODEL.zip`` is used without it, as rl-zoo3's ``enjoy`` does). Models are loaded and checked
 against every suite's env before any episode.
 
-Episodes come from the suites' ``--split`` (``baselines.suites``: ``test`` by default, the sealed seeds of
+Episodes come from the suites' ``--split`` (``baselines.bench.suites``: ``test`` by default, the sealed seeds of
 the published tables; ``validation`` for development; ``train`` for what training and tuning see); the
 ``split`` column says which.
 
@@ -21,7 +21,7 @@ Markdown table and each policy's speed. Episodes are seeded and aggregated in a 
 ``--workers`` gives the same results. Every policy reads only the env's public surface (``planner_view()``,
 observations). Bad input exits with status 2 before any work.
 
-Finished episodes are journaled as they finish (``baselines.journal``: ``DIR/episodes.jsonl``, fsynced per
+Finished episodes are journaled as they finish (``baselines.bench.journal``: ``DIR/episodes.jsonl``, fsynced per
 batch of up to 10 episodes), so a run killed in any way keeps them, and ``--resume`` continues it to the
 results of an uninterrupted run. ``DIR/run.json`` says which run the folder holds (its arguments, start
 time, state) and ``complete: true`` only once every output is written; a second run on the same ``DIR``
@@ -31,7 +31,7 @@ in results.csv for every policy × suite short of ``--episodes``; batches still 
 are dropped, and run again by ``--resume``); a full disk prints "disk full at PATH" and exits with 1, the
 journal kept. Worker processes die with the benchmark, even when it is killed.
 
-``--backend ray`` runs the same chunks of episodes as Ray tasks (``baselines.ray_backend``; the
+``--backend ray`` runs the same chunks of episodes as Ray tasks (``baselines.bench.ray_backend``; the
 ``distributed`` extra) on a local Ray with ``--workers`` CPUs, or with ``--address`` on a running cluster,
 with the same results and outputs.
 """
@@ -57,10 +57,11 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines import journal, policies
-from baselines.policies import POLICIES, make_policy, policy_names
-from baselines.sb3_policy import LOADABLE, MAX_TORCH_THREADS, TRUST_FLAG
-from baselines.suites import DEFAULT_SUITES, SPLITS, SUITES, check_split, get_suite
+from baselines.agents import policies
+from baselines.agents.policies import POLICIES, make_policy, policy_names
+from baselines.agents.sb3_policy import LOADABLE, MAX_TORCH_THREADS, TRUST_FLAG
+from baselines.bench import journal
+from baselines.bench.suites import DEFAULT_SUITES, SPLITS, SUITES, check_split, get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.progress import progress_bar
 from uav_threat_env.route import distance_to_polyline
@@ -110,7 +111,7 @@ def wilson_interval(successes, n: int, z: float = 1.959963984540054):
 
 # --- policies ----------------------------------------------------------------------------------------
 def check_policy(spec: str, suites: tuple[str, ...] = (), trust_pickle: bool = False) -> None:
-    """Raise BenchmarkError unless ``spec`` names a policy ``baselines.policies.make_policy`` builds (an SB3
+    """Raise BenchmarkError unless ``spec`` names a policy ``baselines.agents.policies.make_policy`` builds (an SB3
     model must load in full and fit the env of every suite in ``suites``)."""
     try:
         policies.check_policy(spec, [get_suite(name).env_kwargs(0) for name in suites], trust_pickle)
@@ -213,9 +214,9 @@ def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, poli
     return row
 
 
-# --- protocol columns (the split; see baselines.suites) -----------------------------------------------
+# --- protocol columns (the split; see baselines.bench.suites) -----------------------------------------------
 def _protocol_columns(suite, seed: int) -> dict:
-    """The split ``seed`` belongs to in ``suite`` (``baselines.suites.SPLITS``; "" for none)."""
+    """The split ``seed`` belongs to in ``suite`` (``baselines.bench.suites.SPLITS``; "" for none)."""
     return {"split": suite.split_of(seed) or ""}
 
 
@@ -368,7 +369,7 @@ def run_benchmark(policies: list[str], suites: list[str], episodes: int, workers
 
 
 # --- backends: where tasks run ----------------------------------------------------------------------
-#: ``--backend`` choices: this machine's processes, or Ray tasks (``baselines.ray_backend``).
+#: ``--backend`` choices: this machine's processes, or Ray tasks (``baselines.bench.ray_backend``).
 BACKENDS = ("local", "ray")
 
 
@@ -417,7 +418,7 @@ def open_executor(backend: str, workers: int | None, address: str | None = None)
     if backend != "ray":
         raise BenchmarkError(f"unknown --backend {backend!r}; valid: {', '.join(BACKENDS)}")
     try:
-        from baselines.ray_backend import RayExecutor
+        from baselines.bench.ray_backend import RayExecutor
     except ImportError as error:
         raise BenchmarkError(f"--backend ray needs Ray, which cannot be imported ({error}); install the "
                              "distributed extra: pip install -e \".[distributed]\"") from error
@@ -732,7 +733,7 @@ def check_out(out: Path) -> None:
 
 
 def add_split_option(parser: argparse.ArgumentParser, default: str = "test") -> None:
-    """``--split``: which seeds of each suite (``baselines.suites.SPLITS``); an unknown one exits 2 naming
+    """``--split``: which seeds of each suite (``baselines.bench.suites.SPLITS``); an unknown one exits 2 naming
     the valid choices."""
     parser.add_argument("--split", default=default, choices=SPLITS,
                         help=f"seeds of each suite: {', '.join(SPLITS)} (default {default}; test: the sealed seeds "
@@ -872,7 +873,7 @@ def _exit(error: BaseException, status: int):
 
 def run(argv: list[str] | None = None) -> list[dict]:
     """Parse, lock ``--out``, run, print the tables, write the outputs; returns the aggregated rows. Finished
-    episodes are journaled as they finish (``baselines.journal``). A stopped run writes the episodes
+    episodes are journaled as they finish (``baselines.bench.journal``). A stopped run writes the episodes
     finished so far, then exits with 130 (Ctrl-C), 143 (SIGTERM), 1 (disk full) or re-raises (an error)."""
     args = parse_args(argv)
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -961,6 +962,6 @@ def main(argv: list[str] | None = None) -> None:
 if __name__ == "__main__":
     # run the importable module, not this __main__ copy: Ray workers then import run_task and Task by name
     # instead of receiving copies pickled by value
-    from baselines.benchmark import main as _main
+    from baselines.bench.benchmark import main as _main
 
     _main()

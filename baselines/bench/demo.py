@@ -3,7 +3,7 @@
 its table, then a GIF of one `multi` episode for the main planners and the best agent. ``make demo-full``:
 30 episodes per cell and a GIF for every policy (about 15 minutes on two cores).
 
-    python -m baselines.demo [--out DIR] [--episodes N] [--workers K] [--gifs main|all]
+    python -m baselines.bench.demo [--out DIR] [--episodes N] [--workers K] [--gifs main|all]
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ from pathlib import Path
 import gymnasium as gym
 
 import uav_threat_env  # noqa: F401
-from baselines import benchmark
-from baselines.policies import POLICIES, make_policy
-from baselines.suites import get_suite
+from baselines.agents.policies import POLICIES, make_policy
+from baselines.bench import benchmark
+from baselines.bench.suites import get_suite
 from uav_threat_env import ENV_ID
 from uav_threat_env.record import record_episode
 
-MODELS = Path(__file__).resolve().parent.parent / "models"
+MODELS = Path(__file__).resolve().parents[2] / "models"
 #: Episodes per policy and suite of ``make demo`` (``make demo-full``: 30).
 EPISODES = 3
 #: The policies ``--gifs main`` records: the route it starts from, the planners, and the best shipped agent.

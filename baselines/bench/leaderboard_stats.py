@@ -1,10 +1,10 @@
 """The published tables from committed benchmark result files: rows with intervals, and paired verdicts.
 
-    python -m baselines.leaderboard_stats DIR_OR_EPISODES_CSV [...] [--pair A B ...] [--out FILE.md]
+    python -m baselines.bench.leaderboard_stats DIR_OR_EPISODES_CSV [...] [--pair A B ...] [--out FILE.md]
 
 ``leaderboard_rows`` gives one row per (policy, suite) of benchmark episode rows (``episodes.csv``): success with
 its exact (Clopper-Pearson) interval over the suite's distinct episodes (``paper-v1``: 6), or, for a
-configuration flown by several training seeds, the two-level bootstrap of ``baselines.stats``; failure rates;
+configuration flown by several training seeds, the two-level bootstrap of ``baselines.bench.stats``; failure rates;
 smoothness, path length and clearance as medians over successful episodes; CPU decision times; the share of
 steps a hybrid's guard flew. ``pairwise_verdicts`` gives, per pair of policies and suite, the exact McNemar test
 on the episodes both flew, Holm-corrected across the pair's suites, the verdict ("A beats B", "B beats A" or
@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.stats import ALPHA, compare, paired_episodes, seeds_success_interval, success_interval
-from baselines.suites import SUITE_VERSIONS
+from baselines.bench.stats import ALPHA, compare, paired_episodes, seeds_success_interval, success_interval
+from baselines.bench.suites import SUITE_VERSIONS
 
 #: ``leaderboard_rows`` columns.
 LEADERBOARD_COLUMNS = ("policy", "suite", "split", "seeds", "episodes", "distinct_episodes", "success",
@@ -138,7 +138,7 @@ def leaderboard_rows(results: Sequence[Mapping], configurations: Mapping[str, tu
 def pairwise_verdicts(results: Sequence[Mapping], pairs: Sequence[tuple[str, str]] | None = None,
                       alpha: float = ALPHA) -> list[dict]:
     """``VERDICT_COLUMNS`` rows: per pair of policies (default every pair, in first-appearance order) and suite
-    both flew, ``baselines.stats.compare`` on success (exact McNemar, Holm across the pair's suites) and the
+    both flew, ``baselines.bench.stats.compare`` on success (exact McNemar, Holm across the pair's suites) and the
     medians of ``BOTH_SUCCEEDED_METRICS`` on the episodes both succeeded in. ValueError for a pair that
     shares no episodes."""
     policies = list(dict.fromkeys(r["policy"] for r in results))
@@ -173,7 +173,7 @@ def markdown(rows: Sequence[Mapping], columns: Sequence[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(prog="python -m baselines.leaderboard_stats", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m baselines.bench.leaderboard_stats", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("paths", nargs="+", help="benchmark output folders or episodes.csv files")
     parser.add_argument("--pair", nargs=2, action="append", metavar=("A", "B"),

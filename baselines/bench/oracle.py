@@ -1,6 +1,6 @@
 """Feasibility oracles: does *some* flight reach the goal in a suite's episode? NOT policies.
 
-    python -m baselines.oracle [--suites crossing,fast,...] [--episodes N]
+    python -m baselines.bench.oracle [--suites crossing,fast,...] [--episodes N]
                                [--oracles oracle-foresight,oracle-causal] [--workers K] [--out DIR]
                                [--seed-offset S] [--split test|validation|train] [--max-rollouts R]
 
@@ -59,7 +59,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401
-from baselines.benchmark import (
+from baselines.bench.benchmark import (
     BenchmarkError,
     _ignore_sigint,
     add_split_option,
@@ -68,8 +68,8 @@ from baselines.benchmark import (
     parse_suites,
     write_csv,
 )
-from baselines.control import PurePursuit
-from baselines.suites import SUITES, get_suite
+from baselines.bench.suites import SUITES, get_suite
+from baselines.planners.control import PurePursuit
 from uav_threat_env import ENV_ID
 from uav_threat_env.route import arc_lengths
 
@@ -451,7 +451,7 @@ def run_oracle(suites: list[str], episodes: int, workers: int = 1, seed_offset: 
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m baselines.oracle", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m baselines.bench.oracle", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--suites", default="crossing,fast,dense,multi", help="comma-separated: " + ", ".join(SUITES))
     parser.add_argument("--episodes", type=int, default=100, help="episodes per suite (>= 1)")
@@ -502,7 +502,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     total = len(args.oracles) * len(args.suites) * args.episodes
     print(f"\n{len(rows)} of {total} episodes in {time.perf_counter() - start:.1f} s; wrote {args.out}/oracle.csv")
     if isinstance(stopped, KeyboardInterrupt):
-        print(f"python -m baselines.oracle: interrupted; {args.out}/oracle.csv has the {len(rows)} episodes "
+        print(f"python -m baselines.bench.oracle: interrupted; {args.out}/oracle.csv has the {len(rows)} episodes "
               "finished", file=sys.stderr)
         raise SystemExit(130)
     if stopped is not None:

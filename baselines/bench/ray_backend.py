@@ -1,13 +1,13 @@
 """The benchmark's Ray backend (``uav-threat-bench --backend ray [--address auto|HOST:PORT]``): the same
-tasks as the local backend (``baselines.benchmark.Task``: a chunk of one policy's episodes on one suite), run
-by the same function (``baselines.benchmark.run_task``, handed in, so this module does not import the
+tasks as the local backend (``baselines.bench.benchmark.Task``: a chunk of one policy's episodes on one suite), run
+by the same function (``baselines.bench.benchmark.run_task``, handed in, so this module does not import the
 benchmark) as Ray tasks of one CPU each on a local Ray or on a cluster.
 
 SB3 models travel through Ray's object store, so the workers need no shared folder: the driver reads each
 ``sb3:`` model's files (the zip, its VecNormalize statistics: the metadata's, rl-zoo3's or the spec's) and
 ``ray.put``s them once; a worker process fetches them on its first task of that model, writes them under its
 node's Ray temp folder (content-addressed, so workers of one node share the copy) and keeps the rewritten
-spec, so a worker unpacks a model once and ``baselines.sb3_policy`` loads it once per worker process. The
+spec, so a worker unpacks a model once and ``baselines.agents.sb3_policy`` loads it once per worker process. The
 rows keep the spec the user gave. torch's threads are set in each worker (``Task.torch_threads``).
 
 Every node needs this package (the same version) installed; Ray ships tasks, not code.
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import ray
 
-from baselines.sb3_policy import PREFIX, ZOO_VECNORMALIZE, describe_model, parse_spec, statistics_files
+from baselines.agents.sb3_policy import PREFIX, ZOO_VECNORMALIZE, describe_model, parse_spec, statistics_files
 
 #: Folder of the unpacked models, under a node's Ray temp folder.
 MODEL_FOLDER = "uav-threat-models"
@@ -155,7 +155,7 @@ def _check_gcs(address: str, timeout: float) -> None:
 
 
 class RayExecutor:
-    """``baselines.benchmark.Executor`` on Ray: at most ``workers`` tasks in flight, collected as they
+    """``baselines.bench.benchmark.Executor`` on Ray: at most ``workers`` tasks in flight, collected as they
     finish. Build it with ``connect``."""
 
     def __init__(self, run_task, workers: int, started: bool, where: str) -> None:

@@ -1,14 +1,14 @@
 """Record one episode of a policy to a GIF: the command line of ``uav_threat_env.record.record_episode``.
 
-    python -m baselines.record --policy random --seed 3 --out docs/episode.gif
-    python -m baselines.record --policy route-follow --seed 3 --threats dynamic --size 300 --out ep.gif
-    python -m baselines.record --policy mypkg.planners:MyPolicy --set num_obstacles=20 --out ep.gif
-    python -m baselines.record --policy paper-multi --suite multi --episode 3 --out multi3.gif
+    python -m baselines.bench.record --policy random --seed 3 --out docs/episode.gif
+    python -m baselines.bench.record --policy route-follow --seed 3 --threats dynamic --size 300 --out ep.gif
+    python -m baselines.bench.record --policy mypkg.planners:MyPolicy --set num_obstacles=20 --out ep.gif
+    python -m baselines.bench.record --policy paper-multi --suite multi --episode 3 --out multi3.gif
 
 ``--suite NAME --episode K`` flies the benchmark's K-th episode of that suite (its env settings and seed, as
 ``uav-threat-bench`` runs it); ``--set`` still applies on top.
 
-``--policy`` takes any spec of ``baselines.policies.make_policy`` (the benchmark's): ``random`` (seeded by
+``--policy`` takes any spec of ``baselines.agents.policies.make_policy`` (the benchmark's): ``random`` (seeded by
 ``--seed``), ``route-follow``, ``paper``, ``paper-literal``, trained models ``sb3:PATH.zip[:ALGO][:STATS.pkl]``
 (torch set to one thread), or ``module:Class`` constructed with the env. Bad arguments (a negative seed, an
 unwritable ``--out``, a policy that does not load) exit with status 2 before the episode runs; a full disk
@@ -24,10 +24,10 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.journal import DiskFull, writing
-from baselines.policies import make_policy, policy_names
-from baselines.sb3_policy import TRUST_FLAG
-from baselines.suites import SEEDS_PER_SUITE, SUITES
+from baselines.agents.policies import make_policy, policy_names
+from baselines.agents.sb3_policy import TRUST_FLAG
+from baselines.bench.journal import DiskFull, writing
+from baselines.bench.suites import SEEDS_PER_SUITE, SUITES
 from uav_threat_env import ENV_ID
 from uav_threat_env.record import check_writable, record_episode
 from uav_threat_env.render import frame_size
@@ -60,7 +60,7 @@ def _parse_size(text: str) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.record", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m baselines.bench.record", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="random",
                         help=f"{', '.join(policy_names())}, as in uav-threat-bench (default: random)")

@@ -22,7 +22,7 @@ setting per seed. ``dense-v1`` was made harder (four + four threats to five + fi
 were seen, under the same name; ``dense-v2`` is that definition under a name that has only ever meant it.
 
 ``crossing``, ``fast`` and ``dense`` exist to separate planners: each was tuned as hard as two checks allow,
-route-follow failing at least 95 % of its episodes and the feasibility oracle (``python -m baselines.oracle``,
+route-follow failing at least 95 % of its episodes and the feasibility oracle (``python -m baselines.bench.oracle``,
 then the one now named ``oracle-foresight``, which knows the threats still to appear) finding a flight in at least
 95 %, on training and the then benchmark (now validation) seeds.
 """

@@ -8,7 +8,7 @@ Each step (``DynamicWindowPolicy.command``):
    commands yaw rate directly, with no yaw-acceleration limit, so the whole range is reachable in one step).
 2. **Rollout.** Each (v', ω) is held over ``horizon`` seconds (Fox et al.'s circular arc), integrated as the
    env does; known obstacles, the map edge and visible threats at their constant-velocity predicted positions
-   give the clearance along it (``baselines.reactive.clearance``).
+   give the clearance along it (``baselines.planners.reactive.clearance``).
 3. **Admissible.** Fox et al.: v' is admissible when the UAV can still stop on its arc before an obstacle.
    Adapted: braking at ``max_acceleration`` from v' along the same arc (constant curvature) keeps clearance
    >= ``margin`` until the UAV stops and, stopped, until the horizon, threats predicted over that time; or,
@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from baselines.reactive import ReactivePolicy, clearance, discs, rollout, validate, wrap
+from baselines.planners.reactive import ReactivePolicy, clearance, discs, rollout, validate, wrap
 from uav_threat_env.view import PlannerView
 
 

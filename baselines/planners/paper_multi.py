@@ -4,7 +4,7 @@ with a DWA step guard (6. below) - a hybrid; ``paper-multi-noguard`` is the clus
 ``MultiThreatPilot`` is a ``ClusterPilot`` (decision loop, commit, path following, overlay, records) that keeps
 the paper's candidate family (eqs. (1)-(7)) and its costs and selector (``evaluate_cluster``, eqs. (8)-(21)) but
 chooses the cluster, and re-plans, against all visible threats and known obstacles jointly. It reads only
-``planner_view()``; ``paper`` and ``paper-literal`` are untouched (nothing in ``baselines.paper`` changed).
+``planner_view()``; ``paper`` and ``paper-literal`` are untouched (nothing in ``baselines.planners.paper`` changed).
 
 Departures from the paper (beyond those of ``paper``, which it keeps: every visible threat in R and the dynamic
 cost, R for moving threats tested where they will be, the map edge in R, the planner's buffer ``margin``):
@@ -49,7 +49,7 @@ cost, R for moving threats tested where they will be, the map edge in R, the pla
    moving threat can then meet the UAV where the plan is clear. So every step the command that follows the plan
    is flown ahead (the UAV's unicycle, held for ``guard`` seconds, and braking on the same arc) against the
    visible threats where they will be, the known obstacles and the map edge; when neither keeps the buffer
-   ``margin``, that step flies the Dynamic Window's command (``baselines.dwa``, its default settings)
+   ``margin``, that step flies the Dynamic Window's command (``baselines.planners.dwa``, its default settings)
    instead, and the plan is taken up again from wherever the UAV then is. ``guard = 0`` turns it off.
 """
 
@@ -61,12 +61,12 @@ from dataclasses import dataclass, replace
 import gymnasium as gym
 import numpy as np
 
-from baselines.dwa import DynamicWindowPolicy
-from baselines.paper.cluster import END_FACTOR, _curvature, _rotate, cluster_frame, cubic_local, paper_omegas
-from baselines.paper.evaluate import ClusterEvaluation
-from baselines.paper.pilot import PLAN_HORIZON, REJOIN_DISTANCE, REPLAN_VELOCITY_CHANGE, ClusterPilot, Decision
-from baselines.paper_policy import PaperSplinePolicy
-from baselines.reactive import clearance, discs, rollout
+from baselines.planners.dwa import DynamicWindowPolicy
+from baselines.planners.paper.cluster import END_FACTOR, _curvature, _rotate, cluster_frame, cubic_local, paper_omegas
+from baselines.planners.paper.evaluate import ClusterEvaluation
+from baselines.planners.paper.pilot import PLAN_HORIZON, REJOIN_DISTANCE, REPLAN_VELOCITY_CHANGE, ClusterPilot, Decision
+from baselines.planners.paper_policy import PaperSplinePolicy
+from baselines.planners.reactive import clearance, discs, rollout
 from uav_threat_env.route import nearest_vertex
 
 __all__ = ["MultiThreatPilot", "MultiThreatSplinePolicy"]

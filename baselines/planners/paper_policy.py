@@ -1,14 +1,14 @@
 """``PaperSplinePolicy``: the paper's planner with SB3's ``predict`` signature - fly the route; when a sudden
-threat appears, build the spline cluster around it, score it with the four costs (``baselines.paper``), fly
-the cheapest candidate to its end point A and rejoin the route (``baselines.paper.pilot.ClusterPilot``).
+threat appears, build the spline cluster around it, score it with the four costs (``baselines.planners.paper``), fly
+the cheapest candidate to its end point A and rejoin the route (``baselines.planners.paper.pilot.ClusterPilot``).
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
-from baselines.paper.parameters import CostParameters
-from baselines.paper.pilot import LONGER_CLUSTERS, ClusterPilot, Decision, candidate_labels, cost_selector
+from baselines.planners.paper.parameters import CostParameters
+from baselines.planners.paper.pilot import LONGER_CLUSTERS, ClusterPilot, Decision, candidate_labels, cost_selector
 
 __all__ = ["LONGER_CLUSTERS", "ClusterPilot", "Decision", "PaperSplinePolicy", "candidate_labels"]
 

@@ -1,5 +1,5 @@
-"""What the reactive anchors (``baselines.dwa``, ``baselines.vo``) share: the route's look-ahead point, the
-discs a planner must miss (known obstacles and visible threats, threats moving at constant velocity), the
+"""What the reactive anchors (``baselines.planners.dwa``, ``baselines.planners.vo``) share: the route's look-ahead
+point, the discs a planner must miss (known obstacles and visible threats, threats moving at constant velocity), the
 map edge, the UAV's unicycle rollout, and parameter checks.
 
 Everything is computed from a ``PlannerView``; the projection onto the route is ``PurePursuit.project``'s
@@ -14,7 +14,7 @@ from dataclasses import fields
 import gymnasium as gym
 import numpy as np
 
-from baselines.control import PurePursuit
+from baselines.planners.control import PurePursuit
 from uav_threat_env.view import PlannerView
 
 

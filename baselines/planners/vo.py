@@ -4,7 +4,7 @@ the global route; a textbook reactive anchor for the benchmark.
 Each step (``VelocityObstaclePolicy.decide``):
 
 1. **Preferred velocity.** Cruise speed toward the pure-pursuit look-ahead point on the route (the point
-   ``baselines.control.PurePursuit`` steers at: ``max(min_lookahead, lookahead_time * max(v, cruise))`` of arc
+   ``baselines.planners.control.PurePursuit`` steers at: ``max(min_lookahead, lookahead_time * max(v, cruise))`` of arc
    length past the UAV's projection; the goal near the route's end).
 2. **Candidates.** Speeds reachable within ``reach_time`` seconds, ``[max(0, v - a reach_time),
    min(v_max, v + a reach_time)]``, times headings within ``±ω_max reach_time`` of the current one, on a
@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from baselines.reactive import ReactivePolicy, discs, validate, wrap
+from baselines.planners.reactive import ReactivePolicy, discs, validate, wrap
 from uav_threat_env.view import PlannerView
 
 

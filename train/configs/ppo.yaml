@@ -25,7 +25,7 @@ continuous:
   checkpoint: {freq: 100000}
 
 # Residual control: the continuous section's settings, the agent's action added (× scale) to the route
-# follower's command (baselines.wrappers.ResidualActionWrapper); reported apart from raw control.
+# follower's command (baselines.agents.wrappers.ResidualActionWrapper); reported apart from raw control.
 residual:
   n_timesteps: 600000
   n_envs: 4

@@ -3,9 +3,9 @@
 #       --conf-file train/zoo/ppo.yml --num-threads 1
 # The numbers are the `continuous:` section of train/configs/ppo.yaml (python -m train's tuned PPO; the
 # reasons for each are given there), written in rl-zoo3's format; env_kwargs are the overrides of the
-# `mixed` suite (baselines/suites.py), python -m train's default training env (env_suite: mixed).
+# `mixed` suite (baselines/bench/suites.py), python -m train's default training env (env_suite: mixed).
 # Not expressible here: python -m train's training seeds (TrainSeeds draws each episode's seed from
-# baselines.suites.TRAIN_SEEDS; rl-zoo3 seeds env i with --seed + i once), and its evaluation and checkpoint
+# baselines.bench.suites.TRAIN_SEEDS; rl-zoo3 seeds env i with --seed + i once), and its evaluation and checkpoint
 # schedules, which rl-zoo3 takes on the command line (--eval-freq 25000 --eval-episodes 30
 # --save-freq 100000).
 UAVSuddenThreat-v0:

@@ -3,8 +3,8 @@
 #       --conf-file train/zoo/sac.yml --num-threads 1
 # The numbers are the `continuous:` section of train/configs/sac.yaml (supported and smoke-tested, not
 # tuned), written in rl-zoo3's format; env_kwargs are the overrides of the `mixed` suite
-# (baselines/suites.py), python -m train's default training env (env_suite: mixed). No normalisation, as
-# there. Not expressible here: python -m train's training seeds (from baselines.suites.TRAIN_SEEDS) and its
+# (baselines/bench/suites.py), python -m train's default training env (env_suite: mixed). No normalisation, as
+# there. Not expressible here: python -m train's training seeds (from baselines.bench.suites.TRAIN_SEEDS) and its
 # evaluation and checkpoint schedules, which rl-zoo3 takes on the command line (--eval-freq 20000
 # --eval-episodes 30 --save-freq 50000).
 UAVSuddenThreat-v0:

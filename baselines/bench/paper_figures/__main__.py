@@ -1,7 +1,7 @@
-"""``python -m baselines.paper_figures``: see ``cli``."""
+"""``python -m baselines.bench.paper_figures``: see ``cli``."""
 
 import sys
 
-from baselines.paper_figures.cli import main
+from baselines.bench.paper_figures.cli import main
 
 sys.exit(main())

@@ -4,7 +4,7 @@ Owns every computed value; nothing here draws or writes prose (``plots`` draws, 
 
 What is computed, and how
 -------------------------
-* Cluster plots (Figs. 1-6) come straight from ``baselines.paper`` (eqs. (1), (2), (7)) in the paper's
+* Cluster plots (Figs. 1-6) come straight from ``baselines.planners.paper`` (eqs. (1), (2), (7)) in the paper's
   10 × 10 units, threat radius ``CLUSTER_RADIUS``, ω ∈ [-2, 2] / [-4, 4] step 0.5.
 * The cost charts (Figs. 9-11, 14, 15, 19, 24), the rendered paths (Figs. 23, 25) and Table 1 use the
   env's paper presets: ``gym.make("UAVSuddenThreat-v0", scenario=...)``, ``reset(seed=0)``, fly
@@ -31,10 +31,10 @@ import gymnasium as gym
 import numpy as np
 
 import uav_threat_env  # noqa: F401  (registers UAVSuddenThreat-v0)
-from baselines import paper
-from baselines.paper import ClusterPilot
-from baselines.paper_policy import PaperSplinePolicy
-from baselines.policies import RouteFollowPolicy
+from baselines.agents.policies import RouteFollowPolicy
+from baselines.planners import paper
+from baselines.planners.paper import ClusterPilot
+from baselines.planners.paper_policy import PaperSplinePolicy
 from uav_threat_env import ENV_ID, MAX_EPISODE_STEPS
 from uav_threat_env.scenarios import SCENARIOS
 

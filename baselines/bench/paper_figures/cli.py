@@ -1,4 +1,4 @@
-"""The command line ``python -m baselines.paper_figures [--out DIR] [--only NAME[,NAME]]``.
+"""The command line ``python -m baselines.bench.paper_figures [--out DIR] [--only NAME[,NAME]]``.
 
 Writes small PNGs, ``table1.md`` and ``README.md`` into ``--out`` (default ``docs/paper``); ``--only`` limits the
 outputs (names in ``OUTPUTS``). Owns which outputs exist and their order; computes, draws and writes through
@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from baselines.paper_figures import cases, plots, report
+from baselines.bench.paper_figures import cases, plots, report
 
 NEEDS_RESULTS = {"fig09", "fig10", "fig11", "fig14", "fig15", "fig19", "fig23", "fig24", "fig25", "table1",
                  "readme"}
@@ -64,8 +64,8 @@ def _only(value: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.paper_figures",
-                                     description=sys.modules["baselines.paper_figures"].__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.bench.paper_figures",
+                                     description=sys.modules["baselines.bench.paper_figures"].__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("docs/paper"), help="output folder (default docs/paper)")
     parser.add_argument("--only", type=_only, default=None,
                         help=f"comma-separated outputs to write (default all): {', '.join(OUTPUTS)}")

@@ -14,8 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from PIL import Image
 
-from baselines import paper
-from baselines.paper_figures.cases import (
+from baselines.bench.paper_figures.cases import (
     CLUSTER_FIGURES,
     DYNAMIC_CASES,
     STATIC_CASES,
@@ -26,6 +25,7 @@ from baselines.paper_figures.cases import (
     paper_order,
     r_index,
 )
+from baselines.planners import paper
 from uav_threat_env.render import COLORS, Renderer
 
 DPI = 100

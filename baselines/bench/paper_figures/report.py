@@ -16,8 +16,7 @@ from importlib import resources
 
 import numpy as np
 
-from baselines import paper
-from baselines.paper_figures.cases import (
+from baselines.bench.paper_figures.cases import (
     CLUSTER_DX,
     CLUSTER_RADIUS,
     DYNAMIC_CASES,
@@ -34,7 +33,8 @@ from baselines.paper_figures.cases import (
     paper_order,
     r_index,
 )
-from baselines.paper_figures.plots import ZOOM_SIDE
+from baselines.bench.paper_figures.plots import ZOOM_SIDE
+from baselines.planners import paper
 
 PAGE = "page"
 """The name of the text before the first fragment."""

@@ -97,7 +97,7 @@ docstring of the function that implements it:
 16. Ties in the selector go to the lowest index.
 """
 
-from baselines.paper.cluster import (
+from baselines.planners.paper.cluster import (
     END_FACTOR,
     MIN_DX,
     SURROUND_RATIO,
@@ -109,8 +109,8 @@ from baselines.paper.cluster import (
     paper_omegas,
     rotate_to_world,
 )
-from baselines.paper.consistency import consistency_cost
-from baselines.paper.dynamic import (
+from baselines.planners.paper.consistency import consistency_cost
+from baselines.planners.paper.dynamic import (
     CollisionPoints,
     DynamicSafety,
     GaussianAccelerationFilter,
@@ -128,8 +128,8 @@ from baselines.paper.dynamic import (
     swept_near_edges,
     threat_side,
 )
-from baselines.paper.evaluate import ClusterEvaluation, evaluate_cluster
-from baselines.paper.parameters import (
+from baselines.planners.paper.evaluate import ClusterEvaluation, evaluate_cluster
+from baselines.planners.paper.parameters import (
     A_LAT_MAX,
     DEFAULT_COHERENCE_POINTS,
     DEFAULT_NUM_POINTS,
@@ -141,15 +141,15 @@ from baselines.paper.parameters import (
     V_K,
     CostParameters,
 )
-from baselines.paper.pilot import ClusterPilot, Decision, Episode, cost_selector
-from baselines.paper.safety import (
+from baselines.planners.paper.pilot import ClusterPilot, Decision, Episode, cost_selector
+from baselines.planners.paper.safety import (
     collision_indicator,
     gaussian_kernel,
     predicted_collision_indicator,
     static_safety_cost,
 )
-from baselines.paper.smoothness import deflection_angles, deflection_feasible, smoothness_cost
-from baselines.paper.total import Selection, is_safety_focused, normalise_cost, select_candidate, total_cost
+from baselines.planners.paper.smoothness import deflection_angles, deflection_feasible, smoothness_cost
+from baselines.planners.paper.total import Selection, is_safety_focused, normalise_cost, select_candidate, total_cost
 
 __all__ = [
     "A_LAT_MAX",

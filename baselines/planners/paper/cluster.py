@@ -11,9 +11,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _num_points, _point, _scalar, _vector
-from baselines.paper._geometry import _linspace
-from baselines.paper.parameters import DEFAULT_NUM_POINTS
+from baselines.planners.paper._checks import _num_points, _point, _scalar, _vector
+from baselines.planners.paper._geometry import _linspace
+from baselines.planners.paper.parameters import DEFAULT_NUM_POINTS
 
 END_FACTOR = 1.5
 """The common end point A is at local x = 1.5 Δx (section 2)."""

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _candidates, _lambdas, _route
-from baselines.paper._geometry import _BLOCK_PAIRS, _nearest_segment, _seg_terms
+from baselines.planners.paper._checks import _candidates, _lambdas, _route
+from baselines.planners.paper._geometry import _BLOCK_PAIRS, _nearest_segment, _seg_terms
 from uav_threat_env.geometry import segment_sq_dist
 
 

@@ -12,9 +12,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _candidates, _history, _point, _rows, _scalar, _vector
-from baselines.paper._geometry import _Segs, _segs
-from baselines.paper.parameters import A_LAT_MAX, K_SAFE, PAPER_PARAMETERS, V0, V_K, CostParameters
+from baselines.planners.paper._checks import _candidates, _history, _point, _rows, _scalar, _vector
+from baselines.planners.paper._geometry import _Segs, _segs
+from baselines.planners.paper.parameters import A_LAT_MAX, K_SAFE, PAPER_PARAMETERS, V0, V_K, CostParameters
 
 
 def threat_side(origin: ArrayLike, heading: float, threats: ArrayLike) -> NDArray[np.int_]:

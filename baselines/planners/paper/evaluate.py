@@ -7,15 +7,22 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _history, _point, _readonly, _route, _rows, _scalar, _vector
-from baselines.paper._geometry import _linspace, _segs
-from baselines.paper.cluster import END_FACTOR, _cubic_eval, _curvature_sq, _rotate, cluster_frame, cubic_coefficients
-from baselines.paper.consistency import _consistency
-from baselines.paper.dynamic import DynamicSafety, _dynamic_safety
-from baselines.paper.parameters import PAPER_PARAMETERS, V0, CostParameters
-from baselines.paper.safety import _collision_indicator, _predicted_collision, _static_safety, gaussian_kernel
-from baselines.paper.smoothness import _max_deflection, _smoothness
-from baselines.paper.total import _select, _total
+from baselines.planners.paper._checks import _history, _point, _readonly, _route, _rows, _scalar, _vector
+from baselines.planners.paper._geometry import _linspace, _segs
+from baselines.planners.paper.cluster import (
+    END_FACTOR,
+    _cubic_eval,
+    _curvature_sq,
+    _rotate,
+    cluster_frame,
+    cubic_coefficients,
+)
+from baselines.planners.paper.consistency import _consistency
+from baselines.planners.paper.dynamic import DynamicSafety, _dynamic_safety
+from baselines.planners.paper.parameters import PAPER_PARAMETERS, V0, CostParameters
+from baselines.planners.paper.safety import _collision_indicator, _predicted_collision, _static_safety, gaussian_kernel
+from baselines.planners.paper.smoothness import _max_deflection, _smoothness
+from baselines.planners.paper.total import _select, _total
 
 
 @dataclass(frozen=True)

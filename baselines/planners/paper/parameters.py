@@ -15,7 +15,7 @@ from typing import Literal
 
 import numpy as np
 
-from baselines.paper._checks import _integer, _lambdas, _scalar, _theta_max
+from baselines.planners.paper._checks import _integer, _lambdas, _scalar, _theta_max
 
 V0 = 8.0
 """UAV speed of the paper, m/s (eq. (13))."""

@@ -26,11 +26,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from baselines.control import PurePursuit
-from baselines.paper.cluster import paper_omegas
-from baselines.paper.dynamic import GaussianAccelerationFilter
-from baselines.paper.evaluate import ClusterEvaluation, evaluate_cluster
-from baselines.paper.parameters import PAPER_PARAMETERS, CostParameters
+from baselines.planners.control import PurePursuit
+from baselines.planners.paper.cluster import paper_omegas
+from baselines.planners.paper.dynamic import GaussianAccelerationFilter
+from baselines.planners.paper.evaluate import ClusterEvaluation, evaluate_cluster
+from baselines.planners.paper.parameters import PAPER_PARAMETERS, CostParameters
 from uav_threat_env.route import nearest_vertex
 
 #: Velocity change of a moving threat (m/s) that makes its prediction stale and triggers a re-plan.

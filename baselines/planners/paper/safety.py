@@ -8,9 +8,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _candidates, _rows, _scalar, _vector
-from baselines.paper._geometry import _Segs, _segs
-from baselines.paper.parameters import SIGMA, Normalisation
+from baselines.planners.paper._checks import _candidates, _rows, _scalar, _vector
+from baselines.planners.paper._geometry import _Segs, _segs
+from baselines.planners.paper.parameters import SIGMA, Normalisation
 from uav_threat_env.geometry import inv_len2, segment_sq_dist
 
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _candidates, _theta_max
-from baselines.paper._geometry import _Segs, _segs
-from baselines.paper.cluster import _cubic_eval, _curvature_sq, cubic_coefficients
+from baselines.planners.paper._checks import _candidates, _theta_max
+from baselines.planners.paper._geometry import _Segs, _segs
+from baselines.planners.paper.cluster import _cubic_eval, _curvature_sq, cubic_coefficients
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(10)
 _GL_NODES.flags.writeable = False

@@ -8,8 +8,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.paper._checks import _vector
-from baselines.paper.parameters import PAPER_WEIGHTS, check_weights
+from baselines.planners.paper._checks import _vector
+from baselines.planners.paper.parameters import PAPER_WEIGHTS, check_weights
 
 
 def normalise_cost(f: ArrayLike) -> NDArray[np.float64]:
