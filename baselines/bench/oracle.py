@@ -277,6 +277,32 @@ def stages(max_rollouts: int = SearchLimits.max_rollouts) -> tuple[SearchLimits,
             SearchLimits(max_rollouts=2 * max_rollouts, top=6, backtrack=(2, 4, 6, 8, 10, 15, 20, 30)))
 
 
+def _stage_list(limits: SearchLimits | tuple[SearchLimits, ...] | None) -> tuple[SearchLimits, ...]:
+    """``limits`` as the stages to try in turn: one search, several, or ``stages()`` for None."""
+    return stages() if limits is None else (limits,) if isinstance(limits, SearchLimits) else tuple(limits)
+
+
+def _staged_search(start, node, max_steps: float, stage_list: tuple[SearchLimits, ...]):
+    """The stages of ``stage_list`` searched in turn from ``node`` (rollouts counted from the episode ``start``)
+    until one finds a flight: ``(found, status, rollouts, steps)``, ``found`` the ``(actions, repairs)`` of
+    ``_Search.solve`` or None, ``status`` "feasible" or, when none found, the last stage's ("unknown" when it ran
+    out of rollouts, else "infeasible"); rollouts and simulated steps summed over the stages run."""
+    rollouts = steps = 0
+    status = "unknown"
+    for stage in stage_list:
+        solver = _Search(start, max_steps, stage)
+        try:
+            found = solver.solve(node, -math.inf, 0)
+        except _BudgetSpent:
+            found, status = None, "unknown"
+        else:
+            status = "infeasible"
+        rollouts, steps = rollouts + solver.rollouts, steps + solver.steps
+        if found is not None:
+            return found, "feasible", rollouts, steps
+    return None, status, rollouts, steps
+
+
 def search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] | None = None) -> Result:
     """Whether the episode ``env`` was just reset to can reach the goal (the env itself is not stepped).
     ``limits``: one search, or several tried in turn until one finds a flight (the last one's status
@@ -285,26 +311,16 @@ def search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] | None 
     if start.steps != 0:
         raise ValueError(f"search needs an env just reset, this one has taken {start.steps} steps")
     max_steps = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else math.inf
-    rollouts = steps = 0
-    status = "unknown"
-    for stage in (stages() if limits is None else (limits,) if isinstance(limits, SearchLimits) else limits):
-        solver = _Search(start, max_steps, stage)
-        try:
-            found = solver.solve(start, -math.inf, 0)
-        except _BudgetSpent:
-            found, status = None, "unknown"
-        else:
-            status = "infeasible"
-        rollouts, steps = rollouts + solver.rollouts, steps + solver.steps
-        if found is not None:
-            actions, depth = found
-            _, info = solver.replay(start, actions)
-            if not (info and info["is_success"]):
-                raise RuntimeError("the oracle's solution does not reach the goal when replayed: the env is not "
-                                   "deterministic under deepcopy")
-            return Result("feasible", rollouts, steps + len(actions), depth,
-                          tuple(map(tuple, actions)))
-    return Result(status, rollouts, steps, -1)
+    stage_list = _stage_list(limits)
+    found, status, rollouts, steps = _staged_search(start, start, max_steps, stage_list)
+    if found is None:
+        return Result(status, rollouts, steps, -1)
+    actions, depth = found
+    _, info = _Search(start, max_steps, stage_list[0]).replay(start, actions)
+    if not (info and info["is_success"]):
+        raise RuntimeError("the oracle's solution does not reach the goal when replayed: the env is not "
+                           "deterministic under deepcopy")
+    return Result("feasible", rollouts, steps + len(actions), depth, tuple(map(tuple, actions)))
 
 
 def _blind(env):
@@ -327,23 +343,13 @@ def causal_search(env: gym.Env, limits: SearchLimits | tuple[SearchLimits, ...] 
     if start.steps != 0:
         raise ValueError(f"causal_search needs an env just reset, this one has taken {start.steps} steps")
     max_steps = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else math.inf
-    stage_list = stages() if limits is None else (limits,) if isinstance(limits, SearchLimits) else limits
+    stage_list = _stage_list(limits)
     state = copy.deepcopy(start)  # the flight so far, in the world as it is
     committed: list = []
     rollouts = steps = depth = 0
     while True:
-        belief, found, status = _blind(state), None, "unknown"
-        for stage in stage_list:
-            solver = _Search(start, max_steps, stage)
-            try:
-                found = solver.solve(belief, -math.inf, 0)
-            except _BudgetSpent:
-                found, status = None, "unknown"
-            else:
-                status = "infeasible"
-            rollouts, steps = rollouts + solver.rollouts, steps + solver.steps
-            if found is not None:
-                break
+        found, status, spent, simulated = _staged_search(start, _blind(state), max_steps, stage_list)
+        rollouts, steps = rollouts + spent, steps + simulated
         flown = tuple(map(tuple, committed))
         if found is None:
             return Result(status, rollouts, steps, -1, flown=flown)
