@@ -101,7 +101,7 @@ def test_ctrl_c_writes_the_finished_episodes_and_exits_130(tmp_path, monkeypatch
 
     def interrupted_third(*args, **kwargs):
         calls.append(args)
-        if len(calls) == 3:
+        if len(calls) == 4:  # chunk-major: static 0, dynamic 0, static 1 finish; dynamic 1 is interrupted
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
@@ -111,9 +111,11 @@ def test_ctrl_c_writes_the_finished_episodes_and_exits_130(tmp_path, monkeypatch
                        "--no-progress", "--out", str(out)])
     assert exit_info.value.code == 130
     episodes = _read(out / "episodes.csv")
-    assert [(e["suite"], e["episode"]) for e in episodes] == [("static-v1", "0"), ("static-v1", "1")]
+    assert [(e["suite"], e["episode"]) for e in episodes] == [("static-v1", "0"), ("static-v1", "1"),
+                                                              ("dynamic-v1", "0")]
     results = _read(out / "results.csv")
-    assert [(r["suite"], r["episodes"], r["complete"]) for r in results] == [("static-v1", "2", "True")]
+    assert [(r["suite"], r["episodes"], r["complete"]) for r in results] == [("static-v1", "2", "True"),
+                                                                             ("dynamic-v1", "1", "False")]
     for name in benchmark.OUTPUTS:  # every file is this run's, none the previous run's
         assert (out / name).read_bytes() != stale[name]
     assert sorted(os.listdir(out)) == sorted([*benchmark.OUTPUTS, *journal.FILES])
