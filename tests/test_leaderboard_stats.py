@@ -77,3 +77,20 @@ def test_the_command_line_writes_both_tables_from_result_files(tmp_path, capsys)
         with pytest.raises(SystemExit) as stop:
             leaderboard_stats.main(argv)
         assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_the_command_line_pools_a_configurations_seeds(tmp_path, capsys):
+    rows = [r for k, rate in enumerate((0.5, 1.0))
+            for r in _rows(f"sb3:m{k}.zip", "s-v1", [i < rate * 20 for i in range(20)])]
+    rows += _rows("B", "s-v1", [0] * 20)
+    benchmark.write_csv(tmp_path / "episodes.csv", rows, tuple(rows[0]))
+    text = leaderboard_stats.main([str(tmp_path), "--config", "ppo-x=sb3:m0.zip,sb3:m1.zip",
+                                   "--pair", "sb3:m1.zip", "B"])
+    assert "| ppo-x | s-v1 | test | 2 | 40 | 20 | 0.750 |" in text and "two-level bootstrap" in text
+    assert "sb3:m1.zip beats B" in text
+    for argv, message in ((["--config", "ppo-x"], "expected NAME=SPEC"),
+                          (["--config", "ppo-x=sb3:m9.zip"], "names 'sb3:m9.zip'"),
+                          (["--config", "x=sb3:m0.zip", "--config", "y=sb3:m0.zip"], "already in configuration 'x'")):
+        with pytest.raises(SystemExit) as stop:
+            leaderboard_stats.main([str(tmp_path), *argv])
+        assert stop.value.code == 2 and message in capsys.readouterr().err

@@ -1,6 +1,7 @@
 """The published tables from committed benchmark result files: rows with intervals, and paired verdicts.
 
-    python -m baselines.bench.leaderboard_stats DIR_OR_EPISODES_CSV [...] [--pair A B ...] [--out FILE.md]
+    python -m baselines.bench.leaderboard_stats DIR_OR_EPISODES_CSV [...] [--pair A B ...]
+                                               [--config NAME=SPEC,SPEC,... ...] [--out FILE.md]
 
 ``leaderboard_rows`` gives one row per (policy, suite) of benchmark episode rows (``episodes.csv``): success with
 its exact (Clopper-Pearson) interval over the suite's distinct episodes (``paper-v1``: 6), or, for a
@@ -172,12 +173,33 @@ def markdown(rows: Sequence[Mapping], columns: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
+def parse_configurations(texts: Sequence[str], known: Iterable[str]) -> dict[str, tuple[str, int]]:
+    """``--config NAME=SPEC,SPEC,...`` values as ``leaderboard_rows``' configurations (spec -> (NAME, seed index)).
+    ValueError naming the value for a malformed one, a spec with no episodes or a spec given twice."""
+    known, out = set(known), {}
+    for text in texts:
+        name, sep, specs = text.partition("=")
+        members = [s for s in specs.split(",") if s]
+        if not sep or not name or not members:
+            raise ValueError(f"--config {text!r}: expected NAME=SPEC,SPEC,... (policies as in episodes.csv)")
+        for seed, spec in enumerate(members):
+            if spec not in known:
+                raise ValueError(f"--config {text!r} names {spec!r}, which has no episodes; policies: {sorted(known)}")
+            if spec in out:
+                raise ValueError(f"--config {text!r}: {spec!r} is already in configuration {out[spec][0]!r}")
+            out[spec] = (name, seed)
+    return out
+
+
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(prog="python -m baselines.bench.leaderboard_stats", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("paths", nargs="+", help="benchmark output folders or episodes.csv files")
     parser.add_argument("--pair", nargs=2, action="append", metavar=("A", "B"),
                         help="a pair of policies (as in episodes.csv) to test, repeatable (default: every pair)")
+    parser.add_argument("--config", action="append", default=[], metavar="NAME=SPEC,SPEC,...",
+                        help="pool these policies (one per training seed, in seed order) into one leaderboard row "
+                             "NAME with the two-level bootstrap, repeatable; pairs still name single policies")
     parser.add_argument("--out", type=Path, help="write the Markdown here too")
     args = parser.parse_args(argv)
     try:
@@ -188,9 +210,10 @@ def main(argv: list[str] | None = None) -> str:
             for name in pair:
                 if name not in known:
                     raise ValueError(f"--pair names {name!r}, which has no episodes; policies: {sorted(known)}")
+        configurations = parse_configurations(args.config, known)
     except ValueError as error:
         parser.error(str(error))
-    text = (markdown(leaderboard_rows(episodes, result_rows=results), LEADERBOARD_COLUMNS) + "\n\n"
+    text = (markdown(leaderboard_rows(episodes, configurations, result_rows=results), LEADERBOARD_COLUMNS) + "\n\n"
             + markdown(pairwise_verdicts(episodes, pairs), VERDICT_COLUMNS) + "\n")
     if args.out:
         tmp = args.out.with_name(f".{args.out.name}.tmp")
