@@ -16,7 +16,7 @@ LAYERS = (
     ("config",),
     ("route", "scenarios"),  # scenarios are plain data
     ("world", "threats"),
-    ("physics", "observation", "lidar"),
+    ("physics", "observation", "lidar", "wind", "sensing"),  # wind, sensing: the disturbance options
     ("view",),  # the public snapshots PlannerView and EpisodeLog
     ("render",),  # draws (view, log, overlay)
     ("env",),

@@ -35,6 +35,16 @@ MAX_GRID_CELLS_PER_SIDE = 500
 MAX_ROUTE_SAMPLES_PER_SIDE = 5000
 #: Largest ``max_yaw_rate`` (rad/s): a full turn per second, as ``max_speed`` <= 100 m/s bounds the speed.
 MAX_YAW_RATE = 2 * math.pi
+#: Largest ``wind_speed`` (m/s): a strong breeze pushes a 8-12 m/s UAV backwards; sub-steps stay bounded.
+MAX_WIND_SPEED = 20.0
+#: Largest ``gust_intensity`` (m/s, standard deviation per component).
+MAX_GUST_INTENSITY = 10.0
+#: Largest standard deviation of the position and velocity noises (m, m/s).
+MAX_NOISE = 10.0
+#: Largest ``detection_latency`` (s).
+MAX_LATENCY = 10.0
+#: Largest ``missed_detection_probability``: a threat is still sensed now and then.
+MAX_MISS_PROBABILITY = 0.95
 #: Largest absolute reward weight: every reward term, and their sum, stays finite (in float32 too).
 MAX_REWARD_WEIGHT = 1e6
 
@@ -116,6 +126,40 @@ class EnvConfig:
     """Angle between a crossing threat's velocity and the route tangent at the meeting point (rad), drawn
     uniformly per crossing threat, within (0, π): π/2 crosses perpendicularly (the default), below it the
     threat moves the UAV's way, above it against it. A range with lo == hi is not drawn (no random number)."""
+
+    # --- wind and imperfect sensing: all off by default (then no random number is drawn) ---------------
+    # (``uav_threat_env.wind``, ``uav_threat_env.sensing``: what each models and leaves out)
+    wind_speed: float = 0.0
+    """Steady wind (m/s), in [0, ``MAX_WIND_SPEED`` = 20]; blows toward ``wind_direction``. It adds to the UAV's
+    velocity over the ground (the UAV holds its airspeed and heading). 0: none."""
+    wind_direction: float = 0.0
+    """Direction the steady wind blows toward (rad, world frame, counter-clockwise from +x), in [-π, π]."""
+    gust_intensity: float = 0.0
+    """Standard deviation of each horizontal gust component (m/s), in [0, ``MAX_GUST_INTENSITY`` = 10]: a
+    stationary Ornstein–Uhlenbeck process per component (the first-order Dryden form). 0: no gusts."""
+    gust_time_constant: float = 2.0
+    """Correlation time of the gusts (s), in [0.01, 100]; Dryden's L / V (turbulence scale length over
+    airspeed)."""
+    threat_position_noise: float = 0.0
+    """Standard deviation of the error on each sensed threat position component (m), in [0, 10], drawn afresh
+    every step. 0: exact."""
+    threat_velocity_noise: float = 0.0
+    """Standard deviation of the error on each sensed threat velocity component (m/s), in [0, 10], drawn afresh
+    every step. 0: exact."""
+    missed_detection_probability: float = 0.0
+    """Probability that a threat the sensor could see is missed in a step (independent per threat and step),
+    in [0, 0.95]."""
+    detection_latency: float = 0.0
+    """Time from a threat's appearance in the world to its first detection (s), in [0, 10]."""
+    sensor_fov: float = math.pi
+    """Half-angle of the threat sensor's field of view about the UAV's heading (rad), in (0, π]; a threat is
+    sensed when part of its circle lies within it (and within ``sensor_range``). π: all around."""
+    position_noise: float = 0.0
+    """Standard deviation of the error on each component of the UAV's estimated position (m), in [0, 10], drawn
+    afresh every step; the observation and ``planner_view()`` report the estimate, the physics flies the truth."""
+    heading_noise: float = 0.0
+    """Standard deviation of the error on the UAV's estimated heading (rad), in [0, π/4], drawn afresh every
+    step."""
 
     scenario: str | None = None
     """A preset map and threats after the paper's figures (``uav_threat_env.scenarios.SCENARIOS``, e.g.
@@ -330,6 +374,7 @@ def _validate(cfg: EnvConfig) -> None:
     check_field(isinstance(size, tuple) and len(size) == 2
            and all(isinstance(v, int) and not isinstance(v, bool) and 32 <= v <= 8192 for v in size),
            "render_size", size, "a pair (width, height) of integers in [32, 8192] pixels")
+    _validate_disturbances(cfg)
     # A triggered threat must be visible at once: it appears inside the sensor range.
     r_hi = cfg.threat_radius_range[1]
     _check_range(cfg, "static_ahead_range", cfg.uav_radius + r_hi, cfg.sensor_range,
@@ -355,3 +400,22 @@ def _validate(cfg: EnvConfig) -> None:
                     f"lo large enough that a crossing threat spawns clear of the UAV: dynamic_lead_range[0] × "
                     f"min |t - (v / cruise_speed) u| = {gap:.2f} m must be >= uav_radius + threat_radius_range[1] "
                     f"= {cfg.uav_radius + r_hi} m; raise lo or dynamic_lead_range[0], or change the speeds")
+
+
+def _validate_disturbances(cfg: EnvConfig) -> None:
+    """The wind and sensing options (``uav_threat_env.wind``, ``uav_threat_env.sensing``)."""
+    bounded = {"wind_speed": (MAX_WIND_SPEED, "m/s"), "gust_intensity": (MAX_GUST_INTENSITY, "m/s"),
+               "threat_position_noise": (MAX_NOISE, "m"), "threat_velocity_noise": (MAX_NOISE, "m/s"),
+               "position_noise": (MAX_NOISE, "m"), "detection_latency": (MAX_LATENCY, "s"),
+               "missed_detection_probability": (MAX_MISS_PROBABILITY, ""),
+               "heading_noise": (math.pi / 4, "rad")}
+    for name, (high, unit) in bounded.items():
+        value = getattr(cfg, name)
+        check_field(_finite(value) and 0.0 <= value <= high, name, value,
+                    f"a finite number in [0, {high:g}]" + (f" {unit}" if unit else ""))
+    check_field(_finite(cfg.wind_direction) and -math.pi <= cfg.wind_direction <= math.pi, "wind_direction",
+                cfg.wind_direction, "a finite number in [-π, π] rad")
+    check_field(_finite(cfg.gust_time_constant) and 0.01 <= cfg.gust_time_constant <= 100.0, "gust_time_constant",
+                cfg.gust_time_constant, "a finite number in [0.01, 100] s")
+    check_field(_finite(cfg.sensor_fov) and 0.0 < cfg.sensor_fov <= math.pi, "sensor_fov", cfg.sensor_fov,
+                "a finite number in (0, π] rad (a half-angle; π: all around)")

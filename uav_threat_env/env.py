@@ -17,8 +17,10 @@ from uav_threat_env.config import EnvConfig
 from uav_threat_env.observation import OBSERVATION_TABLE, ObservationBuilder, ObservationLayout, Sensed
 from uav_threat_env.physics import Physics, substeps_for
 from uav_threat_env.route import arc_lengths
+from uav_threat_env.sensing import Percept, Sensor, sensing_on
 from uav_threat_env.threats import ThreatSchedule, draw_schedule, place, preset_specs, schedule_from_specs
 from uav_threat_env.view import EpisodeLog, PlannerView
+from uav_threat_env.wind import Wind, wind_on
 from uav_threat_env.world import ScenarioError, World, draw_world, scenario_for, scenario_world
 
 #: Time limit registered with ``UAVSuddenThreat-v0`` (steps).
@@ -130,10 +132,15 @@ class UAVSuddenThreatEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
-    def __init__(self, render_mode: str | None = None, config: EnvConfig | None = None, **overrides: Any):
+    def __init__(self, render_mode: str | None = None, config: EnvConfig | None = None, *,
+                 render_sensed: bool = False, **overrides: Any):
         if config is not None and not isinstance(config, EnvConfig):
             raise TypeError(f"config must be an EnvConfig or None, got {type(config).__name__}")
+        if not isinstance(render_sensed, bool):
+            raise TypeError(f"render_sensed must be True or False, got {render_sensed!r}")
         self.config = EnvConfig.from_kwargs(config, **overrides)
+        self.render_sensed = render_sensed
+        """Frames also show what the UAV senses (``uav_threat_env.render``); may be changed at any time."""
         self._scenario = scenario_for(self.config)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not supported; valid: None, "
@@ -166,6 +173,10 @@ class UAVSuddenThreatEnv(gym.Env):
             raise ValueError(f"reset options {sorted(options)} are not supported; pass None or {{}}")
         super().reset(seed=seed)
         cfg = self.config
+        # the wind's and the sensor's generators: derived from np_random's state without drawing from it, so the
+        # map and threats of a seed are the same with the options on or off
+        self._wind_rng = self._derived_rng(1) if wind_on(cfg) else None
+        self._sensor_rng = self._derived_rng(2) if sensing_on(cfg) else None
         if self._scenario is not None:
             world = scenario_world(cfg, self._scenario)
             schedule = schedule_from_specs(cfg, world.route, preset_specs(self._scenario.threats, world.route.length))
@@ -176,6 +187,15 @@ class UAVSuddenThreatEnv(gym.Env):
         if self.config.shaped:
             self._potential = self._shaping_potential()
         return self._first_observation()
+
+    def _derived_rng(self, jumps: int) -> np.random.Generator:
+        """A generator on ``np_random``'s state jumped ahead ``jumps`` × 2^127 draws: a stream of its own, fixed by
+        the seed, that leaves ``np_random`` as it was."""
+        bit_generator = self.np_random.bit_generator
+        if not hasattr(bit_generator, "jumped"):
+            raise TypeError(f"wind and sensing options need an np_random whose bit generator can jump ahead (PCG64, "
+                            f"as gymnasium seeds it), got {type(bit_generator).__name__}")
+        return np.random.Generator(bit_generator.jumped(jumps))
 
     def _draw(self, cfg: EnvConfig) -> tuple[World, ThreatSchedule]:
         """A random map with a route and placeable threats, redrawn up to ``max_map_attempts`` times; raises
@@ -211,6 +231,7 @@ class UAVSuddenThreatEnv(gym.Env):
         spacing = route.length / (len(route.points) - 1)
         # The projection moves at most max_speed * dt per step: search that many segments, plus two.
         self._project_window = math.ceil(cfg.max_speed * cfg.dt / spacing) + 2
+        self._route_spacing = spacing
         stride = max(1, round(cfg.route_lookahead_spacing / spacing))
         steps = stride * np.arange(1, cfg.route_lookahead_points + 1)
         last = len(route.points) - 1
@@ -234,6 +255,11 @@ class UAVSuddenThreatEnv(gym.Env):
         self.cumulative_reward = 0.0
         self.overlay = None
         self.event: str | None = None
+        self.wind = Wind(cfg, self._wind_rng) if self._wind_rng is not None else None
+        """The episode's wind (``uav_threat_env.wind.Wind``), None without one."""
+        self._sensor = Sensor(cfg, len(schedule), self._sensor_rng) if self._sensor_rng is not None else None
+        self._percept: Percept | None = None  # what the UAV senses now, with a sensor
+        self._estimate: tuple[float, float, int] | None = None  # route s, cross-track, segment of the estimate
 
     def _episode_views(self) -> dict[str, np.ndarray]:
         """Read-only views of the episode's fixed arrays for planner_view() and episode_log(), made on first
@@ -269,8 +295,17 @@ class UAVSuddenThreatEnv(gym.Env):
         physics = self.physics
         acceleration = accel * cfg.max_acceleration
         fastest = min(max(physics.speed, physics.speed + acceleration * cfg.dt), cfg.max_speed) + self._fastest_threat
-        substeps = substeps_for(fastest, cfg.dt, cfg.uav_radius)
-        elapsed = physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
+        window = self._project_window
+        if self.wind is None:
+            substeps = substeps_for(fastest, cfg.dt, cfg.uav_radius)
+            elapsed = physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed)
+        else:  # the wind adds up to its speed to the UAV's over the ground: more sub-steps, a wider projection
+            wind = self.wind.velocity
+            gust = math.hypot(*wind)
+            substeps = substeps_for(fastest + gust, cfg.dt, cfg.uav_radius)
+            elapsed = physics.step(acceleration, yaw * cfg.max_yaw_rate, cfg.dt, substeps, cfg.max_speed, wind)
+            window += math.ceil(gust * cfg.dt / self._route_spacing)
+            self.wind.advance(cfg.dt)
         self.time += elapsed
         if self._next_threat:  # appeared threats move on at constant velocity, as pymunk moves them
             k = self._n_obstacles
@@ -280,7 +315,7 @@ class UAVSuddenThreatEnv(gym.Env):
         self.trail.append(position)
         previous_s = self.route_s
         self.route_s, self.cross_track, self._route_index = self.world.route.project(
-            position, hint=self._route_index, window=self._project_window)
+            position, hint=self._route_index, window=window)
         threat_appeared = self._trigger_threats()
         self.collision = physics.contact
         goal = self.world.goal.tolist()  # Python floats: cheaper to compute with than numpy scalars
@@ -400,6 +435,8 @@ class UAVSuddenThreatEnv(gym.Env):
         return min(nearest, float(np.minimum.reduce(clearance[k + visible]))) if len(visible) else nearest
 
     def _observation(self, sensed: Sensed) -> np.ndarray:
+        if self._sensor is not None:
+            return self._sensed_observation(sensed)
         route = self.world.route
         physics = self.physics
         observation = self._observations.build(self._position, physics.heading, physics.speed,
@@ -411,6 +448,40 @@ class UAVSuddenThreatEnv(gym.Env):
         extra = lidar.features(self._position, physics.heading, physics.speed, self.world.obstacles,
                                self.threat_states()[sensed.visible], **self._extra)
         return np.concatenate([observation, extra.astype(np.float32)])
+
+    def _sensed_observation(self, sensed: Sensed) -> np.ndarray:
+        """The observation with imperfect sensing (``uav_threat_env.sensing``): a new ``Percept`` from the truth
+        ``sensed``, kept for ``planner_view()``, and the observation of the estimated UAV state and threats."""
+        cfg, physics, route = self.config, self.physics, self.world.route
+        n, k = self._next_threat, self._n_obstacles
+        truth = self.threat_states()
+        percept = self._sensor.perceive(self.time, self._position, physics.heading, truth[:, :2], truth[:, 2:4],
+                                        truth[:, 4], self.appear_time[:n], sensed.visible)
+        self._percept = percept
+        if cfg.position_noise:
+            self._estimate = route.project(percept.position)
+        else:
+            self._estimate = (self.route_s, self.cross_track, self._route_index)
+        s, cross_track, index = self._estimate
+        circles = self._circles[: k + n].copy()
+        circles[k:] = percept.threat_position
+        offset = circles - percept.position
+        clearance = np.hypot(offset[:, 0], offset[:, 1]) - self._reach[: k + n]
+        estimated = Sensed(offset, clearance, percept.ids)
+        observation = self._observations.build(percept.position, percept.heading, physics.speed,
+                                               self._route_headings[index], cross_track, s / route.length,
+                                               self.world.goal.tolist(), self._ahead[index], estimated,
+                                               percept.threat_velocity)
+        if not self._extra:
+            return observation
+        extra = lidar.features(percept.position, percept.heading, physics.speed, self.world.obstacles,
+                               self._sensed_threats()[percept.ids], **self._extra)
+        return np.concatenate([observation, extra.astype(np.float32)])
+
+    def _sensed_threats(self) -> np.ndarray:
+        """(A, 5) x, y, vx, vy, r of every appeared threat as the percept estimates it."""
+        p = self._percept
+        return np.column_stack([p.threat_position, p.threat_velocity, self.schedule.radius[: self._next_threat]])
 
     def _info(self, sensed: Sensed, threat_appeared: bool, success: bool, rewards: dict) -> dict:
         clearance = self._min_clearance(sensed)
@@ -465,21 +536,36 @@ class UAVSuddenThreatEnv(gym.Env):
             self._renderer = None
 
     def planner_view(self) -> PlannerView:
-        """An immutable snapshot of what a classical planner may know now."""
+        """An immutable snapshot of what a classical planner may know now: with imperfect sensing
+        (``uav_threat_env.sensing``) the UAV's estimated state and the threats it senses, as in the
+        observation; otherwise the truth (``true_view()``)."""
         self._require_reset()
+        if self._sensor is None:
+            return self.true_view()
+        p = self._percept
+        ids = p.ids.copy()
+        return self._view(tuple(p.position.tolist()), p.heading, self._estimate[0], ids, self._sensed_threats()[ids])
+
+    def true_view(self) -> PlannerView:
+        """``planner_view()`` of the truth: the UAV's true state and the threats that have appeared within the
+        sensor range. For rendering and analysis; a policy reads ``planner_view()``."""
+        self._require_reset()
+        ids = self._sense().visible.copy()
+        return self._view(self.physics.position, self.physics.heading, self.route_s, ids, self.threat_states()[ids])
+
+    def _view(self, position, heading: float, route_s: float, ids: np.ndarray, threats: np.ndarray) -> PlannerView:
         cfg = self.config
         physics = self.physics
-        ids = self._sense().visible.copy()
         ids.flags.writeable = False
         views = self._episode_views()
-        c, s = math.cos(physics.heading), math.sin(physics.heading)
+        c, s = math.cos(heading), math.sin(heading)
         return PlannerView(
             time=self.time,
-            uav_position=readonly(physics.position),
+            uav_position=readonly(position),
             uav_velocity=readonly((physics.speed * c, physics.speed * s)),
-            uav_heading=physics.heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
-            route=views["route"], route_arc=views["route_arc"], route_s=float(self.route_s),
-            obstacles=views["obstacles"], threats=readonly(self.threat_states()[ids]), threat_ids=ids,
+            uav_heading=heading, uav_speed=physics.speed, uav_radius=cfg.uav_radius,
+            route=views["route"], route_arc=views["route_arc"], route_s=float(route_s),
+            obstacles=views["obstacles"], threats=readonly(threats), threat_ids=ids,
             threat_kinds=tuple(self.schedule.kind[i] for i in ids.tolist()), goal=views["goal"], dt=cfg.dt,
             cruise_speed=cfg.cruise_speed, max_speed=cfg.max_speed, max_acceleration=cfg.max_acceleration,
             max_yaw_rate=cfg.max_yaw_rate, world_size=cfg.world_size, sensor_range=cfg.sensor_range)

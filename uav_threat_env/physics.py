@@ -2,9 +2,9 @@
 static segments, and appeared threats as kinematic circles. pymunk's collision handling reports contacts.
 
 The UAV follows unicycle kinematics (forward speed, heading, yaw rate): each sub-step sets the body's
-velocity from speed and heading and lets pymunk integrate the position. The UAV's shape is a sensor, so a
-contact is reported through ``Space.on_collision`` without a collision response (the episode ends on it).
-The space is rebuilt on unpickling, since pymunk callbacks are bound to this object.
+velocity from speed and heading (plus the wind, when there is one) and lets pymunk integrate the position.
+The UAV's shape is a sensor, so a contact is reported through ``Space.on_collision`` without a collision
+response (the episode ends on it). The space is rebuilt on unpickling, since pymunk callbacks are bound to this object.
 """
 
 from __future__ import annotations
@@ -88,18 +88,24 @@ class Physics:
         self._threat_bodies[threat_id] = body
         self._threats.append((threat_id, tuple(body.position), tuple(body.velocity), float(radius)))
 
-    def step(self, acceleration: float, yaw_rate: float, dt: float, substeps: int, max_speed: float) -> float:
+    def step(self, acceleration: float, yaw_rate: float, dt: float, substeps: int, max_speed: float,
+             wind: tuple[float, float] | None = None) -> float:
         """Advance up to ``dt`` seconds in ``substeps`` pymunk steps; on a contact the UAV stops where it hit
-        and the rest of the step is not simulated. Speed saturates in [0, max_speed]. Returns the seconds
-        simulated."""
+        and the rest of the step is not simulated. Speed saturates in [0, max_speed]. ``wind`` (m/s, world
+        frame; ``uav_threat_env.wind``) adds to the body's velocity over the ground in every sub-step. Returns
+        the seconds simulated."""
         h = dt / substeps
         body, space = self.body, self.space
         speed, heading = self.speed, self.heading
         taken = 0
+        wx, wy = wind if wind is not None else (0.0, 0.0)
         while taken < substeps:
             speed = min(max(speed + acceleration * h, 0.0), max_speed)
             heading += yaw_rate * h
-            body.velocity = (speed * math.cos(heading), speed * math.sin(heading))
+            if wind is None:  # the windless step, as it always was
+                body.velocity = (speed * math.cos(heading), speed * math.sin(heading))
+            else:
+                body.velocity = (speed * math.cos(heading) + wx, speed * math.sin(heading) + wy)
             space.step(h)
             taken += 1
             if self.contact is not None:

@@ -43,6 +43,7 @@ from uav_threat_env.env import MAX_EPISODE_STEPS, REWARD_TERMS, UAVSuddenThreatE
 from uav_threat_env.observation import EGO_SIZE, ObservationLayout
 from uav_threat_env.physics import BOUNDARY, CONTACT_KIND, OBSTACLE, THREAT
 from uav_threat_env.route import arc_lengths
+from uav_threat_env.sensing import disturbances_on
 from uav_threat_env.threats import draw_schedule, place, preset_specs, schedule_from_specs
 from uav_threat_env.view import EpisodeLog, PlannerView
 from uav_threat_env.world import ScenarioError, draw_world, scenario_for, scenario_world
@@ -112,6 +113,10 @@ class UAVSuddenThreatVectorEnv(VectorEnv):
             raise ValueError(f"the batched env does not compute {', '.join(unbatched)} (set to "
                              f"{', '.join(repr(getattr(cfg, n)) for n in unbatched)}); leave them at 0, or use "
                              f"gym.make_vec(..., vectorization_mode='sync')")
+        disturbed = disturbances_on(cfg)
+        if disturbed:
+            raise ValueError(f"the batched env does not compute the wind and sensing options {', '.join(disturbed)}; "
+                             f"leave them off, or use gym.make_vec(..., vectorization_mode='sync')")
         self._scenario = scenario_for(cfg)
         self._scenario_world = None  # a preset's map and route, planned once (env.reset plans it every time)
         self.num_envs = n = int(num_envs)

@@ -29,6 +29,7 @@ import numpy as np
 
 from uav_threat_env.config import EnvConfig
 from uav_threat_env.env import UAVSuddenThreatEnv
+from uav_threat_env.sensing import disturbances_on
 
 #: Bump when the bank's arrays or their meaning change: old cache files are then not reused.
 BANK_FORMAT = 1
@@ -117,6 +118,9 @@ def check_compatible(configs: Sequence[EnvConfig]) -> None:
             if getattr(config, name) != getattr(first, name):
                 raise ValueError(f"one bank holds episodes of one set of step constants; EnvConfig.{name} differs: "
                                  f"{getattr(first, name)!r} and {getattr(config, name)!r}")
+    for disturbed in filter(None, map(disturbances_on, configs)):
+        raise ValueError(f"the functional core does not compute the wind and sensing options {', '.join(disturbed)}; "
+                         "leave them off")
     if first.trigger_mode != "progress":
         raise ValueError(f"EnvConfig.trigger_mode={first.trigger_mode!r}: the functional core computes 'progress' "
                          "triggers only (a 'time' trigger places its threat from the UAV's progress when it fires)")
