@@ -349,3 +349,36 @@ def test_the_batched_env_and_the_functional_bank_refuse_the_options_by_name():
             check_compatible([EnvConfig(), EnvConfig(**{name: value})])
     UAVSuddenThreatVectorEnv(num_envs=2, **OFF["wind"], **OFF["fov"]).close()  # off is accepted
     check_compatible([EnvConfig(**OFF["wind"])])
+
+
+# --- rendering ---------------------------------------------------------------------------------------------
+def test_frames_show_the_truth_and_on_request_what_the_uav_senses():
+    from uav_threat_env.render import COLORS
+
+    sensing = dict(threat_position_noise=3.0, position_noise=2.0, heading_noise=0.2, sensor_fov=1.0)
+    plain = gym.make(ENV_ID, render_mode="rgb_array", **THREATS).unwrapped
+    noisy = gym.make(ENV_ID, render_mode="rgb_array", **THREATS, **sensing).unwrapped
+    shown = gym.make(ENV_ID, render_mode="rgb_array", render_sensed=True, **THREATS, **sensing).unwrapped
+    teal = np.array(COLORS["sensed"])
+    sensed_frames = 0
+    for env in (plain, noisy, shown):
+        env.reset(seed=3)
+    for _ in range(60):
+        action = follow(plain)
+        frames = []
+        for env in (plain, noisy, shown):
+            terminated = env.step(action)[2]
+            frames.append(env.render())
+        assert np.array_equal(frames[0], frames[1])  # without render_sensed: the truth, as without sensing
+        assert not (frames[0] == teal).all(axis=2).any()
+        assert (frames[2] == teal).all(axis=2).any()  # the estimate's ring and the field of view at least
+        view = shown.planner_view()
+        for x, y in shown._renderer.world_to_pixel(view.threats[:, :2] + np.array((view.threats[0, 4], 0.0))
+                                                   if len(view.threats) else np.empty((0, 2))).tolist():
+            window = frames[2][int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3]
+            sensed_frames += bool((window == teal).all(axis=2).any())  # the hollow circle's right edge
+        if terminated:
+            break
+    assert sensed_frames >= 3
+    with pytest.raises(TypeError, match="render_sensed must be True or False"):
+        gym.make(ENV_ID, render_sensed=1)

@@ -120,7 +120,20 @@ class UAVSuddenThreatEnv(gym.Env):
     valid config for which ``reset`` cannot draw a map in ``max_map_attempts`` draws raises
     ``uav_threat_env.ScenarioError`` (a ``RuntimeError``) naming the fields to change.
 
+    ``render_sensed=True`` (keyword of ``gym.make``, or set ``env.unwrapped.render_sensed``): frames also show what
+    the UAV senses, over the truth (``uav_threat_env.render``).
+
     ``reset`` and ``step`` after ``close()`` raise ``gymnasium.error.ClosedEnvironmentError``.
+
+    ## Wind and imperfect sensing
+    Off by default. The ``wind_*`` and ``gust_*`` fields add a steady wind and Ornstein–Uhlenbeck gusts to the
+    UAV's velocity over the ground (``uav_threat_env.wind``); the sensing fields (``threat_position_noise``,
+    ``threat_velocity_noise``, ``missed_detection_probability``, ``detection_latency``, ``sensor_fov``,
+    ``position_noise``, ``heading_noise``) change what the observation and ``planner_view()`` report, alike
+    (``uav_threat_env.sensing``). The truth — physics, rewards, ``info`` (``min_clearance``, ``cost`` and
+    ``visible_threats`` count the threats that have appeared within ``sensor_range``), ``episode_log()`` and
+    ``true_view()`` — is unchanged by sensing. Their random numbers come from generators derived from
+    ``np_random`` without drawing from it, so a seed draws the same map and threats with or without them.
 
     ## Version History
     * v0: initial release. ``info["collision"]`` is "" rather than None when there is none (0.5).

@@ -15,6 +15,10 @@ palette (`COLORS`), the per-episode static layer and the per-frame moving parts:
   red, per-path labels), the UAV (disc, enlarged to at least 3 px, with a heading line; ringed red after a
   collision), and a status bar under the map (time, speed, min clearance, cumulative reward, visible threat
   count, event text, overlay note).
+* with imperfect sensing (``uav_threat_env.sensing``) the frame shows the truth (``true_view()``), and with the
+  env's ``render_sensed`` also what the UAV senses (``planner_view()``), in teal: each sensed threat as a hollow
+  circle with its sensed velocity, the estimated UAV position as a ring with its heading, and the threat
+  sensor's field of view as a wedge (when ``sensor_fov`` < π).
 
 Pillow is imported when a `Renderer` is built and matplotlib only for ``render_mode="human"``, so an env
 with ``render_mode=None`` pays nothing.
@@ -64,6 +68,7 @@ COLORS: MappingProxyType[str, RGB] = MappingProxyType({
     "text": (25, 25, 25),
     "event": (200, 0, 0),
     "success": (20, 130, 40),
+    "sensed": (0, 150, 160),          # what the UAV senses: threats (hollow), its own estimate, the field of view
 })
 
 DEFAULT_SIZE = (600, 600)
@@ -302,13 +307,16 @@ class Renderer:
 
     def draw(self, env) -> np.ndarray:
         """The current frame of ``env`` (anything with ``planner_view()``, ``episode_log()`` and ``overlay``,
-        e.g. an UAVSuddenThreatEnv after reset), whatever the render mode."""
-        return self.frame(env.planner_view(), env.episode_log(), env.overlay)
+        e.g. an UAVSuddenThreatEnv after reset), whatever the render mode: the truth (``true_view()`` when the
+        env has it), and what the UAV senses (``planner_view()``) when its ``render_sensed`` is true."""
+        truth = env.true_view() if hasattr(env, "true_view") else env.planner_view()
+        sensed = env.planner_view() if getattr(env, "render_sensed", False) else None
+        return self.frame(truth, env.episode_log(), env.overlay, sensed=sensed)
 
-    def frame(self, view, log, overlay: Overlay | None = None) -> np.ndarray:
-        """The (H, W, 3) uint8 frame of a ``PlannerView``, an ``EpisodeLog`` and an optional ``Overlay``. The
-        map layer is redrawn when the view's ``route`` or ``obstacles`` array is a new object (a new
-        episode)."""
+    def frame(self, view, log, overlay: Overlay | None = None, sensed=None) -> np.ndarray:
+        """The (H, W, 3) uint8 frame of a ``PlannerView``, an ``EpisodeLog``, an optional ``Overlay`` and an
+        optional ``PlannerView`` of what the UAV senses (drawn over the truth ``view``). The map layer is
+        redrawn when the view's ``route`` or ``obstacles`` array is a new object (a new episode)."""
         if view.route is not self._route or view.obstacles is not self._obstacles:
             self._new_episode(view, log)
         image = self._static.copy()
@@ -316,6 +324,8 @@ class Renderer:
         self._draw_sensor(draw, view)
         self._draw_trail(draw, log.trail)
         self._draw_threats(draw, view)
+        if sensed is not None:
+            self._draw_sensed(draw, view, sensed)
         if overlay is not None:
             self._draw_overlay(draw, overlay)
         self._draw_uav(draw, view, log.collision)
@@ -423,6 +433,35 @@ class Renderer:
                 draw.polygon((tx, ty, tx - ux * head - uy * head * 0.5, ty - uy * head + ux * head * 0.5,
                               tx - ux * head + uy * head * 0.5, ty - uy * head - ux * head * 0.5),
                              fill=COLORS["velocity"])
+
+    def _draw_sensed(self, draw, truth, sensed) -> None:
+        """What the UAV senses: the field-of-view wedge about the true heading, each sensed threat hollow with
+        its sensed velocity, the estimated position as a ring with the estimated heading."""
+        color, lw, s = COLORS["sensed"], self._lw, self.scale
+        half_angle = getattr(self.config, "sensor_fov", math.pi)
+        cx, cy = self.world_to_pixel(truth.uav_position).tolist()
+        if half_angle < math.pi:
+            r = truth.sensor_range * s
+            for side in (-1.0, 1.0):
+                angle = truth.uav_heading + side * half_angle
+                draw.line((cx, cy, cx + r * math.cos(angle), cy - r * math.sin(angle)), fill=color, width=lw)
+            start = -math.degrees(truth.uav_heading + half_angle)  # Pillow: degrees clockwise, rows down
+            draw.arc((cx - r, cy - r, cx + r, cy + r), start, start + math.degrees(2 * half_angle), fill=color,
+                     width=lw)
+        if len(sensed.threats):
+            centres = self.world_to_pixel(sensed.threats[:, :2]).tolist()
+            for (tx, ty), (vx, vy, radius) in zip(centres, sensed.threats[:, 2:5].tolist()):
+                r = radius * s
+                draw.ellipse((tx - r, ty - r, tx + r, ty + r), outline=color, width=2 * lw)
+                if vx or vy:
+                    draw.line((tx, ty, tx + vx * s * ARROW_SECONDS, ty - vy * s * ARROW_SECONDS), fill=color,
+                              width=lw)
+        ex, ey = self.world_to_pixel(sensed.uav_position).tolist()
+        ring = max(sensed.uav_radius * s, 3.0) + 2.0 * lw
+        draw.ellipse((ex - ring, ey - ring, ex + ring, ey + ring), outline=color, width=lw)
+        length = ring + 6.0 * lw
+        draw.line((ex, ey, ex + length * math.cos(sensed.uav_heading), ey - length * math.sin(sensed.uav_heading)),
+                  fill=color, width=lw)
 
     def _draw_overlay(self, draw, overlay: Overlay) -> None:
         if overlay is not self._overlay:
