@@ -120,6 +120,13 @@ _DENSE = dict(num_obstacles=25, num_static_threats=5, num_dynamic_threats=5, dyn
               trigger_progress_range=(0.1, 0.6))
 _DENSE_TEXT = "ten threats over the route (five static, five moving along or crossing) and 25 known obstacles"
 
+#: The threats of multi-v1, the clean reference of the disturbed suites below.
+_MULTI = dict(num_static_threats=2, num_dynamic_threats=2, dynamic_mode="mixed", trigger_progress_range=(0.15, 0.4))
+_WINDY = dict(wind_speed=3.0, wind_direction=math.pi / 2, gust_intensity=1.0, gust_time_constant=2.0)
+_NOISY = dict(threat_position_noise=1.0, threat_velocity_noise=1.0, missed_detection_probability=0.2,
+              position_noise=0.5, heading_noise=0.05)
+_LATE = dict(detection_latency=0.5, sensor_range=30.0, sensor_fov=math.pi / 3, dynamic_lead_range=(12.0, 16.5))
+
 #: Every suite version ever defined, by versioned name (``static-v1``); old versions stay runnable.
 SUITE_VERSIONS = {s.versioned_name: s for s in (
     Suite("clear", 1, 0, "no threats: the route alone (sanity: route-follow must succeed)",
@@ -155,6 +162,16 @@ SUITE_VERSIONS = {s.versioned_name: s for s in (
     Suite("dense", 1, 8, _DENSE_TEXT + " (before commit 8f248bc: eight threats, four and four, under this name)",
           _DENSE),
     Suite("dense", 2, 8, _DENSE_TEXT, _DENSE),
+    Suite("windy", 1, 9, "multi-v1's four threats in wind: a steady 4 m/s wind toward +y plus Ornstein-Uhlenbeck gusts "
+                         "(1.5 m/s per component, 2 s correlation time) pushing the UAV (uav_threat_env.wind)",
+          {**_MULTI, **_WINDY}),
+    Suite("noisy", 1, 10, "multi-v1's four threats sensed with errors: threat positions 1 m and velocities 1 m/s "
+                          "(standard deviations, per step), 20 % of detections missed per step, own position 0.5 m "
+                          "and heading 0.05 rad (uav_threat_env.sensing)",
+          {**_MULTI, **_NOISY}),
+    Suite("late", 1, 11, "multi-v1's four threats sensed late and narrowly: detected 0.5 s after they appear, within "
+                         "30 m and 60 degrees either side of the heading (uav_threat_env.sensing)",
+          {**_MULTI, **_LATE}),
 )}
 #: The newest version of each suite, by base name (what ``--suites static`` means).
 SUITES = {s.name: s for s in sorted(SUITE_VERSIONS.values(), key=lambda s: (s.index, s.version))}

@@ -63,6 +63,28 @@ def test_dense_scenes_have_six_threats_and_twenty_obstacles_or_more():
         assert static == env.config.num_static_threats and len(env.schedule) - static == env.config.num_dynamic_threats
 
 
+def test_disturbed_suites_are_multi_v1_with_their_disturbance_and_the_same_maps_and_threats():
+    multi = get_suite("multi")
+    for name, on in (("windy", "wind_speed"), ("noisy", "threat_position_noise"), ("late", "detection_latency")):
+        suite = get_suite(name)
+        assert suite.versioned_name == f"{name}-v1" and suite.index == {"windy": 9, "noisy": 10, "late": 11}[name]
+        assert {k: v for k, v in suite.overrides.items() if k in multi.overrides} == multi.overrides
+        env, clean = (gym.make(ENV_ID, **kwargs).unwrapped for kwargs in (suite.env_kwargs(0), multi.env_kwargs(0)))
+        assert getattr(env.config, on) > 0
+        for seed in suite.seeds(3):
+            env.reset(seed=seed)
+            clean.reset(seed=seed)
+            assert len(env.schedule) == 4
+            if name != "late":  # late-v1 shortens the moving threats' lead for its 30 m sensor range
+                assert np.array_equal(env.schedule.spawn, clean.schedule.spawn)
+    late = gym.make(ENV_ID, **get_suite("late").env_kwargs(0)).unwrapped.config
+    assert late.sensor_range == 30.0 and late.sensor_fov == pytest.approx(math.pi / 3)
+    windy = gym.make(ENV_ID, **get_suite("windy").env_kwargs(0)).unwrapped
+    windy.reset(seed=get_suite("windy").seeds(1)[0])
+    steady = 3.0 * np.array((math.cos(math.pi / 2), math.sin(math.pi / 2)))
+    assert windy.config.wind_speed == 3.0 and np.all(np.array(windy.wind.velocity) != steady)  # and gusts on it
+
+
 def test_new_suites_have_their_own_indices_and_disjoint_seeds():
     indices = [suite.index for suite in SUITES.values()]
     assert len(set(indices)) == len(indices)
@@ -86,6 +108,9 @@ FROZEN = {
     "fast-v1": "c0598c7c63276f53",
     "dense-v1": "0c84fa0ff127865f",
     "dense-v2": "06e62ffecb216157",
+    "windy-v1": "2b5e9d8d611eb996",
+    "noisy-v1": "92b0d231efb0d206",
+    "late-v1": "e645e04eda7bcab4",
 }
 
 
