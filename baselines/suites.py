@@ -162,8 +162,8 @@ SUITE_VERSIONS = {s.versioned_name: s for s in (
     Suite("dense", 1, 8, _DENSE_TEXT + " (before commit 8f248bc: eight threats, four and four, under this name)",
           _DENSE),
     Suite("dense", 2, 8, _DENSE_TEXT, _DENSE),
-    Suite("windy", 1, 9, "multi-v1's four threats in wind: a steady 4 m/s wind toward +y plus Ornstein-Uhlenbeck gusts "
-                         "(1.5 m/s per component, 2 s correlation time) pushing the UAV (uav_threat_env.wind)",
+    Suite("windy", 1, 9, "multi-v1's four threats in wind: a steady 3 m/s wind toward +y plus Ornstein-Uhlenbeck gusts "
+                         "(1 m/s per component, 2 s correlation time) pushing the UAV (uav_threat_env.wind)",
           {**_MULTI, **_WINDY}),
     Suite("noisy", 1, 10, "multi-v1's four threats sensed with errors: threat positions 1 m and velocities 1 m/s "
                           "(standard deviations, per step), 20 % of detections missed per step, own position 0.5 m "
