@@ -122,10 +122,10 @@ _DENSE_TEXT = "ten threats over the route (five static, five moving along or cro
 
 #: The threats of multi-v1, the clean reference of the disturbed suites below.
 _MULTI = dict(num_static_threats=2, num_dynamic_threats=2, dynamic_mode="mixed", trigger_progress_range=(0.15, 0.4))
-_WINDY = dict(wind_speed=3.0, wind_direction=math.pi / 2, gust_intensity=1.0, gust_time_constant=2.0)
+_WINDY = dict(wind_speed=2.0, wind_direction=math.pi / 2, gust_intensity=1.0, gust_time_constant=2.0)
 _NOISY = dict(threat_position_noise=1.0, threat_velocity_noise=1.0, missed_detection_probability=0.2,
               position_noise=0.5, heading_noise=0.05)
-_LATE = dict(detection_latency=0.5, sensor_range=30.0, sensor_fov=math.pi / 3, dynamic_lead_range=(12.0, 16.5))
+_LATE = dict(detection_latency=0.75, sensor_range=30.0, sensor_fov=math.pi / 4, dynamic_lead_range=(12.0, 16.5))
 
 #: Every suite version ever defined, by versioned name (``static-v1``); old versions stay runnable.
 SUITE_VERSIONS = {s.versioned_name: s for s in (
@@ -162,15 +162,16 @@ SUITE_VERSIONS = {s.versioned_name: s for s in (
     Suite("dense", 1, 8, _DENSE_TEXT + " (before commit 8f248bc: eight threats, four and four, under this name)",
           _DENSE),
     Suite("dense", 2, 8, _DENSE_TEXT, _DENSE),
-    Suite("windy", 1, 9, "multi-v1's four threats in wind: a steady 3 m/s wind toward +y plus Ornstein-Uhlenbeck gusts "
+    Suite("windy", 1, 9, "multi-v1's four threats in wind: a steady 2 m/s wind toward +y plus Ornstein-Uhlenbeck gusts "
                          "(1 m/s per component, 2 s correlation time) pushing the UAV (uav_threat_env.wind)",
           {**_MULTI, **_WINDY}),
     Suite("noisy", 1, 10, "multi-v1's four threats sensed with errors: threat positions 1 m and velocities 1 m/s "
                           "(standard deviations, per step), 20 % of detections missed per step, own position 0.5 m "
                           "and heading 0.05 rad (uav_threat_env.sensing)",
           {**_MULTI, **_NOISY}),
-    Suite("late", 1, 11, "multi-v1's four threats sensed late and narrowly: detected 0.5 s after they appear, within "
-                         "30 m and 60 degrees either side of the heading (uav_threat_env.sensing)",
+    Suite("late", 1, 11, "multi-v1's four threats sensed late and narrowly: detected 0.75 s after they appear, within "
+                         "30 m and 45 degrees either side of the heading (uav_threat_env.sensing); moving threats "
+                         "meet the route 12-16.5 m past their trigger, inside the shorter range",
           {**_MULTI, **_LATE}),
 )}
 #: The newest version of each suite, by base name (what ``--suites static`` means).

@@ -78,11 +78,12 @@ def test_disturbed_suites_are_multi_v1_with_their_disturbance_and_the_same_maps_
             if name != "late":  # late-v1 shortens the moving threats' lead for its 30 m sensor range
                 assert np.array_equal(env.schedule.spawn, clean.schedule.spawn)
     late = gym.make(ENV_ID, **get_suite("late").env_kwargs(0)).unwrapped.config
-    assert late.sensor_range == 30.0 and late.sensor_fov == pytest.approx(math.pi / 3)
+    assert late.sensor_range == 30.0 and late.sensor_fov == pytest.approx(math.pi / 4)
+    assert late.detection_latency == 0.75
     windy = gym.make(ENV_ID, **get_suite("windy").env_kwargs(0)).unwrapped
     windy.reset(seed=get_suite("windy").seeds(1)[0])
-    steady = 3.0 * np.array((math.cos(math.pi / 2), math.sin(math.pi / 2)))
-    assert windy.config.wind_speed == 3.0 and np.all(np.array(windy.wind.velocity) != steady)  # and gusts on it
+    steady = 2.0 * np.array((math.cos(math.pi / 2), math.sin(math.pi / 2)))
+    assert windy.config.wind_speed == 2.0 and np.all(np.array(windy.wind.velocity) != steady)  # and gusts on it
 
 
 def test_new_suites_have_their_own_indices_and_disjoint_seeds():
@@ -108,9 +109,9 @@ FROZEN = {
     "fast-v1": "c0598c7c63276f53",
     "dense-v1": "0c84fa0ff127865f",
     "dense-v2": "06e62ffecb216157",
-    "windy-v1": "2b5e9d8d611eb996",
+    "windy-v1": "63763a125acf7220",
     "noisy-v1": "92b0d231efb0d206",
-    "late-v1": "e645e04eda7bcab4",
+    "late-v1": "405f8b6b938af87c",
 }
 
 
