@@ -65,6 +65,7 @@ nav:
   - Getting started: getting-started.md
   - The environment: environment.md
   - Scenarios and suites: scenarios.md
+  - Wind and imperfect sensing: disturbances.md
   - Planners:
       - The paper's planner: planners/paper.md
       - Where we read the paper: planners/reading.md

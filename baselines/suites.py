@@ -25,6 +25,11 @@ were seen, under the same name; ``dense-v2`` is that definition under a name tha
 route-follow failing at least 95 % of its episodes and the feasibility oracle (``python -m baselines.oracle``,
 then the one now named ``oracle-foresight``, which knows the threats still to appear) finding a flight in at least
 95 %, on training and the then benchmark (now validation) seeds.
+
+``windy``, ``noisy`` and ``late`` are ``multi``'s threats with wind, with sensing errors, and with late, narrow
+sensing (``uav_threat_env.wind``, ``uav_threat_env.sensing``; ``docs/disturbances.md``), tuned on training and
+validation seeds only: route-follow fails all of 100 validation episodes of each, and the oracles (which see the
+truth, so they check the scenes, not the sensing) find a flight in 97-100 % (foresight) and 85-100 % (causal) of 40.
 """
 
 from __future__ import annotations
