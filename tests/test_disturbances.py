@@ -331,6 +331,7 @@ def test_own_state_noise_is_on_the_estimate_only_with_the_configured_spread(seed
     ("threat_position_noise", -0.1, r"\[0, 10\] m"), ("threat_velocity_noise", math.inf, r"\[0, 10\] m/s"),
     ("missed_detection_probability", 1.0, r"\[0, 0.95\]"), ("detection_latency", 11.0, r"\[0, 10\] s"),
     ("sensor_fov", 0.0, r"\(0, π\]"), ("sensor_fov", 3.5, r"\(0, π\]"),
+    ("lidar_fov", -1.0, r"\(0, π\]"),
     ("position_noise", 10.5, r"\[0, 10\] m"), ("heading_noise", 1.0, r"\[0, 0.785398\] rad"),
 ])
 def test_bad_disturbance_values_name_the_field_and_range(field, value, fragment):
@@ -382,3 +383,67 @@ def test_frames_show_the_truth_and_on_request_what_the_uav_senses():
     assert sensed_frames >= 3
     with pytest.raises(TypeError, match="render_sensed must be True or False"):
         gym.make(ENV_ID, render_sensed=1)
+
+
+@settings(max_examples=4)
+@given(seed=st.integers(0, 2**31 - 1), split=st.integers(1, 30))
+def test_a_copy_mid_episode_flies_and_senses_on_as_the_original(seed, split):
+    """The oracles search on ``copy.deepcopy`` of the env: a copy must meet the same gusts and sensing errors."""
+    import copy
+    import pickle
+
+    env = _make(**THREATS, **ALL_ON)
+    env.reset(seed=seed)
+    actions = np.random.default_rng(seed).uniform(-0.3, 0.3, size=(split + 30, 2))
+    for action in actions[:split]:
+        if env.step(action)[2]:
+            return
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    for action in actions[split:]:
+        steps = [e.step(action) for e in (env, *copies)]
+        for other in steps[1:]:
+            assert other[0].tobytes() == steps[0][0].tobytes() and other[1:4] == steps[0][1:4]
+        for e in copies:
+            _same_view(e.planner_view(), env.planner_view())
+        if steps[0][2]:
+            break
+
+
+# --- the range scan's field of view ------------------------------------------------------------------------
+@settings(max_examples=6)
+@given(rays=st.integers(1, 40), half_angle=st.floats(0.1, 3.0))
+def test_the_scan_rays_span_the_lidar_field_of_view(rays, half_angle):
+    from uav_threat_env.lidar import ray_directions
+
+    directions = ray_directions(rays, half_angle)
+    angles = np.arctan2(directions[:, 1], directions[:, 0])
+    assert len(angles) == rays and np.all(np.abs(angles) <= half_angle + 1e-12)
+    if rays > 1:
+        np.testing.assert_allclose((angles[0], angles[-1]), (-half_angle, half_angle), atol=1e-12)
+        np.testing.assert_allclose(np.diff(angles), 2 * half_angle / (rays - 1), atol=1e-12)
+    assert np.array_equal(ray_directions(rays, math.pi), ray_directions(rays))  # π: all around, as before
+
+
+def test_a_narrow_scan_does_not_see_behind_and_all_around_is_the_v0_scan():
+    from uav_threat_env.lidar import ray_ranges
+
+    wide, narrow = _make(lidar_rays=16), _make(lidar_rays=16, lidar_fov=math.pi / 2)
+    plain = rollout(_make(lidar_rays=16, lidar_fov=math.pi), 5, 30, np.zeros((30, 2)))
+    same = rollout(wide, 5, 30, np.zeros((30, 2)))
+    assert [o.tobytes() for o in plain[0]] == [o.tobytes() for o in same[0]]
+    observations = rollout(narrow, 5, 30, np.zeros((30, 2)))[0]
+    cfg = narrow.config
+    size = ObservationLayout.from_config(cfg).size
+    view = narrow.planner_view()
+    directions = np.column_stack([np.cos(np.linspace(-math.pi / 2, math.pi / 2, 16)),
+                                  np.sin(np.linspace(-math.pi / 2, math.pi / 2, 16))])
+    expected = ray_ranges(view.uav_position, view.uav_heading, view.obstacles, cfg.world_size, cfg.uav_radius,
+                          cfg.sensor_range, directions) / cfg.sensor_range
+    np.testing.assert_allclose(observations[-1][size:], expected, atol=1e-6)
+    # an obstacle right behind the UAV: seen by the all-round scan's backward ray, by none of the narrow one's
+    behind = np.array([[*(view.uav_position - 5.0 * np.array((math.cos(view.uav_heading),
+                                                             math.sin(view.uav_heading)))), 1.0]])
+    back = ray_ranges(view.uav_position, view.uav_heading, behind, cfg.world_size, cfg.uav_radius, 40.0, directions)
+    around = ray_ranges(view.uav_position, view.uav_heading, behind, cfg.world_size, cfg.uav_radius, 40.0,
+                        np.array(((-1.0, 0.0),)))
+    assert around[0] < 5.0 and np.all(back > around[0])

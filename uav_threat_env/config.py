@@ -178,6 +178,9 @@ class EnvConfig:
     """Nearest visible threats in the observation, in [1, 200]."""
     lidar_rays: int = 0
     """Range-scan rays appended to the observation (``uav_threat_env.lidar``), in [0, 360]; 0: none."""
+    lidar_fov: float = math.pi
+    """Half-angle the range scan's rays span about the heading (rad), in (0, π]: π all around (the default),
+    below it the rays spread evenly over [-lidar_fov, lidar_fov]."""
     approach_threats: int = 0
     """Nearest visible threats whose closest approach is appended to the observation, in [0, 200]; 0: none."""
 
@@ -418,4 +421,6 @@ def _validate_disturbances(cfg: EnvConfig) -> None:
     check_field(_finite(cfg.gust_time_constant) and 0.01 <= cfg.gust_time_constant <= 100.0, "gust_time_constant",
                 cfg.gust_time_constant, "a finite number in [0.01, 100] s")
     check_field(_finite(cfg.sensor_fov) and 0.0 < cfg.sensor_fov <= math.pi, "sensor_fov", cfg.sensor_fov,
+                "a finite number in (0, π] rad (a half-angle; π: all around)")
+    check_field(_finite(cfg.lidar_fov) and 0.0 < cfg.lidar_fov <= math.pi, "lidar_fov", cfg.lidar_fov,
                 "a finite number in (0, π] rad (a half-angle; π: all around)")

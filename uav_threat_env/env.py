@@ -70,9 +70,9 @@ class UAVSuddenThreatEnv(gym.Env):
 
     {observation_table}
     Optional slots after these (``uav_threat_env.lidar``): ``lidar_rays`` ranges (free distance along rays
-    at 2π/n steps from straight ahead, to known obstacles, visible threats and the map edge, / sensor_range,
-    in [0, 1]), then for the ``approach_threats`` nearest visible threats: time to closest approach / 10 s
-    in [0, 1] and clearance at closest approach / sensor_range in [-1, 1].
+    at 2π/n steps from straight ahead, or spread over ±``lidar_fov``, to known obstacles, visible threats and
+    the map edge, / sensor_range, in [0, 1]), then for the ``approach_threats`` nearest visible threats: time
+    to closest approach / 10 s in [0, 1] and clearance at closest approach / sensor_range in [-1, 1].
 
     ## Rewards
     Sum of weighted terms, each also returned in ``info["rewards"]``: ``progress`` (``reward_progress`` ×
@@ -603,7 +603,7 @@ def feature_options(cfg: EnvConfig) -> dict:
         return {}
     return {"lidar_rays": cfg.lidar_rays, "approach_threats": cfg.approach_threats, "world_size": cfg.world_size,
             "uav_radius": cfg.uav_radius, "sensor_range": cfg.sensor_range, "horizon": lidar.APPROACH_HORIZON,
-            "directions": lidar.ray_directions(cfg.lidar_rays)}
+            "directions": lidar.ray_directions(cfg.lidar_rays, cfg.lidar_fov)}
 
 
 def extended_space(space: spaces.Box, cfg: EnvConfig) -> spaces.Box:

@@ -25,9 +25,14 @@ APPROACH_FEATURES = ("tcpa", "dcpa")
 APPROACH_HORIZON = 10.0
 
 
-def ray_directions(n_rays: int) -> np.ndarray:
-    """(n, 2) unit vectors in the body frame, ray 0 straight ahead, counter-clockwise at 2π/n steps."""
-    angles = 2.0 * math.pi * np.arange(n_rays) / n_rays
+def ray_directions(n_rays: int, half_angle: float = math.pi) -> np.ndarray:
+    """(n, 2) unit vectors in the body frame. All around (``half_angle`` π): ray 0 straight ahead,
+    counter-clockwise at 2π/n steps. A field of view (``half_angle`` < π, ``EnvConfig.lidar_fov``): evenly from
+    -half_angle (right) to +half_angle (left), one ray straight ahead when n is 1."""
+    if half_angle >= math.pi:
+        angles = 2.0 * math.pi * np.arange(n_rays) / n_rays
+    else:
+        angles = np.linspace(-half_angle, half_angle, n_rays) if n_rays > 1 else np.zeros(n_rays)
     return np.column_stack([np.cos(angles), np.sin(angles)])
 
 

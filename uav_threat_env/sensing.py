@@ -20,8 +20,9 @@ What is modelled (``EnvConfig`` fields):
   exact (an airspeed sensor). The route progress and cross-track of the observation are those of the estimate.
 
 Left out: tracking (no filter smooths the errors over time, there are no false alarms or track swaps), errors
-correlated in time (an estimator's drift), range-dependent noise, occlusion by obstacles, and a field of view
-for the range scan (``lidar_rays`` sees all around; its threats are the sensed ones, at their estimates).
+correlated in time (an estimator's drift), range-dependent noise and occlusion by obstacles. The range scan
+(``lidar_rays``, with its own field of view ``lidar_fov``) sees the sensed threats, at their estimates, from the
+estimated pose.
 
 A ``Sensor`` draws from its own generator, derived by the env from its ``np_random`` without consuming it, and
 draws the same numbers every step whatever is visible, so a seed fixes every error.
