@@ -21,12 +21,16 @@ import uav_threat_env  # noqa: F401  (registers the env)
 from baselines.suites import SUITES
 from uav_threat_env import ENV_ID, EnvConfig
 from uav_threat_env.functional import COLLISION_NAMES, build_bank, save_bank
+from uav_threat_env.sensing import disturbances_on
 
 ROOT = Path(__file__).resolve().parent.parent
 EPISODES_PER_SUITE = 2
 POLICIES = ("random", "follow")
 #: Longest replay: the time limit.
 STEPS = 400
+#: The suites the core computes: not those with wind or sensing options, which it refuses by name
+#: (``tests/test_disturbances.py``).
+CORE_SUITES = {name: suite for name, suite in SUITES.items() if not disturbances_on(EnvConfig(**suite.env_kwargs(0)))}
 ATOL = 1e-9
 OBS_ATOL = 1e-6
 INFO_FLOATS = ("cost", "min_clearance", "route_progress", "time")
@@ -35,7 +39,7 @@ INFO_FLOATS = ("cost", "min_clearance", "route_progress", "time")
 def _episodes():
     """(suite name, config, seed, policy) of every replayed episode; the paper suite cycles its scenarios."""
     out = []
-    for name, suite in SUITES.items():
+    for name, suite in CORE_SUITES.items():
         for i, seed in enumerate(suite.seeds(EPISODES_PER_SUITE)):
             config = EnvConfig(**suite.env_kwargs(i))
             for policy in POLICIES:
@@ -141,7 +145,7 @@ def _compare(i, ref, out):
             np.testing.assert_allclose(out[f"info/{key}"][i, k], info[key], rtol=0, atol=ATOL, err_msg=f"{key} {k}")
 
 
-@pytest.mark.parametrize("suite", list(SUITES))
+@pytest.mark.parametrize("suite", list(CORE_SUITES))
 def test_whole_episodes_match_the_reference_env(replayed, suite):
     episodes, references, _, out = replayed
     compared = 0

@@ -35,7 +35,8 @@ MAX_GRID_CELLS_PER_SIDE = 500
 MAX_ROUTE_SAMPLES_PER_SIDE = 5000
 #: Largest ``max_yaw_rate`` (rad/s): a full turn per second, as ``max_speed`` <= 100 m/s bounds the speed.
 MAX_YAW_RATE = 2 * math.pi
-#: Largest ``wind_speed`` (m/s): a strong breeze pushes a 8-12 m/s UAV backwards; sub-steps stay bounded.
+#: Largest ``wind_speed`` (m/s): above the default ``max_speed``, so a UAV can be blown backwards; the sub-steps of
+#: a step grow with the wind's speed in it.
 MAX_WIND_SPEED = 20.0
 #: Largest ``gust_intensity`` (m/s, standard deviation per component).
 MAX_GUST_INTENSITY = 10.0
@@ -91,7 +92,8 @@ class EnvConfig:
     per second)."""
     dt: float = 0.1
     """Control period, one env step (s), in (0, 1]. With max_speed <= 100 m/s, threat speeds <= 50 m/s and
-    uav_radius >= 0.05 m a step takes at most 3000 physics sub-steps."""
+    uav_radius >= 0.05 m a step takes at most 3000 physics sub-steps (without wind; with it, 20 more per m/s of
+    wind in that step)."""
     goal_radius: float = 2.0
     """Distance to the goal that counts as reached (m)."""
 
