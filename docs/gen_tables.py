@@ -300,7 +300,7 @@ def decision_time_figure(episodes: list[dict], results: Iterable[Mapping]):
 
 # --- the sealed test split ------------------------------------------------------------------------------
 #: The benchmark run on the sealed test seeds that the headline table comes from.
-TEST_RUN = ROOT / "results" / "test-0.5"
+TEST_RUN = ROOT / "results" / "test-0.5-300"
 #: The comparisons the headline states, each an exact McNemar test on the same episodes, Holm across suites.
 TEST_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("paper-multi", "paper"),
               ("dwa", "vo"))
@@ -338,6 +338,62 @@ def test_split_markdown(run: Path = TEST_RUN, pairs=TEST_PAIRS) -> str:
     return "\n".join(lines)
 
 
+#: The agents' run on the same test seeds (the first 100 of each suite's test split) and its configurations:
+#: each configuration's training seeds, in seed order, pooled with the two-level bootstrap.
+AGENT_RUN = ROOT / "results" / "test-0.5-agents"
+AGENT_CONFIGS = {
+    "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip", "sb3:models/seeds/ppo_candidate_multi_s1.zip",
+                            "sb3:models/seeds/ppo_candidate_multi_s2.zip"),
+    "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip", "sb3:models/seeds/ppo_dagger_finetune_s1.zip",
+                            "sb3:models/seeds/ppo_dagger_finetune_s2.zip"),
+    "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip",),
+}
+#: Each configuration's seeds against the planner it is measured by (paired, on the episodes both flew).
+AGENT_PAIRS = (("ppo_candidate_multi", "paper-multi"), ("ppo_dagger_finetune", "paper-multi-noguard"),
+               ("ppo_dagger_finetune", "dwa"))
+
+
+def agents_test_markdown(run: Path = AGENT_RUN, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
+                         pairs=AGENT_PAIRS) -> str:
+    """The agents on the test split: success [two-level bootstrap over training seeds, then episodes; exact for
+    one seed] per configuration × suite, and per training seed the paired verdicts against ``pairs``' planners
+    (exact McNemar on the same episodes, Holm across the suites)."""
+    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
+
+    episodes, _ = load_results([run])
+    flown = {(r["suite"], int(r["seed"]), int(r["episode"])) for r in episodes}
+    planner_episodes = [r for r in load_results([planners])[0]
+                        if (r["suite"], int(r["seed"]), int(r["episode"])) in flown]
+    members = {spec: (name, seed) for name, specs in configs.items() for seed, spec in enumerate(specs)}
+    rows = leaderboard_rows(episodes, members)
+    suites = list(dict.fromkeys(r["suite"] for r in rows))
+    cell = {(r["policy"], r["suite"]): r for r in rows}
+    lines = ["| configuration | seeds | " + " | ".join(s.rsplit("-", 1)[0] for s in suites) + " | mean |",
+             "|---|---|" + "---|" * (len(suites) + 1)]
+    for name in configs:
+        cells = [f"{float(cell[name, s]['success']):.2f} [{float(cell[name, s]['success_low']):.2f}, "
+                 f"{float(cell[name, s]['success_high']):.2f}]" for s in suites]
+        mean = float(np.mean([float(cell[name, s]["success"]) for s in suites]))
+        lines.append(f"| `{name}` | {cell[name, suites[0]]['seeds']} | " + " | ".join(cells) + f" | {mean:.2f} |")
+    n = sorted({int(r["distinct_episodes"]) for r in rows})
+    lines += ["", f"Success over the first {'/'.join(map(str, n))} episodes of each suite's **test** split, every "
+              "training seed on the same episodes [95 % interval: two-level bootstrap, seeds then episodes; exact "
+              "Clopper–Pearson for one seed]. Paired verdicts per training seed against a planner on the same "
+              "episodes (exact McNemar, Holm-corrected across the suites):"]
+    both = episodes + planner_episodes
+    for name, planner in pairs:
+        said = []
+        for seed, spec in enumerate(configs[name]):
+            verdicts = [v for v in pairwise_verdicts(both, pairs=[(spec, planner)]) if v["verdict"] != "tie"]
+            ways = {way: [f"{v['suite'].rsplit('-', 1)[0]} ({v['a_only']}–{v['b_only']})" for v in verdicts
+                          if v["verdict"].startswith(spec) == (way == "wins")] for way in ("wins", "loses")}
+            said.append(f"seed {seed} " + ("; ".join(f"{way} {', '.join(got)}" for way, got in ways.items() if got)
+                                           or "ties everywhere"))
+        lines.append(f"* `{name}` vs `{planner}` (episodes only the agent / only the planner succeeded in): "
+                     + "; ".join(said) + "; a tie on every other suite")
+    return "\n".join(lines)
+
+
 # --- blocks -------------------------------------------------------------------------------------------
 def replace_block(text: str, name: str, body: str) -> str:
     """``text`` with the lines between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` replaced by ``body``."""
@@ -351,9 +407,10 @@ def replace_block(text: str, name: str, body: str) -> str:
 def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, str]]:
     """The generated text of every block, by file and block name."""
     return {
-        ROOT / "README.md": {"test-leaderboard": test_split_markdown(), "leaderboard": leaderboard_markdown(results),
+        ROOT / "README.md": {"test-leaderboard": test_split_markdown(), "test-agents": agents_test_markdown(),
                              "demo-time": demo_time_markdown(episodes)},
         ROOT / "docs" / "leaderboard.md": {"test-leaderboard": test_split_markdown(),
+                                           "test-agents": agents_test_markdown(),
                                            "leaderboard": leaderboard_markdown(results),
                                            "full-table": full_table_markdown(results)},
         ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},

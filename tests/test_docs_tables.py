@@ -51,10 +51,21 @@ def test_committed_blocks_equal_the_generator_output(committed):
     assert gen.main(["--check"]) == 0
 
 
-def test_readme_leaderboard_is_every_policy_by_every_suite(committed):
-    results, _ = committed
+def test_agents_block_pools_each_configurations_seeds_on_the_test_split():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    block = readme.split("<!-- BEGIN leaderboard")[1].split("<!-- END leaderboard -->")[0]
+    block = readme.split("<!-- BEGIN test-agents")[1].split("<!-- END test-agents -->")[0]
+    rows = {line.split("`")[1]: line.split(" | ")[1] for line in block.splitlines() if line.startswith("| `")}
+    assert rows == {name: str(len(specs)) for name, specs in gen.AGENT_CONFIGS.items()}  # the seeds column
+    assert "**test** split" in block and "two-level bootstrap" in block
+    for name, planner in gen.AGENT_PAIRS:  # a verdict line per pair, naming every training seed
+        (line,) = [line for line in block.splitlines() if line.startswith(f"* `{name}` vs `{planner}`")]
+        assert all(f"seed {seed} " in line for seed in range(len(gen.AGENT_CONFIGS[name])))
+
+
+def test_validation_leaderboard_is_every_policy_by_every_suite(committed):
+    results, _ = committed
+    page = (ROOT / "docs" / "leaderboard.md").read_text(encoding="utf-8")
+    block = page.split("<!-- BEGIN leaderboard")[1].split("<!-- END leaderboard -->")[0]
     policies = {gen.label(r["policy"]) for r in results}
     suites = {r["suite"] for r in results}
     assert len(policies) == 15 and len(suites) == 8 and len(results) == 15 * 8
