@@ -29,7 +29,7 @@ import math
 import os
 import re
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -306,24 +306,25 @@ TEST_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("
               ("dwa", "vo"))
 
 
-def test_split_markdown(run: Path = TEST_RUN, pairs=TEST_PAIRS) -> str:
-    """The headline: success [exact 95 % interval] per policy × suite of the test-split run, and every paired
-    verdict of ``pairs`` that is not a tie (``baselines.bench.leaderboard_stats``)."""
+def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS) -> str:
+    """The headline: success [exact 95 % interval] per policy × suite of the test-split run(s), and every paired
+    verdict of ``pairs`` that is not a tie (``baselines.bench.leaderboard_stats``). A cell a policy did not fly
+    is "–" (and the policy's mean is over the suites it flew)."""
     from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
 
-    episodes, results = load_results([run])
+    episodes, results = load_results([run] if isinstance(run, Path) else list(run))
     rows = leaderboard_rows(episodes, result_rows=results)
     suites = list(dict.fromkeys(r["suite"] for r in rows))
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     cell = {(r["policy"], r["suite"]): r for r in rows}
-    mean = {p: float(np.mean([float(cell[p, s]["success"]) for s in suites])) for p in policies}
+    mean = {p: float(np.mean([float(cell[p, s]["success"]) for s in suites if (p, s) in cell])) for p in policies}
     policies.sort(key=lambda p: -mean[p])
     lines = ["| policy | " + " | ".join(s.rsplit("-", 1)[0] for s in suites) + " | mean |",
              "|---|" + "---|" * (len(suites) + 1)]
     for p in policies:
         cells = [f"{float(cell[p, s]['success']):.2f} [{float(cell[p, s]['success_low']):.2f}, "
-                 f"{float(cell[p, s]['success_high']):.2f}]" for s in suites]
-        lines.append(f"| `{p}` | " + " | ".join(cells) + f" | {mean[p]:.2f} |")
+                 f"{float(cell[p, s]['success_high']):.2f}]" if (p, s) in cell else "–" for s in suites]
+        lines.append(f"| `{label(p)}` | " + " | ".join(cells) + f" | {mean[p]:.2f} |")
     n = sorted({int(r["episodes"]) for r in rows})
     lines += ["", f"Success over {'/'.join(map(str, n))} episodes per cell of the sealed **test** split "
               f"[95 % exact Clopper–Pearson interval]; suites {', '.join(f'`{s}`' for s in suites)}. Paired "
@@ -394,6 +395,12 @@ def agents_test_markdown(run: Path = AGENT_RUN, planners: Path = TEST_RUN, confi
     return "\n".join(lines)
 
 
+#: The disturbed suites on the test split, against multi-v1 (their clean twin): the planners, and two agents on
+#: the suites their observation allows (late-v1's 30 m sensor range is not the models' 40 m).
+DISTURBED_RUNS = (ROOT / "results" / "test-0.5-disturbed", ROOT / "results" / "test-0.5-disturbed-agents")
+DISTURBED_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("dwa", "vo"))
+
+
 # --- blocks -------------------------------------------------------------------------------------------
 def replace_block(text: str, name: str, body: str) -> str:
     """``text`` with the lines between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` replaced by ``body``."""
@@ -414,6 +421,7 @@ def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, st
                                            "leaderboard": leaderboard_markdown(results),
                                            "full-table": full_table_markdown(results)},
         ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},
+        ROOT / "docs" / "disturbances.md": {"test-disturbed": test_split_markdown(DISTURBED_RUNS, DISTURBED_PAIRS)},
     }
 
 

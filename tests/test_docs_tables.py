@@ -45,7 +45,7 @@ def test_committed_blocks_equal_the_generator_output(committed):
     results, episodes = committed
     rendered = gen.render(results, episodes)
     assert set(rendered) == {ROOT / "README.md", ROOT / "docs" / "leaderboard.md", ROOT / "docs" / "performance.md",
-                             ROOT / "docs" / "seed_stats.md"}
+                             ROOT / "docs" / "seed_stats.md", ROOT / "docs" / "disturbances.md"}
     for path, text in rendered.items():
         assert path.read_text(encoding="utf-8") == text, f"{path.name} is out of date: run python docs/gen_tables.py"
     assert gen.main(["--check"]) == 0
