@@ -21,6 +21,7 @@ import argparse
 import os
 import statistics
 import time
+from functools import partial
 
 os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
 
@@ -35,23 +36,25 @@ from uav_threat_env.functional import Core, build_bank, cached_bank  # noqa: E40
 
 
 def core_runner(core: Core, n: int, steps: int):
-    """A jitted rollout of ``steps`` batch steps of ``n`` copies, and its first carry."""
-    params = core.params
+    """A jitted rollout of ``steps`` batch steps of ``n`` copies (the bank passed as an argument, as a trainer
+    does, not folded into the program as constants), and its first carry. Every observation is read (summed),
+    as a policy would: an unread observation is not computed at all."""
 
-    def body(carry, _):
+    def body(carry, _, params):
         state, key = carry
         key, k_action, k_reset = jax.random.split(key, 3)
         action = jax.random.uniform(k_action, (n, 2), core.dtype, -1.0, 1.0)
         state, obs, reward, terminated, truncated, _ = core.step_batch(state, action, k_reset, params)
-        return (state, key), (reward.sum(), (terminated | truncated).sum())
+        return (state, key), (reward.sum() + obs.sum(), (terminated | truncated).sum())
 
     @jax.jit
-    def rollout(state, key):
-        (state, key), (rewards, ends) = jax.lax.scan(body, (state, key), None, length=steps)
+    def rollout(state, key, params):
+        (state, key), (rewards, ends) = jax.lax.scan(lambda c, x: body(c, x, params), (state, key), None,
+                                                     length=steps)
         return state, key, rewards.sum(), ends.sum()
 
-    state, _ = core.reset_batch(jax.random.PRNGKey(0), params, n)
-    return rollout, (state, jax.random.PRNGKey(1))
+    state, _ = core.reset_batch(jax.random.PRNGKey(0), core.params, n)
+    return partial(rollout, params=core.params), (state, jax.random.PRNGKey(1))
 
 
 def core_rate(rollout, carry, n: int, steps: int) -> tuple[float, tuple, int]:

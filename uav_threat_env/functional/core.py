@@ -207,8 +207,8 @@ class Core:
         speed = state.speed
         fastest = jnp.minimum(jnp.maximum(speed, speed + acceleration * cfg.dt), cfg.max_speed) + fastest_threat
         substeps = jnp.maximum(1, jnp.ceil(fastest * cfg.dt / cfg.uav_radius)).astype(jnp.int32)
-        pos, heading, speed, body, contact, taken = self._integrate(p, state, acceleration, yaw * cfg.max_yaw_rate,
-                                                                   substeps, appeared)
+        pos, heading, speed, body, contact, taken = _once(lambda: self._integrate(
+            p, state, acceleration, yaw * cfg.max_yaw_rate, substeps, appeared), _one(p))
         h = cfg.dt / substeps.astype(f)
         elapsed = jnp.where(taken == substeps, jnp.asarray(cfg.dt, f), taken.astype(f) * h)
         threat_pos = jnp.where(appeared[:, None], state.threat_pos + p.velocity[row] * elapsed, state.threat_pos)
@@ -288,8 +288,7 @@ class Core:
             taken = taken + live.astype(jnp.int32)
             contact = jnp.where(live, kind, contact).astype(jnp.int32)
         heading = jnp.arctan2(jnp.sin(heading), jnp.cos(heading))
-        # materialised here: XLA would otherwise fuse (recompute) the sub-steps into every consumer
-        return jax.lax.optimization_barrier((pos, heading, speed, body, contact, taken))
+        return pos, heading, speed, body, contact, taken
 
     def _project(self, p: Params, row, pos, hint):
         """``Route.project(pos, hint, window)``: the nearest point of segments hint - window .. hint + window
@@ -346,45 +345,65 @@ class Core:
         return jnp.minimum(nearest, jnp.min(jnp.where(visible, clear_t, jnp.inf), initial=jnp.inf))
 
     def observation(self, state: State, p: Params) -> jax.Array:
-        """``ObservationBuilder.build`` of a state: the (obs_size,) float32 observation."""
-        cfg, layout, f, row = self.config, self.layout, self.dtype, state.row
-        offset_o, clear_o, offset_t, clear_t, visible = self._sense(p, state)
+        """``ObservationBuilder.build`` of a state: the (obs_size,) float32 observation.
+
+        Written per value over the (few) obstacles and threats, so that under ``vmap`` every operation is
+        elementwise over the copies (vectorised over N) rather than a small reduction per copy; only the
+        nearest ``observed_*`` rows are transformed to the body frame."""
+        cfg, layout, row = self.config, self.layout, state.row
+        r, scale = cfg.uav_radius, layout.position_scale
         heading, speed, pos = state.heading, state.speed, state.pos
+        px, py = pos[0], pos[1]
         c, s = jnp.cos(heading), jnp.sin(heading)
-        inv = 1.0 / layout.position_scale
+        inv = 1.0 / scale
         error = heading - p.headings[row, state.index]
         goal = p.goal[row]
-        gx, gy = goal[0] - pos[0], goal[1] - pos[1]
+        gx, gy = goal[0] - px, goal[1] - py
         goal_distance = jnp.sqrt(gx * gx + gy * gy)
         far = goal_distance > 0
         safe = jnp.where(far, goal_distance, 1.0)
         gx, gy = jnp.where(far, gx / safe, gx), jnp.where(far, gy / safe, gy)
-        ego = jnp.stack([speed / layout.max_speed, jnp.sin(error), jnp.cos(error), state.cross * inv,
-                         state.route_s / p.length[row], c * gx + s * gy, c * gy - s * gx,
-                         goal_distance / layout.world_diagonal])
+        out = [speed / layout.max_speed, jnp.sin(error), jnp.cos(error), state.cross * inv,
+               state.route_s / p.length[row], c * gx + s * gy, c * gy - s * gx, goal_distance / layout.world_diagonal]
         r00, r01, r10, r11 = c * inv, -s * inv, s * inv, c * inv  # world offset . rot = body offset / scale
 
-        def body(offset):
-            return jnp.stack([offset[..., 0] * r00 + offset[..., 1] * r10, offset[..., 0] * r01 + offset[..., 1] * r11],
-                             axis=-1)
+        def body(ox, oy):
+            return [ox * r00 + oy * r10, ox * r01 + oy * r11]
 
         ahead = jnp.minimum(state.index + p.stride[row] * jnp.arange(1, cfg.route_lookahead_points + 1),
                             p.last[row])
-        route = body(p.points[row, ahead] - pos).reshape(-1)
-        obstacle_rows = jnp.concatenate([body(offset_o), (clear_o * inv)[:, None],
-                                         jnp.minimum(p.obstacles[row, :, 2] / layout.position_scale, 1.0)[:, None],
-                                         jnp.ones((self.n_obstacles, 1), f)], axis=1)
-        obstacle_block = _nearest(obstacle_rows, jnp.where(p.obstacle_mask[row], clear_o, jnp.inf),
-                                  p.obstacle_mask[row], layout.observed_obstacles)
-        relative = body(p.velocity[row])  # minus the UAV's own velocity, (speed, 0) in its body frame
-        relative = jnp.stack([relative[:, 0] - speed * inv, relative[:, 1]], axis=1) * (
-            layout.position_scale / p.speed_scale[row])
-        threat_rows = jnp.concatenate([body(offset_t), relative, (clear_t * inv)[:, None],
-                                       jnp.minimum(p.threat_radius[row] / layout.position_scale, 1.0)[:, None],
-                                       p.dynamic[row][:, None], jnp.ones((self.n_threats, 1), f)], axis=1)
-        threat_block = _nearest(threat_rows, jnp.where(visible, clear_t, jnp.inf), visible, layout.observed_threats)
-        out = jnp.concatenate([ego, route, obstacle_block, threat_block])
-        return jnp.clip(out, -1.0, 1.0).astype(jnp.float32)
+        route = p.points[row, ahead]
+        for k in range(cfg.route_lookahead_points):
+            out += body(route[k, 0] - px, route[k, 1] - py)
+        obstacles = p.obstacles[row]
+        ox = [obstacles[j, 0] - px for j in range(self.n_obstacles)]
+        oy = [obstacles[j, 1] - py for j in range(self.n_obstacles)]
+        radius = [obstacles[j, 2] for j in range(self.n_obstacles)]
+        clear = [jnp.sqrt(x ** 2 + y ** 2) - (rad + r) for x, y, rad in zip(ox, oy, radius)]
+        mask = p.obstacle_mask[row]
+        present = [mask[j] for j in range(self.n_obstacles)]
+        one = _one(p)
+        for index, shown in _once(lambda: _nearest_indices(clear, present, layout.observed_obstacles), one):
+            x, y, cl, rad = (_pick(v, index) for v in (ox, oy, clear, radius))
+            values = body(x, y) + [cl * inv, jnp.minimum(rad / scale, 1.0), jnp.ones_like(cl)]
+            out += [jnp.where(shown, v, 0.0) for v in values]
+        t = self.n_threats
+        tx = [state.threat_pos[j, 0] - px for j in range(t)]
+        ty = [state.threat_pos[j, 1] - py for j in range(t)]
+        t_radius = [p.threat_radius[row, j] for j in range(t)]
+        t_clear = [jnp.sqrt(x ** 2 + y ** 2) - (rad + r) for x, y, rad in zip(tx, ty, t_radius)]
+        visible = [(j < state.next_threat) & (cl <= cfg.sensor_range - r) for j, cl in enumerate(t_clear)]
+        velocity, dynamic = p.velocity[row], p.dynamic[row]
+        relative_scale = scale / p.speed_scale[row]
+        for index, shown in _once(lambda: _nearest_indices(t_clear, visible, layout.observed_threats), one):
+            x, y, cl, rad, vx, vy, dyn = (_pick(v, index) for v in (
+                tx, ty, t_clear, t_radius, [velocity[j, 0] for j in range(t)], [velocity[j, 1] for j in range(t)],
+                [dynamic[j] for j in range(t)]))
+            relative = body(vx, vy)  # minus the UAV's own velocity, (speed, 0) in its body frame
+            values = body(x, y) + [(relative[0] - speed * inv) * relative_scale, relative[1] * relative_scale,
+                                   cl * inv, jnp.minimum(rad / scale, 1.0), dyn, jnp.ones_like(cl)]
+            out += [jnp.where(shown, v, 0.0) for v in values]
+        return jnp.stack([jnp.clip(v, -1.0, 1.0).astype(jnp.float32) for v in out])
 
     def info(self, state: State, p: Params) -> dict:
         """``info`` of the env's step for a state ``transition`` returned (the reset's for a first state)."""
@@ -406,7 +425,7 @@ class Core:
 
     def step_to(self, state: State, action, row, p: Params):
         """``step`` with the bank row of the next episode given (used where the copy ends)."""
-        moved = self.transition(state, action, p)
+        moved = _once(lambda: self.transition(state, action, p), _one(p))
         obs = self.observation(moved, p)
         truncated = (moved.steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else jnp.zeros((), bool))
@@ -431,19 +450,53 @@ class Core:
         return jax.vmap(self.step_to, in_axes=(0, 0, 0, None))(state, action, rows, p)
 
 
-def _nearest(rows, clearance, present, count: int):
-    """The ``count`` rows of least clearance, nearest first, flattened; rows past the number present are 0."""
-    picked = []
-    remaining = clearance
+def _nearest_indices(clearance: list, present: list, count: int) -> list:
+    """(index, shown) of the ``count`` least clearances among the present ones (``present`` None: all are),
+    nearest first (the first of equal ones, as ``argmin``); ``shown`` is False past the number present (those
+    rows are 0). Written as scalar comparisons, so that under ``vmap`` they are elementwise over the copies."""
+    out = []
+    if present is None:  # all present
+        remaining, n_present = list(clearance), len(clearance)
+    else:
+        remaining = [jnp.where(ok, value, jnp.inf) for value, ok in zip(clearance, present)]
+        n_present = sum(ok.astype(jnp.int32) for ok in present) if present else 0
     for k in range(count):
-        if k >= rows.shape[0]:
-            picked.append(jnp.zeros(rows.shape[1], rows.dtype))
+        if k >= len(remaining):
+            out.append((jnp.zeros((), jnp.int32), jnp.zeros((), bool)))
             continue
-        one = jnp.arange(rows.shape[0]) == jnp.argmin(remaining)
-        shown = k < jnp.sum(present)
-        picked.append(jnp.where(shown, jnp.sum(jnp.where(one[:, None], rows, 0.0), axis=0), 0.0))
-        remaining = jnp.where(one, jnp.inf, remaining)
-    return jnp.concatenate(picked)
+        best, index = remaining[0], jnp.zeros((), jnp.int32)
+        for j in range(1, len(remaining)):
+            closer = remaining[j] < best
+            best, index = jnp.where(closer, remaining[j], best), jnp.where(closer, j, index)
+        out.append((index, k < n_present))
+        remaining = [jnp.where(index == j, jnp.inf, value) for j, value in enumerate(remaining)]
+    return out
+
+
+def _pick(values: list, index):
+    """``values[index]`` for a list of scalars and a traced index (a chain of selects; 0 for an empty list)."""
+    if not values:
+        return jnp.zeros(())
+    out = values[0]
+    for j in range(1, len(values)):
+        out = jnp.where(index == j, values[j], out)
+    return out
+
+
+def _one(p: Params):
+    """A traced int32 1 that XLA can neither fold nor bound (the bank's first look-ahead stride over itself: it
+    is >= 1): a loop of ``_one`` iterations is not replaced by a select."""
+    return p.stride[0] // p.stride[0]
+
+
+def _once(fn, one):
+    """``fn()`` computed once into buffers that XLA does not fuse into the consumers: evaluated inside a while
+    loop of ``one`` (a traced 1) iterations. Without it XLA's CPU backend (which drops
+    ``lax.optimization_barrier``) fuses shared intermediates into each of their consumers and recomputes them
+    there: the sub-steps into every value of the observation, the nearest-obstacle search into each of its rows.
+    Under ``vmap`` it stays one loop over the batch (the trip count is not batched)."""
+    init = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(fn))
+    return jax.lax.while_loop(lambda c: c[0] < one, lambda c: (c[0] + 1, fn()), (jnp.zeros((), jnp.int32), init))[1]
 
 
 def _segments(bank: Bank) -> np.ndarray:
