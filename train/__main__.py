@@ -113,14 +113,9 @@ def main(argv: list[str] | None = None) -> None:
     except NothingToTrain as done:
         print(done, file=sys.stderr)
         return
-    import yaml
+    from train.trainer import closing_line
 
-    last = yaml.safe_load((args.out / "summary.yaml").read_text())["sessions"][-1]
-    rate = last["eval_success_rate"]
-    print(f"{config['algo']} / {config['action']}: {model.num_timesteps} timesteps "
-          f"({last['end_timesteps'] - last['start_timesteps']} this session) in {last['wall_time_s']:.1f} s; "
-          f"eval success {'n/a' if rate is None else f'{rate:.2f}'}, mean reward {last['eval_mean_reward']:.1f}; "
-          f"wrote {args.out}/model.zip", file=sys.stderr)
+    print(closing_line(args.out, f"{config['algo']} / {config['action']}", model.num_timesteps), file=sys.stderr)
 
 
 if __name__ == "__main__":

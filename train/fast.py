@@ -352,14 +352,9 @@ def main(argv: list[str] | None = None) -> None:
     except ConfigError as error:
         print(f"python -m train.fast: error: {error}", file=sys.stderr)
         sys.exit(2)
-    import yaml
+    from train.trainer import closing_line
 
-    last = yaml.safe_load((args.out / "summary.yaml").read_text())["sessions"][-1]
-    rate = last["eval_success_rate"]
-    print(f"ppo / continuous (train.fast): {result['timesteps']} timesteps in {last['wall_time_s']:.1f} s "
-          f"({last['train_steps_per_s']} steps/s after the first update); eval success "
-          f"{'n/a' if rate is None else f'{rate:.2f}'}, mean reward {last['eval_mean_reward']:.1f}; "
-          f"wrote {args.out}/model.zip", file=sys.stderr)
+    print(closing_line(args.out, "ppo / continuous (train.fast)", result["timesteps"]), file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -446,6 +446,18 @@ def planned_timesteps(model, config: dict) -> int:
     return int(model.num_timesteps + -(-remaining // step) * step)
 
 
+def closing_line(out: Path, label: str, timesteps: int) -> str:
+    """The line ``python -m train`` and ``python -m train.fast`` print when a run ends, from the last session of
+    ``out/summary.yaml`` (with its ``train_steps_per_s`` when the session has one)."""
+    last = yaml.safe_load((out / "summary.yaml").read_text())["sessions"][-1]
+    rate = last["eval_success_rate"]
+    speed = (f", {last['train_steps_per_s']} steps/s after the first update" if last.get("train_steps_per_s")
+             is not None else "")
+    return (f"{label}: {timesteps} timesteps ({last['end_timesteps'] - last['start_timesteps']} this session) in "
+            f"{last['wall_time_s']:.1f} s{speed}; eval success {'n/a' if rate is None else f'{rate:.2f}'}, "
+            f"mean reward {last['eval_mean_reward']:.1f}; wrote {out}/model.zip")
+
+
 def _append_summary(out: Path, session: dict) -> None:
     path = out / "summary.yaml"
     sessions = (yaml.safe_load(path.read_text()) or {}).get("sessions", []) if path.is_file() else []
