@@ -257,3 +257,22 @@ def test_bad_bank_size_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         fast.parse_args(["--out", str(tmp_path / "run"), "--bank-size", "0"])
     assert exit_info.value.code == 2 and "--bank-size" in capsys.readouterr().err
+
+
+def test_the_closing_line_reads_the_last_session_of_the_summary(tmp_path):
+    """``python -m train`` and ``python -m train.fast`` print it from ``summary.yaml``'s last session; the
+    steps/s only where the session measured it (train.fast's)."""
+    from train.trainer import closing_line
+
+    first = {"start_timesteps": 0, "end_timesteps": 1000, "wall_time_s": 3.0, "eval_success_rate": 0.1,
+             "eval_mean_reward": 1.0}
+    last = {"start_timesteps": 1000, "end_timesteps": 4096, "wall_time_s": 12.34, "eval_success_rate": None,
+            "eval_mean_reward": -7.25, "train_steps_per_s": 51234}
+    (tmp_path / "summary.yaml").write_text(yaml.safe_dump({"sessions": [first, last]}))
+    line = closing_line(tmp_path, "ppo / continuous (train.fast)", 4096)
+    assert line == (f"ppo / continuous (train.fast): 4096 timesteps (3096 this session) in 12.3 s, 51234 steps/s "
+                    f"after the first update; eval success n/a, mean reward -7.2; wrote {tmp_path}/model.zip")
+    (tmp_path / "summary.yaml").write_text(yaml.safe_dump({"sessions": [first]}))
+    assert closing_line(tmp_path, "ppo / continuous", 1000) == (
+        f"ppo / continuous: 1000 timesteps (1000 this session) in 3.0 s; eval success 0.10, mean reward 1.0; "
+        f"wrote {tmp_path}/model.zip")

@@ -92,11 +92,25 @@ def replayed(tmp_path_factory):
                     str(folder / "actions.npy"), str(folder / "out.npz")], env=env, check=True, cwd=ROOT)
     with np.load(folder / "out.npz", allow_pickle=False) as data:
         out = {key: data[key] for key in data.files}
-    return episodes, references, bank, out
+    return episodes, references, bank, out, folder
+
+
+@pytest.fixture(scope="module")
+def replayed32(replayed):
+    """The same replays on a float32 core (the training dtype; default XLA flags, fused multiply-adds allowed)."""
+    folder = replayed[4]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+           "XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
+    env.pop("JAX_ENABLE_X64", None)
+    subprocess.run([sys.executable, str(ROOT / "tests" / "functional_replay.py"), str(folder / "bank.npz"),
+                    str(folder / "actions.npy"), str(folder / "out32.npz"), "float32"], env=env, check=True,
+                   cwd=ROOT)
+    with np.load(folder / "out32.npz", allow_pickle=False) as data:
+        return {key: data[key] for key in data.files}
 
 
 def test_bank_rows_are_the_reference_episodes(replayed):
-    episodes, _, bank, _ = replayed
+    episodes, _, bank, _, _ = replayed
     for i, (name, config, seed, _) in enumerate(episodes):
         env = gym.make(ENV_ID, config=config).unwrapped
         env.reset(seed=seed)
@@ -143,7 +157,7 @@ def _compare(i, ref, out):
 
 @pytest.mark.parametrize("suite", list(SUITES))
 def test_whole_episodes_match_the_reference_env(replayed, suite):
-    episodes, references, _, out = replayed
+    episodes, references, _, out, _ = replayed
     compared = 0
     for i, (name, _, _, _) in enumerate(episodes):
         if name == suite:
@@ -155,10 +169,26 @@ def test_whole_episodes_match_the_reference_env(replayed, suite):
 def test_the_replays_cover_every_way_an_episode_ends(replayed):
     """Success, a collision with a threat and with an obstacle or the boundary, and the time limit all occur
     among the replayed episodes (so the comparisons above exercise each)."""
-    _, references, _, _ = replayed
+    _, references, _, _, _ = replayed
     ends = set()
     for ref in references:
         last = ref["infos"][-1]
         ends.add("success" if last["is_success"] else last["collision"] or "truncated")
     assert {"success", "threat", "truncated"} <= ends, ends
     assert ends & {"obstacle", "boundary"}, ends
+
+
+def test_float32_whole_episodes_stay_within_the_stated_tolerance_of_float64(replayed, replayed32):
+    """float32 (for training) against the float64 core over the same whole episodes: every episode ends at the
+    same step the same way (termination, truncation, collision kind, success), the largest observation
+    difference of an episode is within 1e-4 for most episodes (at most 0.1 where a route-vertex tie goes the
+    other way) and rewards within 1e-2."""
+    episodes, references, _, out, _ = replayed
+    worst = []
+    for i in range(len(episodes)):
+        n = len(references[i]["reward"])
+        for key in ("terminated", "truncated", "info/collision", "info/is_success"):
+            np.testing.assert_array_equal(replayed32[key][i, :n], out[key][i, :n], err_msg=f"{key} {i}")
+        np.testing.assert_allclose(replayed32["reward"][i, :n], out["reward"][i, :n], rtol=0, atol=1e-2)
+        worst.append(float(np.abs(replayed32["obs"][i, :n] - out["obs"][i, :n]).max()))
+    assert np.median(worst) <= 1e-4 and max(worst) <= 0.1, worst

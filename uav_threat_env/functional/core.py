@@ -20,6 +20,10 @@ How the step follows the reference (``env.py``, ``physics.py``, ``observation.py
   ``clearance`` and ``shaping`` terms too), termination and the observation as the env computes them.
 * The optional observation slots (``lidar_rays``, ``approach_threats``) are refused by name.
 
+For speed under ``vmap`` on CPU the observation is written per value over the obstacles and threats (elementwise
+over the copies, no small reductions), only the nearest rows are transformed, and the sub-steps and the step are
+computed once (``_once``) rather than fused into, and recomputed by, each of their consumers.
+
 Floats: the dtype of ``Core(bank, dtype=...)``. float64 (needs ``jax.config.update("jax_enable_x64", True)``)
 follows the reference over whole episodes (``tests/test_functional_core.py``) when XLA rounds every product
 before adding it, as numpy and Python do: XLA's CPU backend contracts ``a * b + c`` into fused multiply-adds
