@@ -6,9 +6,10 @@ machine is shared: read the ratios).
         python bench/bench_functional.py [--envs 1,32,1024,16384] [--steps 200] [--repeats 3]
                                          [--bank 1024] [--dtype float32] [--sync-envs 32]
 
-Core: ``--steps`` batch steps of ``Core.step_batch`` inside one ``jax.jit(jax.lax.scan)``, random actions drawn
-inside the scan, autoreset on termination and at 400 steps (resets included, as a gather of a bank row), default
-config, a bank of ``--bank`` maps (training seeds, cached on disk; its build time is reported when it is built).
+Core: ``--steps`` batch steps of ``Core.step_batch`` inside one ``jax.jit(jax.lax.scan)`` (the bank an argument),
+random actions drawn inside the scan, every observation read (summed), autoreset on termination and at 400 steps
+(resets included, as a gather of a bank row), default config, a bank of ``--bank`` maps (training seeds, cached
+on disk; its build time is reported when it is built).
 Sync: ``gym.make_vec(ENV_ID, num_envs=--sync-envs, vectorization_mode="sync")`` with pre-drawn random actions.
 CartPole: ``gym.make("CartPole-v1")`` stepped with pre-drawn random actions, reset on episode end. Memory per
 copy: the bytes of one copy's ``State`` plus its observation (the bank is shared by all copies). Ratios are
