@@ -86,28 +86,27 @@ def _read_csv(path: Path) -> list[dict]:
         return [_typed(row) for row in csv.DictReader(f)]
 
 
-def load_results(results_dir: Path = RESULTS) -> list[dict]:
-    """The results frame of every run in ``RUNS`` (their ``results.csv`` rows, in order)."""
+def _load_runs(results_dir: Path, name: str, columns) -> list[dict]:
+    """The rows of file ``name`` of every run in ``RUNS``, in order; ValueError naming a file that lacks
+    ``columns``."""
     rows = []
     for run in RUNS:
-        part = _read_csv(results_dir / run / "results.csv")
-        missing = set(RESULT_COLUMNS) - set(part[0]) if part else set(RESULT_COLUMNS)
+        part = _read_csv(results_dir / run / name)
+        missing = set(columns) - set(part[0]) if part else set(columns)
         if missing:
-            raise ValueError(f"{results_dir / run / 'results.csv'} lacks columns {sorted(missing)}")
+            raise ValueError(f"{results_dir / run / name} lacks columns {sorted(missing)}")
         rows += part
     return rows
+
+
+def load_results(results_dir: Path = RESULTS) -> list[dict]:
+    """The results frame of every run in ``RUNS`` (their ``results.csv`` rows, in order)."""
+    return _load_runs(results_dir, "results.csv", RESULT_COLUMNS)
 
 
 def load_episodes(results_dir: Path = RESULTS) -> list[dict]:
     """The episode rows of every run in ``RUNS`` (their ``episodes.csv.gz``), in order."""
-    rows = []
-    for run in RUNS:
-        part = _read_csv(results_dir / run / "episodes.csv.gz")
-        missing = set(EPISODE_COLUMNS) - set(part[0]) if part else set(EPISODE_COLUMNS)
-        if missing:
-            raise ValueError(f"{results_dir / run / 'episodes.csv.gz'} lacks columns {sorted(missing)}")
-        rows += part
-    return rows
+    return _load_runs(results_dir, "episodes.csv.gz", EPISODE_COLUMNS)
 
 
 # --- intervals ----------------------------------------------------------------------------------------
@@ -306,6 +305,11 @@ TEST_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("
               ("dwa", "vo"))
 
 
+def _success_cell(row: Mapping) -> str:
+    """A ``leaderboard_rows`` row's success as "0.97 [0.94, 0.99]"."""
+    return f"{float(row['success']):.2f} [{float(row['success_low']):.2f}, {float(row['success_high']):.2f}]"
+
+
 def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS) -> str:
     """The headline: success [exact 95 % interval] per policy × suite of the test-split run(s), and every paired
     verdict of ``pairs`` that is not a tie (``baselines.bench.leaderboard_stats``). A cell a policy did not fly
@@ -322,8 +326,7 @@ def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS)
     lines = ["| policy | " + " | ".join(s.rsplit("-", 1)[0] for s in suites) + " | mean |",
              "|---|" + "---|" * (len(suites) + 1)]
     for p in policies:
-        cells = [f"{float(cell[p, s]['success']):.2f} [{float(cell[p, s]['success_low']):.2f}, "
-                 f"{float(cell[p, s]['success_high']):.2f}]" if (p, s) in cell else "–" for s in suites]
+        cells = [_success_cell(cell[p, s]) if (p, s) in cell else "–" for s in suites]
         lines.append(f"| `{label(p)}` | " + " | ".join(cells) + f" | {mean[p]:.2f} |")
     n = sorted({int(r["episodes"]) for r in rows})
     lines += ["", f"Success over {'/'.join(map(str, n))} episodes per cell of the sealed **test** split "
@@ -372,8 +375,7 @@ def agents_test_markdown(run: Path = AGENT_RUN, planners: Path = TEST_RUN, confi
     lines = ["| configuration | seeds | " + " | ".join(s.rsplit("-", 1)[0] for s in suites) + " | mean |",
              "|---|---|" + "---|" * (len(suites) + 1)]
     for name in configs:
-        cells = [f"{float(cell[name, s]['success']):.2f} [{float(cell[name, s]['success_low']):.2f}, "
-                 f"{float(cell[name, s]['success_high']):.2f}]" for s in suites]
+        cells = [_success_cell(cell[name, s]) for s in suites]
         mean = float(np.mean([float(cell[name, s]["success"]) for s in suites]))
         lines.append(f"| `{name}` | {cell[name, suites[0]]['seeds']} | " + " | ".join(cells) + f" | {mean:.2f} |")
     n = sorted({int(r["distinct_episodes"]) for r in rows})
@@ -413,11 +415,11 @@ def replace_block(text: str, name: str, body: str) -> str:
 
 def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, str]]:
     """The generated text of every block, by file and block name."""
+    test, agents = test_split_markdown(), agents_test_markdown()  # each shown twice, computed once
     return {
-        ROOT / "README.md": {"test-leaderboard": test_split_markdown(), "test-agents": agents_test_markdown(),
+        ROOT / "README.md": {"test-leaderboard": test, "test-agents": agents,
                              "demo-time": demo_time_markdown(episodes)},
-        ROOT / "docs" / "leaderboard.md": {"test-leaderboard": test_split_markdown(),
-                                           "test-agents": agents_test_markdown(),
+        ROOT / "docs" / "leaderboard.md": {"test-leaderboard": test, "test-agents": agents,
                                            "leaderboard": leaderboard_markdown(results),
                                            "full-table": full_table_markdown(results)},
         ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},
