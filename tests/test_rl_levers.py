@@ -352,6 +352,32 @@ def test_a_suite_mix_trains_each_copy_on_every_suite_and_evaluates_on_the_first(
         SuiteMix([gym.make(ENV_ID), gym.make(ENV_ID, lidar_rays=4)])
 
 
+def test_disturbances_randomise_each_training_suite_over_the_disturbed_suites_options():
+    from baselines.bench.suites import DISTURBANCES, SUITES
+    from train.config import env_kwargs, resolve, training_env_kwargs
+    from train.envs import make_venv
+
+    config = resolve("ppo", "continuous", sets=["env_suite=[static, multi]", "disturbances=[none, wind, latency]",
+                                                "env.lidar_rays=8"])
+    mix = training_env_kwargs(config)
+    assert len(mix) == 6 and env_kwargs(config) == {**SUITES["static"].overrides, "lidar_rays": 8}  # clean first
+    assert mix[1] == {**SUITES["static"].overrides, **DISTURBANCES["wind"], "lidar_rays": 8}
+    assert mix[5] == {**SUITES["multi"].overrides, **DISTURBANCES["latency"], "lidar_rays": 8}
+    for name in ("wind", "noise"):  # the disturbed suites' levels, their threats left out
+        suite = SUITES["windy" if name == "wind" else "noisy"].overrides
+        assert DISTURBANCES[name] and all(suite[key] == value for key, value in DISTURBANCES[name].items())
+    late = SUITES["late"].overrides
+    assert DISTURBANCES["latency"] == {key: late[key] for key in ("detection_latency", "sensor_fov")}
+    venv = make_venv("continuous", training_env_kwargs(resolve("ppo", "continuous", sets=[
+        "disturbances=[none, wind, noise]"])), {}, 2, seed=3)
+    seen = set()
+    for _ in range(12):  # each episode flies one of the three: clean, windy or noisy
+        venv.reset()
+        seen |= {(env.unwrapped.wind is not None, env.unwrapped.config.threat_position_noise > 0)
+                 for env in venv.envs}
+    assert seen == {(False, False), (True, False), (False, True)}
+
+
 def test_a_candidate_model_over_paper_multi_flies_paper_multis_loop_in_the_benchmark(tmp_path):
     from baselines.planners.paper_multi import MultiThreatPilot
     from train.trainer import train

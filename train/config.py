@@ -13,6 +13,9 @@ batched call, ``train.batched_vec_env``; ``continuous`` only) |
 | normalize | false, or VecNormalize keywords (``norm_obs``, ``norm_reward``, ``clip_obs``, ...) |
 | env_suite, env | training env: a suite's overrides (default ``mixed``; null: none), or a list of suites (each
 episode one of them, ``train.envs.SuiteMix``; evaluation on the first), then ``env`` on top |
+| disturbances | null, or a list of ``baselines.bench.suites.DISTURBANCES`` (``none``, ``wind``, ``noise``,
+``latency``): domain randomisation, each training suite once with each (each episode one of them, as a mix);
+evaluation and the model's metadata on the first |
 | wrapper | ``CandidateActionWrapper`` keywords (``candidate``), ``ResidualActionWrapper``'s (``residual``) |
 | policy, policy_kwargs | SB3 policy; ``net_arch`` list or {pi, vf, qf}, ``activation_fn`` by name (tanh, relu, ...) |
 | hyperparams | the algorithm's keywords; ``lin_X``: linear schedule X → 0; ``normal_S``: Gaussian action noise |
@@ -58,6 +61,7 @@ DEFAULTS: dict[str, Any] = {
     "normalize": False,
     "env_suite": "mixed",
     "env": {},
+    "disturbances": None,
     "wrapper": {},
     "policy": "MlpPolicy",
     "policy_kwargs": {},
@@ -255,9 +259,10 @@ def validate(config: dict) -> None:
     if config["vec_env"] == "batched" and config["action"] == "candidate":
         raise ConfigError("vec_env (--vec) batched steps the raw env only: the candidate-action wrapper plans per "
                           "env and cannot be batched; use --vec dummy or subproc with --action candidate")
-    if config["vec_env"] == "batched" and len(training_suites(config)) > 1:
-        raise ConfigError(f"vec_env (--vec) batched steps one env config, got the suite mix env_suite="
-                          f"{config['env_suite']!r}; use --vec dummy or subproc with a mix")
+    if config["vec_env"] == "batched" and isinstance(training_env_kwargs(config), list):
+        raise ConfigError(f"vec_env (--vec) batched steps one env config, got the mix env_suite="
+                          f"{config['env_suite']!r}, disturbances={config.get('disturbances')!r}; use --vec dummy "
+                          "or subproc with a mix")
     normalize = config["normalize"]
     if not (normalize is False or isinstance(normalize, dict)):
         raise ConfigError(f"normalize must be false or a mapping of VecNormalize keywords, got {normalize!r}")
@@ -459,12 +464,34 @@ def training_suites(config: dict) -> list[str | None]:
     return names
 
 
-def training_env_kwargs(config: dict) -> dict | list[dict]:
-    """The ``gym.make`` overrides of the training env (the suite's, then the config's ``env``); for a mix of
-    suites, a list of them, one per suite (``train.envs.SuiteMix``)."""
-    from baselines.bench.suites import SUITES
+def training_disturbances(config: dict) -> list[str]:
+    """``disturbances`` as a list of ``DISTURBANCES`` names (``["none"]`` when null), checked."""
+    from baselines.bench.suites import DISTURBANCES
 
-    mix = [{**(SUITES[name].overrides if name else {}), **config["env"]} for name in training_suites(config)]
+    names = config.get("disturbances")
+    if names is None:
+        return ["none"]
+    if not isinstance(names, list) or not names:
+        raise ConfigError(f"disturbances must be null or a non-empty list of {', '.join(DISTURBANCES)}, got "
+                          f"{names!r}")
+    for name in names:
+        if name not in DISTURBANCES:
+            close = difflib.get_close_matches(str(name), DISTURBANCES, n=1)
+            raise ConfigError(f"unknown disturbance {name!r}" + (f" (did you mean {close[0]}?)" if close else "")
+                              + f"; valid: {', '.join(DISTURBANCES)}")
+    if len(set(names)) < len(names):
+        raise ConfigError(f"disturbances lists one twice: {names!r}")
+    return list(names)
+
+
+def training_env_kwargs(config: dict) -> dict | list[dict]:
+    """The ``gym.make`` overrides of the training env (the suite's, the disturbance's, then the config's
+    ``env``); for a mix of suites or disturbances, a list of them, one per (suite, disturbance)
+    (``train.envs.SuiteMix``)."""
+    from baselines.bench.suites import DISTURBANCES, SUITES
+
+    mix = [{**(SUITES[name].overrides if name else {}), **DISTURBANCES[disturbance], **config["env"]}
+           for name in training_suites(config) for disturbance in training_disturbances(config)]
     return mix if len(mix) > 1 else mix[0]
 
 

@@ -132,6 +132,12 @@ _NOISY = dict(threat_position_noise=1.0, threat_velocity_noise=1.0, missed_detec
               position_noise=0.5, heading_noise=0.05)
 _LATE = dict(detection_latency=0.75, sensor_range=30.0, sensor_fov=math.pi / 4, dynamic_lead_range=(12.0, 16.5))
 
+#: Disturbances a training run can randomise over (``train.config``'s ``disturbances``), at the levels of the
+#: disturbed suites: windy-v1's wind, noisy-v1's sensing errors, late-v1's latency and field of view. late-v1's
+#: shorter range is left out: it changes the observation's scale, so its models would not share one input.
+DISTURBANCES = {"none": {}, "wind": _WINDY, "noise": _NOISY,
+                "latency": dict(detection_latency=_LATE["detection_latency"], sensor_fov=_LATE["sensor_fov"])}
+
 #: Every suite version ever defined, by versioned name (``static-v1``); old versions stay runnable.
 SUITE_VERSIONS = {s.versioned_name: s for s in (
     Suite("clear", 1, 0, "no threats: the route alone (sanity: route-follow must succeed)",
