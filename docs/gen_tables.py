@@ -357,14 +357,15 @@ AGENT_PAIRS = (("ppo_candidate_multi", "paper-multi"), ("ppo_dagger_finetune", "
                ("ppo_dagger_finetune", "dwa"))
 
 
-def agents_test_markdown(run: Path = AGENT_RUN, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
+def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUN, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
                          pairs=AGENT_PAIRS) -> str:
-    """The agents on the test split: success [two-level bootstrap over training seeds, then episodes; exact for
-    one seed] per configuration × suite, and per training seed the paired verdicts against ``pairs``' planners
-    (exact McNemar on the same episodes, Holm across the suites)."""
+    """The agents on the test split (one run or several): success [two-level bootstrap over training seeds, then
+    episodes; exact for one seed] per configuration × suite, and per training seed the paired verdicts of
+    ``pairs`` (exact McNemar on the same episodes, Holm across the suites): against a planner of ``planners``,
+    or against another configuration's training seed of the same number."""
     from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
 
-    episodes, _ = load_results([run])
+    episodes, _ = load_results([run] if isinstance(run, Path) else list(run))
     flown = {(r["suite"], int(r["seed"]), int(r["episode"])) for r in episodes}
     planner_episodes = [r for r in load_results([planners])[0]
                         if (r["suite"], int(r["seed"]), int(r["episode"])) in flown]
@@ -387,12 +388,16 @@ def agents_test_markdown(run: Path = AGENT_RUN, planners: Path = TEST_RUN, confi
     for name, planner in pairs:
         said = []
         for seed, spec in enumerate(configs[name]):
-            verdicts = [v for v in pairwise_verdicts(both, pairs=[(spec, planner)]) if v["verdict"] != "tie"]
+            if planner in configs and seed >= len(configs[planner]):
+                continue
+            other = configs[planner][seed] if planner in configs else planner
+            verdicts = [v for v in pairwise_verdicts(both, pairs=[(spec, other)]) if v["verdict"] != "tie"]
             ways = {way: [f"{v['suite'].rsplit('-', 1)[0]} ({v['a_only']}–{v['b_only']})" for v in verdicts
                           if v["verdict"].startswith(spec) == (way == "wins")] for way in ("wins", "loses")}
             said.append(f"seed {seed} " + ("; ".join(f"{way} {', '.join(got)}" for way, got in ways.items() if got)
                                            or "ties everywhere"))
-        lines.append(f"* `{name}` vs `{planner}` (episodes only the agent / only the planner succeeded in): "
+        against = "its seed of the same number" if planner in configs else "the planner"
+        lines.append(f"* `{name}` vs `{planner}` (episodes only the agent / only {against} succeeded in): "
                      + "; ".join(said) + "; a tie on every other suite")
     return "\n".join(lines)
 
