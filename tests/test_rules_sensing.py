@@ -75,10 +75,10 @@ def test_approach_rows_are_the_nearest_threats_by_clearance_and_absent_rows_are_
     assert (threat_approach((0.0, 0.0), 0.0, 0.0, threats[:1], 0.5, 3, 10.0, 40.0)[1:] == 0.0).all()
 
 
-def test_features_are_ranges_over_the_sensor_range_then_the_approach_rows():
+def test_features_are_ranges_over_the_scale_then_the_approach_rows():
     threat = np.array([[58.0, 50.0, 0.0, 0.0, 1.0]])
     out = features((50.0, 50.0), 0.0, 0.0, np.zeros((0, 3)), threat, lidar_rays=2, approach_threats=1,
-                   world_size=100.0, uav_radius=0.5, sensor_range=40.0, horizon=10.0)
+                   world_size=100.0, uav_radius=0.5, scale=40.0, horizon=10.0)
     # ray 0 east hits the threat at 6.5 m; ray 1 west sees the edge 49.5 m away, capped at 40
     assert out == pytest.approx([6.5 / 40.0, 1.0, 0.0, 6.5 / 40.0])
 

@@ -185,6 +185,11 @@ class EnvConfig:
     below it the rays spread evenly over [-lidar_fov, lidar_fov]."""
     approach_threats: int = 0
     """Nearest visible threats whose closest approach is appended to the observation, in [0, 200]; 0: none."""
+    observation_range: float | None = None
+    """The distance (m) the observation's positions and clearances (and the range scan's ranges) are divided
+    by and saturate at, None or a finite number > 0; None: ``sensor_range``. It scales the observation only:
+    which threats are sensed stays ``sensor_range`` and ``sensor_fov``'s. A model flies an env of another
+    ``sensor_range`` on its training scale with it (``observation_scale``)."""
 
     # --- rendering -----------------------------------------------------------------------------------
     render_size: tuple[int, int] = (600, 600)
@@ -239,6 +244,11 @@ class EnvConfig:
         return dataclasses.replace(base or cls(), **overrides)
 
     @property
+    def observation_scale(self) -> float:
+        """The observation's position scale (m): ``observation_range``, or ``sensor_range`` when None."""
+        return self.sensor_range if self.observation_range is None else self.observation_range
+
+    @property
     def route_clearance(self) -> float:
         """Distance the route keeps from every obstacle boundary (m)."""
         return self.uav_radius + self.route_margin
@@ -258,6 +268,7 @@ def unknown_fields_message(unknown: list[str], valid: list[str]) -> str:
 
 
 _EXPECTED = {"int": "an integer", "float": "a real number", "str": "a string", "str | None": "a string or None",
+             "float | None": "a real number or None",
              "tuple[float, float]": "a pair of real numbers (tuple, list or array of length 2)",
              "tuple[int, int]": "a pair of integers (tuple, list or array of length 2)"}
 
@@ -272,6 +283,10 @@ def _coerce_types(cfg: EnvConfig) -> None:
             ok = _is_number(value, f.type)
             if ok:
                 object.__setattr__(cfg, f.name, int(value) if f.type == "int" else float(value))
+        elif f.type == "float | None":
+            ok = value is None or _is_number(value, "float")
+            if ok and value is not None:
+                object.__setattr__(cfg, f.name, float(value))
         else:
             item = "int" if f.type == "tuple[int, int]" else "float"
             ok = ((isinstance(value, (tuple, list)) or (isinstance(value, np.ndarray) and value.ndim == 1))
@@ -334,6 +349,8 @@ def _validate(cfg: EnvConfig) -> None:
             check_field(_finite(value) and abs(value) <= MAX_REWARD_WEIGHT, f.name, value,
                    f"a finite number in [-{MAX_REWARD_WEIGHT:g}, {MAX_REWARD_WEIGHT:g}] (the reward stays finite)")
 
+    check_field(cfg.observation_range is None or (_finite(cfg.observation_range) and cfg.observation_range > 0),
+                "observation_range", cfg.observation_range, "None (the sensor_range) or a finite number > 0 (m)")
     check_field(_finite(cfg.shaping_clearance_distance) and cfg.shaping_clearance_distance > 0,
                 "shaping_clearance_distance", cfg.shaping_clearance_distance, "a finite number > 0 (m)")
     check_field(_finite(cfg.shaping_gamma) and 0 < cfg.shaping_gamma <= 1, "shaping_gamma", cfg.shaping_gamma,

@@ -65,14 +65,15 @@ class UAVSuddenThreatEnv(gym.Env):
 
     ## Observation Space
     A flat float32 ``Box`` in [-1, 1] (speed, progress, goal distance in [0, 1]), body frame (x forward,
-    y left); positions and clearances divided by ``sensor_range`` and clipped. Threats that have not
-    appeared, or are beyond ``sensor_range``, are absent (all-zero rows, present = 0).
+    y left); positions and clearances divided by R = ``observation_range`` (default: ``sensor_range``) and
+    clipped. Threats that have not appeared, or are beyond ``sensor_range``, are absent (all-zero rows,
+    present = 0).
 
     {observation_table}
     Optional slots after these (``uav_threat_env.lidar``): ``lidar_rays`` ranges (free distance along rays
     at 2π/n steps from straight ahead, or spread over ±``lidar_fov``, to known obstacles, visible threats and
-    the map edge, / sensor_range, in [0, 1]), then for the ``approach_threats`` nearest visible threats: time
-    to closest approach / 10 s in [0, 1] and clearance at closest approach / sensor_range in [-1, 1].
+    the map edge, reaching R and / R, in [0, 1]), then for the ``approach_threats`` nearest visible threats:
+    time to closest approach / 10 s in [0, 1] and clearance at closest approach / R in [-1, 1].
 
     ## Rewards
     Sum of weighted terms, each also returned in ``info["rewards"]``: ``progress`` (``reward_progress`` ×
@@ -598,11 +599,12 @@ class UAVSuddenThreatEnv(gym.Env):
 
 
 def feature_options(cfg: EnvConfig) -> dict:
-    """``lidar.features`` keywords of a config's optional observation slots; {} when it has none."""
+    """``lidar.features`` keywords of a config's optional observation slots, on the observation's scale
+    (``observation_scale``: the scan reaches it); {} when it has none."""
     if not (cfg.lidar_rays or cfg.approach_threats):
         return {}
     return {"lidar_rays": cfg.lidar_rays, "approach_threats": cfg.approach_threats, "world_size": cfg.world_size,
-            "uav_radius": cfg.uav_radius, "sensor_range": cfg.sensor_range, "horizon": lidar.APPROACH_HORIZON,
+            "uav_radius": cfg.uav_radius, "scale": cfg.observation_scale, "horizon": lidar.APPROACH_HORIZON,
             "directions": lidar.ray_directions(cfg.lidar_rays, cfg.lidar_fov)}
 
 

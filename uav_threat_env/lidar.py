@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 #: Per visible threat (nearest first, as in the threat rows): time to closest approach / horizon, distance
-#: between boundaries at closest approach / sensor range.
+#: between boundaries at closest approach / the observation's range (``EnvConfig.observation_scale``).
 APPROACH_FEATURES = ("tcpa", "dcpa")
 #: Time to closest approach that saturates its slot (s).
 APPROACH_HORIZON = 10.0
@@ -93,19 +93,20 @@ def feature_size(lidar_rays: int, approach_threats: int) -> int:
 
 
 def features(position, heading: float, speed: float, obstacles: np.ndarray, threats: np.ndarray, *,
-             lidar_rays: int, approach_threats: int, world_size: float, uav_radius: float, sensor_range: float,
+             lidar_rays: int, approach_threats: int, world_size: float, uav_radius: float, scale: float,
              horizon: float, directions: np.ndarray | None = None) -> np.ndarray:
-    """The extra observation slots, float64: ``lidar_rays`` ranges / ``sensor_range`` (known obstacles
-    (K, 3), visible threats (T, 5: x, y, vx, vy, r) and the map edge), then ``approach_threats`` rows of
-    ``threat_approach``. ``directions`` caches ``ray_directions(lidar_rays)``."""
+    """The extra observation slots, float64: ``lidar_rays`` ranges reaching ``scale`` and divided by it (m; the
+    env passes ``EnvConfig.observation_scale``) to known obstacles (K, 3), visible threats (T, 5: x, y, vx, vy,
+    r) and the map edge, then ``approach_threats`` rows of ``threat_approach`` (clearances / ``scale``).
+    ``directions`` caches ``ray_directions(lidar_rays)``. Which threats are visible is the caller's (the
+    sensor's range and field of view), not ``scale``'s."""
     parts = []
     if lidar_rays:
         directions = ray_directions(lidar_rays) if directions is None else directions
         circles = np.vstack([np.asarray(obstacles)[:, :3].reshape(-1, 3),
                              np.asarray(threats)[:, [0, 1, 4]].reshape(-1, 3)])
-        parts.append(ray_ranges(position, heading, circles, world_size, uav_radius, sensor_range, directions)
-                     / sensor_range)
+        parts.append(ray_ranges(position, heading, circles, world_size, uav_radius, scale, directions) / scale)
     if approach_threats:
         parts.append(threat_approach(position, heading, speed, np.asarray(threats).reshape(-1, 5), uav_radius,
-                                     approach_threats, horizon, sensor_range).ravel())
+                                     approach_threats, horizon, scale).ravel())
     return np.concatenate(parts) if parts else np.empty(0)

@@ -1,8 +1,10 @@
 """The observation vector: its layout, its bounds, and how it is computed from the env's state.
 
 All relative quantities are in the UAV's body frame (x forward, y left). Positions and clearances are
-divided by the sensor range and clipped to [-1, 1] (things beyond the sensor range saturate); speeds are
-divided by the largest possible speed; the vector is float32 and always inside its ``Box``.
+divided by the observation's range R and clipped to [-1, 1] (things beyond R saturate); R is
+``EnvConfig.observation_scale``: ``observation_range``, or ``sensor_range`` when that is None (the default), so
+a model trained at one sensor range can fly another on its own scale. Speeds are divided by the largest
+possible speed; the vector is float32 and always inside its ``Box``.
 
 See ``OBSERVATION_TABLE`` below (also in the env's class docstring).
 
@@ -23,19 +25,19 @@ from uav_threat_env.config import EnvConfig
 
 OBSERVATION_TABLE = """\
 With K = ``route_lookahead_points``, M_o = ``observed_obstacles``, M_t = ``observed_threats`` (defaults 5, 4, 3:
-62 slots):
+62 slots), and R the observation's range (``observation_range``, default ``sensor_range``):
 
 | slots | name | meaning |
 |---|---|---|
 | 0 | speed | UAV speed / max_speed, in [0, 1] |
 | 1, 2 | heading_error | sin, cos of (UAV heading − route tangent heading at the UAV's projection) |
-| 3 | cross_track | signed distance from the route (left +) / sensor_range |
+| 3 | cross_track | signed distance from the route (left +) / R |
 | 4 | progress | route arc length reached / route length, in [0, 1] |
 | 5, 6 | goal_direction | unit vector to the goal, body frame |
 | 7 | goal_distance | distance to the goal / world diagonal, in [0, 1] |
-| 8 … 7+2K | route_ahead | K route points at 1…K × look-ahead spacing ahead: x, y / sensor_range |
-| 8+2K … 7+2K+5M_o | obstacles | per obstacle, nearest first by clearance: x, y, clearance, radius (/ sensor_range), present |
-| 8+2K+5M_o … 7+2K+5M_o+8M_t | threats | per *visible* threat, nearest first: x, y (/ sensor_range), relative vx, vy (/ (max_speed + max threat speed)), clearance, radius (/ sensor_range), dynamic (0/1), present |
+| 8 … 7+2K | route_ahead | K route points at 1…K × look-ahead spacing ahead: x, y / R |
+| 8+2K … 7+2K+5M_o | obstacles | per obstacle, nearest first by clearance: x, y, clearance, radius (/ R), present |
+| 8+2K+5M_o … 7+2K+5M_o+8M_t | threats | per *visible* threat, nearest first: x, y (/ R), relative vx, vy (/ (max_speed + max threat speed)), clearance, radius (/ R), dynamic (0/1), present |
 
 """
 
@@ -59,7 +61,7 @@ class ObservationLayout:
     @classmethod
     def from_config(cls, cfg: EnvConfig) -> ObservationLayout:
         return cls(lookahead_points=cfg.route_lookahead_points, observed_obstacles=cfg.observed_obstacles,
-                   observed_threats=cfg.observed_threats, position_scale=cfg.sensor_range,
+                   observed_threats=cfg.observed_threats, position_scale=cfg.observation_scale,
                    speed_scale=cfg.max_speed + cfg.dynamic_speed_range[1], max_speed=cfg.max_speed,
                    world_diagonal=cfg.world_size * math.sqrt(2.0))
 

@@ -23,6 +23,7 @@ How the pieces match the single env:
   (rare: an episode ends at its first contact).
 * Scalar functions whose numpy versions round differently from ``math`` (``atan2``, ``hypot``) are
   evaluated with ``math`` per copy, so states stay bit-identical.
+* The observation is on the single env's scale (``ObservationLayout.from_config``: ``observation_range`` too).
 """
 
 from __future__ import annotations

@@ -37,7 +37,7 @@ BANK_FORMAT = 1
 #: rewards). The other fields only shape the draw and may differ per row.
 STEP_FIELDS = ("world_size", "uav_radius", "cruise_speed", "max_speed", "max_acceleration", "max_yaw_rate", "dt",
                "goal_radius", "sensor_range", "safety_margin", "trigger_mode", "route_lookahead_points",
-               "route_lookahead_spacing", "observed_obstacles", "observed_threats", "lidar_rays",
+               "route_lookahead_spacing", "observed_obstacles", "observed_threats", "observation_range", "lidar_rays",
                "approach_threats", "reward_progress", "reward_goal", "reward_collision", "reward_control",
                "reward_deviation", "shaping_clearance", "shaping_clearance_distance", "shaping_progress",
                "shaping_deviation", "shaping_gamma")
