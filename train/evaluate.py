@@ -35,7 +35,7 @@ def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | No
     are appended to ``decisions`` when it is given. ``trust_pickle``: as ``baselines.agents.sb3_policy.SB3Policy``."""
     import gymnasium as gym
 
-    from baselines.agents.policies import POLICIES, make_policy
+    from baselines.agents.policies import POLICIES, env_kwargs_for, make_policy
     from baselines.bench.benchmark import run_episode
     from uav_threat_env import ENV_ID
 
@@ -43,7 +43,7 @@ def evaluate(model: str, suites=SUITES, episodes: int = 50, decisions: list | No
     rows = []
     for name in suites:
         suite = get_suite(name)
-        env = gym.make(ENV_ID, **suite.env_kwargs(0))
+        env = gym.make(ENV_ID, **env_kwargs_for(spec, suite.env_kwargs(0)))
         policy = make_policy(spec, env, eval_seed(name, 0), 1, trust_pickle)
         for i in range(episodes):
             rows.append(run_episode(spec, name, i, eval_seed(name, i), policy=policy, env=env))

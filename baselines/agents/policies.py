@@ -107,12 +107,27 @@ def _factory(spec: str):
     return factory
 
 
+def env_kwargs_for(spec: str, env_kwargs: Mapping[str, Any]) -> dict:
+    """The ``gym.make(ENV_ID, ...)`` keywords to fly ``spec`` on the env ``env_kwargs`` describes: a trained model
+    sees the observation on its training scale (``baselines.agents.sb3_policy.model_env_kwargs``: sensing stays
+    the env's); every other policy gets ``env_kwargs`` unchanged. ``ValueError`` for a model that is missing or
+    malformed."""
+    if not spec.startswith(SB3_PREFIX):
+        return dict(env_kwargs)
+    from baselines.agents.sb3_policy import model_env_kwargs
+
+    try:
+        return model_env_kwargs(spec, dict(env_kwargs))
+    except FileNotFoundError as error:
+        raise ValueError(str(error)) from error
+
+
 def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = (), trust_pickle: bool = False) -> None:
     """Check ``spec`` without running it: a built-in name, an import path that imports, or an SB3 model that
-    loads in full and fits ``gym.make(ENV_ID, **kwargs)`` for every ``kwargs`` in ``env_kwargs`` (with none:
-    whose spec and zip are well-formed). Raises ``ValueError`` for an unknown name (listing the valid ones)
-    or a model that is missing, malformed or does not fit; ``ImportError`` / ``TypeError`` as ``make_policy``
-    for an import path."""
+    loads in full and fits ``gym.make(ENV_ID, **env_kwargs_for(spec, kwargs))`` for every ``kwargs`` in
+    ``env_kwargs`` (with none: whose spec and zip are well-formed). Raises ``ValueError`` for an unknown name
+    (listing the valid ones) or a model that is missing, malformed or does not fit; ``ImportError`` /
+    ``TypeError`` as ``make_policy`` for an import path."""
     if spec.startswith(SB3_PREFIX):
         from baselines.agents.sb3_policy import SB3Policy, describe_model
         from uav_threat_env import ENV_ID
@@ -120,7 +135,7 @@ def check_policy(spec: str, env_kwargs: Iterable[Mapping[str, Any]] = (), trust_
         try:
             describe_model(spec)
             for kwargs in env_kwargs:
-                env = gym.make(ENV_ID, **kwargs)
+                env = gym.make(ENV_ID, **env_kwargs_for(spec, kwargs))
                 try:
                     SB3Policy(spec, env, trust_pickle=trust_pickle)  # fails here, not in a worker
                 finally:

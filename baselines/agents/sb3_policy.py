@@ -558,13 +558,44 @@ def model_env_config(metadata: dict | None):
     return EnvConfig.from_kwargs(**{**registered, **metadata.get("env", {})})
 
 
+#: The ``EnvConfig`` fields (and ``observation_scale``) that lay out and scale the observation: a model flies only
+#: an env that has its own values of them.
+LAYOUT_FIELDS = ("route_lookahead_points", "route_lookahead_spacing", "observed_obstacles", "observed_threats",
+                 "observation_scale", "max_speed", "world_size", "uav_radius")
+
+
+def model_env_kwargs(spec: str | ModelSpec, env_kwargs: dict) -> dict:
+    """``env_kwargs`` (``gym.make(ENV_ID, ...)`` keywords) for flying the model ``spec`` as in training: with
+    ``observation_range`` set to the model's observation scale when the env's differs (an env of another
+    ``sensor_range``, such as late-v1's 30 m for a model trained at 40 m). Sensing stays the env's. Unchanged
+    for a model without metadata, an env already on the model's scale, or keywords that set
+    ``observation_range`` themselves (``ObservationAdapter`` then refuses a mismatch by name)."""
+    from uav_threat_env.config import EnvConfig
+
+    spec = parse_spec(spec) if isinstance(spec, str) else spec
+    model = model_env_config(describe_model(spec).metadata)
+    kwargs = dict(env_kwargs)
+    if model is None or "observation_range" in kwargs:
+        return kwargs
+    names = set(EnvConfig.field_names())
+    registered = {k: v for k, v in gym.spec(ENV_ID).kwargs.items() if k in names}
+    env = EnvConfig.from_kwargs(kwargs.get("config"), **{**registered, **{k: v for k, v in kwargs.items()
+                                                                        if k in names}})
+    if env.observation_scale != model.observation_scale:
+        kwargs["observation_range"] = model.observation_scale
+    return kwargs
+
+
 class ObservationAdapter:
     """The optional observation slots (``FEATURE_FIELDS``) a model was trained with and the env it flies in
     lacks, computed from ``planner_view()`` with ``uav_threat_env.lidar.features`` — the function the env
     itself uses, on the same arrays — and appended to the env's observation. The rest of the observation
-    (layout, scales) must be the env's own; ValueError naming the fields otherwise."""
+    (``LAYOUT_FIELDS``: layout, scales) must be the env's own, whether slots are added or not: ``check_layout``
+    raises ValueError naming the fields otherwise (for the observation's scale, with the ``observation_range``
+    to build the env with: ``model_env_kwargs``). ``__init__`` runs it unless ``check_layout`` is False
+    (``SB3Policy`` runs it after its own check of the observation's shape, whose message names both shapes)."""
 
-    def __init__(self, model_config, env: gym.Env, where: str) -> None:
+    def __init__(self, model_config, env: gym.Env, where: str, check_layout: bool = True) -> None:
         from uav_threat_env.env import feature_options
 
         env_config = env.unwrapped.config
@@ -573,15 +604,24 @@ class ObservationAdapter:
         if any(have.values()) and have != wanted:
             raise ValueError(f"{where} was trained with observation slots {wanted}, the env has {have}; use an env "
                              "with the model's settings or none of them")
-        self.env = env
+        self.env, self.model_config, self.where = env, model_config, where
         self.options = {} if have == wanted else feature_options(replace(env_config, **wanted))
-        layout = ("route_lookahead_points", "route_lookahead_spacing", "observed_obstacles", "observed_threats",
-                  "sensor_range", "max_speed", "world_size", "uav_radius")
-        differ = [f"{name}={getattr(model_config, name)!r} (env: {getattr(env_config, name)!r})" for name in layout
-                  if getattr(model_config, name) != getattr(env_config, name)]
-        if self.options and differ:
-            raise ValueError(f"{where}: its optional observation slots can be added only on an env with the model's "
-                             f"other observation settings; these differ: {', '.join(differ)}")
+        if check_layout:
+            self.check_layout()
+
+    def check_layout(self) -> None:
+        """ValueError naming every ``LAYOUT_FIELDS`` value on which the model's training env and this env
+        differ."""
+        model, env = self.model_config, self.env.unwrapped.config
+        differ = [f"{name}={getattr(model, name)!r} (env: {getattr(env, name)!r})"
+                  for name in LAYOUT_FIELDS if getattr(model, name) != getattr(env, name)]
+        if differ:
+            scale = model.observation_scale
+            hint = (f"build the env with observation_range={scale!r} (its sensing stays sensor_range's; "
+                    "baselines.agents.policies.env_kwargs_for(spec, kwargs) adds it to gym.make keywords)"
+                    if scale != env.observation_scale else "use an env with the model's observation settings")
+            raise ValueError(f"{self.where} was trained on another observation layout or scale than this env's: "
+                             f"{', '.join(differ)}; {hint}")
 
     @property
     def size(self) -> int:
@@ -645,7 +685,7 @@ class SB3Policy:
         if not trust_pickle:
             check_untrusted(self.path, data)
         config = model_env_config(self.metadata)
-        self.adapter = ObservationAdapter(config, env, where) if config is not None else None
+        self.adapter = ObservationAdapter(config, env, where, check_layout=False) if config is not None else None
         expected = model_observation_shape(self.metadata, env.observation_space.shape,
                                            self.adapter.size if self.adapter else 0)
         stored_obs, stored_action = stored_space(data, "observation_space"), stored_space(data, "action_space")
@@ -655,6 +695,8 @@ class SB3Policy:
                              f"gives {tuple(env.observation_space.shape)} (the model's view of it: {expected}); "
                              "use the observation settings the model was trained with "
                              f"(training env overrides: {self.metadata.get('env') if self.metadata else 'unknown'})")
+        if self.adapter is not None:
+            self.adapter.check_layout()  # the same shape on another layout or scale (late-v1's sensor_range)
         self.pilot = self.residual = None
         self.decisions: list[dict] = []
         if self.action_type == "candidate":

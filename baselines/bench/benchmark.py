@@ -58,7 +58,7 @@ import numpy as np
 
 import uav_threat_env  # noqa: F401
 from baselines.agents import policies
-from baselines.agents.policies import POLICIES, make_policy, policy_names
+from baselines.agents.policies import POLICIES, env_kwargs_for, make_policy, policy_names
 from baselines.agents.sb3_policy import LOADABLE, MAX_TORCH_THREADS, TRUST_FLAG
 from baselines.bench import journal
 from baselines.bench.suites import DEFAULT_SUITES, SPLITS, SUITES, check_split, get_suite
@@ -159,12 +159,12 @@ def _path_metrics(positions: np.ndarray, headings: np.ndarray, velocities: np.nd
 
 def run_episode(policy_spec: str, suite_name: str, episode: int, seed: int, policy=None, env=None,
                 torch_threads: int | None = 1, trust_pickle: bool = False) -> dict:
-    """One seeded episode of a policy on a suite (the env and policy built here unless given); returns its
-    ``EPISODE_COLUMNS`` row."""
+    """One seeded episode of a policy on a suite (the env, as ``env_kwargs_for`` gives it for the policy, and the
+    policy built here unless given); returns its ``EPISODE_COLUMNS`` row."""
     suite = get_suite(suite_name)
     own_env = env is None
     if own_env:
-        env = gym.make(ENV_ID, **suite.env_kwargs(episode))
+        env = gym.make(ENV_ID, **env_kwargs_for(policy_spec, suite.env_kwargs(episode)))
     if policy is None:
         policy = make_policy(policy_spec, env, seed, torch_threads, trust_pickle)
     if hasattr(policy, "reset"):
@@ -278,7 +278,7 @@ def run_task(task: Task, rows: list[dict] | None = None) -> list[dict]:
     rows = [] if rows is None else rows
     env = policy = None
     if not suite.scenarios:
-        env = gym.make(ENV_ID, **suite.env_kwargs(0))
+        env = gym.make(ENV_ID, **env_kwargs_for(task.policy, suite.env_kwargs(0)))
         policy = make_policy(task.policy, env, task.seeds[0], task.torch_threads, task.trust_pickle)
     for episode, seed in zip(task.episodes, task.seeds):
         rows.append(run_episode(task.policy, task.suite, episode, seed, policy=policy, env=env,

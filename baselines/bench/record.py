@@ -24,7 +24,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.agents.policies import make_policy, policy_names
+from baselines.agents.policies import env_kwargs_for, make_policy, policy_names
 from baselines.agents.sb3_policy import TRUST_FLAG
 from baselines.bench.journal import DiskFull, writing
 from baselines.bench.suites import SEEDS_PER_SUITE, SUITES
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         overrides.setdefault("num_static_threats", THREAT_PRESETS[args.threats][0])
         overrides.setdefault("num_dynamic_threats", THREAT_PRESETS[args.threats][1])
     try:
-        env = gym.make(ENV_ID, **overrides)
+        env = gym.make(ENV_ID, **env_kwargs_for(args.policy, overrides))  # a model: on its observation scale
     except (TypeError, ValueError) as e:
         parser.error(str(e))
     try:
