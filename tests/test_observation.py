@@ -27,7 +27,7 @@ def reference_observation(env) -> np.ndarray:
     the config."""
     u = env.unwrapped
     cfg, view = u.config, u.planner_view()
-    scale = cfg.sensor_range
+    scale = cfg.sensor_range if cfg.observation_range is None else cfg.observation_range
     x, y = view.uav_position
     heading, speed = view.uav_heading, view.uav_speed
     route = np.asarray(view.route)
@@ -81,6 +81,9 @@ def reference_observation(env) -> np.ndarray:
     {},
     {"num_static_threats": 2, "num_dynamic_threats": 3, "observed_threats": 2, "dynamic_mode": "mixed"},
     {"num_obstacles": 2, "observed_obstacles": 5, "route_lookahead_points": 2, "trigger_mode": "time"},
+    {"num_static_threats": 2, "num_dynamic_threats": 2, "sensor_range": 30.0, "observation_range": 40.0,
+     "dynamic_lead_range": (12.0, 16.5)},
+    {"num_static_threats": 1, "num_dynamic_threats": 2, "observation_range": 15.0},
 ])
 def test_observation_matches_the_documented_table(overrides):
     env = gym.make(ENV_ID, **overrides)
