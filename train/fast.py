@@ -2,6 +2,7 @@
 
     python -m train.fast --out runs/NAME [--config train/configs/ppo.yaml] [--set section.key=value ...]
                          [--timesteps N] [--n-envs K] [--seed S] [--bank-size B] [--bank-cache DIR] [--verbose 0|1]
+    python -m train.fast --out runs/NAME --resume [the same options, or none]
 
 The configuration is ``python -m train --algo ppo --action continuous``'s (the ``continuous`` section of the
 YAML file, the same keys, ``--set`` overrides and checks, ``train.config``), trained on ``n_envs`` copies of
@@ -16,10 +17,23 @@ The run folder has ``python -m train``'s layout: ``config.yaml``, ``model.zip`` 
 of ``uav-threat-bench`` and ``python -m baselines.bench.record``) with ``model.vecnormalize.pkl`` and the same
 statistics as plain arrays in ``model.vecnormalize.npz``, ``checkpoints/model_<N>_steps.zip`` every
 ``checkpoint.freq`` timesteps, ``eval/evaluations.npz`` (``timesteps``, ``results``, ``ep_lengths``,
-``successes``, as SB3's EvalCallback), ``progress.csv`` (one row per update) and ``summary.yaml``. Settings
-that do not apply here: ``vec_env`` and ``torch_threads`` (the core is the vectorisation, XLA picks its
-threads), ``init_from`` and ``--resume`` (not implemented: refused). Bad input exits with status 2 before
-anything starts.
+``successes``, as SB3's EvalCallback), ``progress.csv`` (one row per update) and ``summary.yaml`` (a row per
+session). Beside each checkpoint zip, ``model_<N>_steps.state.npz`` holds the whole training state (parameters,
+Adam moments, normaliser statistics, every copy's env state and last observation, RNG key, counters, the
+evaluation history and the run's config as JSON; the newest two are kept), written atomically and read with
+``allow_pickle=False``.
+
+``--resume`` continues from the newest state that loads (damaged ones are skipped, saying why) to the run's
+``n_timesteps``, with the run's ``config.yaml``: options given with it must equal the run's (status 2 naming
+each difference), and a folder without a state is refused. A resumed run computes what the uninterrupted run
+would have (same seeds and RNG stream; ``tests/test_fast_resume.py``), drops the interrupted session's rows and
+evaluations after its checkpoint, and appends a session to ``summary.yaml``; a complete run is left as it is
+(status 0). ``init_from`` (``--set init_from=ZIP``) starts from an SB3 PPO model zip of the same network
+(``train.fast``'s ``model.zip`` or a checkpoint, ``python -m train.imitate``'s, ``python -m train``'s): its policy
+weights but not ``log_std``, and its observation statistics, as ``python -m train``'s ``init_from``
+(``train.fast_export.import_model``; pickles are refused unless ``trust_pickle=true``). Settings that do not
+apply here: ``vec_env`` and ``torch_threads`` (the core is the vectorisation, XLA picks its threads). Bad input
+exits with status 2 before anything starts.
 
 Why not rejax (0.1.3): its PPO takes a gymnax env, but it always clips the value loss, steps actor and critic
 with two optimisers whose gradients are clipped elementwise (``optax.clip``, not by global norm), halves the
@@ -32,7 +46,9 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
+import re
 import sys
 import time
 import warnings
@@ -49,6 +65,16 @@ POLICY_KWARGS = ("net_arch", "activation_fn", "log_std_init", "ortho_init")
 DEFAULT_BANK_SIZE = 4096
 #: JAX's persistent compilation cache (compiling the core takes a minute or more on a busy CPU).
 JAX_CACHE_ENV = "UAV_THREAT_JAX_CACHE"
+#: A checkpoint's training state beside its zip: ``checkpoints/model_<N>_steps.state.npz``.
+STATE_SUFFIX = ".state.npz"
+STATE_NAME = re.compile(r"^model_(\d+)_steps\.state\.npz$")
+STATE_FORMAT = 1
+#: Training states kept (the newest; one older in case the newest is damaged). The zips are all kept.
+KEEP_STATES = 2
+#: The ``progress.csv`` columns.
+PROGRESS_FIELDS = ["timesteps", "time_s", "steps_per_s", "ep_rew_mean", "ep_len_mean", "success_rate", "episodes",
+                   "loss", "policy_gradient_loss", "value_loss", "entropy_loss", "approx_kl", "clip_fraction",
+                   "explained_variance", "learning_rate", "clip_range", "std"]
 
 
 def _schedule(value):
@@ -63,8 +89,6 @@ def fast_settings(config: dict):
         raise ConfigError(f"train.fast trains ppo / continuous only, got {config['algo']} / {config['action']}")
     if config["policy"] != "MlpPolicy":
         raise ConfigError(f"train.fast builds MlpPolicy only, got policy={config['policy']!r}")
-    if config["init_from"] is not None:
-        raise ConfigError("train.fast cannot start from init_from (not implemented); set init_from=null")
     hyper = config["hyperparams"]
     bad = sorted(set(hyper) - set(HYPERPARAMS))
     if bad:
@@ -181,19 +205,29 @@ class EvalLog:
         self.timesteps, self.results, self.lengths, self.successes = [], [], [], []
 
     def add(self, timesteps: int, returns, lengths, successes) -> None:
-        from train.trainer import _atomic
-
         self.timesteps.append(int(timesteps))
         self.results.append(np.asarray(returns, np.float64))
         self.lengths.append(np.asarray(lengths, np.int64))
         self.successes.append(np.asarray(successes, bool))
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.write()
 
-        def write(tmp):
-            with open(tmp, "wb") as f:
-                np.savez(f, timesteps=np.array(self.timesteps), results=np.array(self.results),
-                         ep_lengths=np.array(self.lengths), successes=np.array(self.successes))
-        _atomic(self.path, write)
+    def write(self) -> None:
+        from train.trainer import _atomic
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        _atomic(self.path, lambda tmp: _savez(tmp, self.arrays()))
+
+    def arrays(self) -> dict:
+        """``evaluations.npz``'s arrays (a checkpoint keeps them too)."""
+        return {"timesteps": np.array(self.timesteps, np.int64), "results": np.array(self.results, np.float64),
+                "ep_lengths": np.array(self.lengths, np.int64), "successes": np.array(self.successes, bool)}
+
+    def restore(self, arrays: dict) -> None:
+        """The history of ``arrays`` (``arrays()``'s) in place of this one's."""
+        self.timesteps = [int(t) for t in arrays["timesteps"]]
+        self.results = [np.asarray(r, np.float64) for r in arrays["results"]]
+        self.lengths = [np.asarray(n, np.int64) for n in arrays["ep_lengths"]]
+        self.successes = [np.asarray(x, bool) for x in arrays["successes"]]
 
     @property
     def last_success_rate(self) -> float | None:
@@ -204,34 +238,221 @@ class EvalLog:
         return float(np.mean(self.results[-1])) if self.results else float("nan")
 
 
-def train_fast(config: dict, out: str | Path, env=None, *, export: bool = True, verbose: int = 0,
-               bank_size: int = DEFAULT_BANK_SIZE, bank_cache=None, log=sys.stderr) -> dict:
-    """Train per ``config`` (``train.config.resolve``, checked by ``fast_settings``) into ``out``; returns the
-    final ``{"params", "obs_rms", "ret_rms", "settings", "timesteps", "evaluations"}``. ``env`` is a
-    ``train.fast_env.BatchedEnv`` (default: the core of the config's suites); ``export`` writes the SB3 zips
-    (the UAV env only)."""
+def _savez(path, arrays: dict) -> None:
+    with open(path, "wb") as f:  # a file object: np.savez would append .npz to a name
+        np.savez(f, **arrays)
+
+
+def run_record(config: dict, bank_size, env_name: str) -> dict:
+    """What ``config.yaml`` holds of a run besides ``versions`` and ``env_kwargs``, as plain JSON values."""
+    record = {**config, "trainer": "train.fast", "bank_size": bank_size if env_name.startswith("UAV") else None,
+              "fast_env": env_name}
+    return json.loads(json.dumps(record))
+
+
+def read_record(out: Path) -> dict:
+    """``out/config.yaml``'s run record; ConfigError when ``out`` holds no ``train.fast`` run."""
+    import yaml
+
+    path = Path(out) / "config.yaml"
+    if not path.is_file():
+        raise ConfigError(f"--resume: nothing to resume: {str(path)!r} does not exist, so {str(out)!r} is not a run")
+    try:
+        record = yaml.safe_load(path.read_text())
+    except (UnicodeDecodeError, yaml.YAMLError) as error:
+        raise ConfigError(f"--resume: {str(path)!r} is not a readable config: {error}") from None
+    if not isinstance(record, dict) or record.get("trainer") != "train.fast":
+        raise ConfigError(f"--resume: {str(path)!r} is not a train.fast run's config (python -m train --resume "
+                          "continues python -m train's runs)")
+    for derived in ("versions", "env_kwargs"):
+        record.pop(derived, None)
+    return json.loads(json.dumps(record))
+
+
+def differences(given, saved, prefix: str = "") -> list[str]:
+    """``key: given X, saved Y`` for every (dotted) key whose values differ."""
+    if isinstance(given, dict) and isinstance(saved, dict):
+        found = []
+        for key in sorted(set(given) | set(saved), key=str):
+            name = f"{prefix}{key}"
+            if key not in given or key not in saved:
+                found.append(f"{name}: given {given.get(key, '(absent)')!r}, saved {saved.get(key, '(absent)')!r}")
+            else:
+                found.extend(differences(given[key], saved[key], name + "."))
+        return found
+    return [] if given == saved else [f"{prefix.rstrip('.')}: given {given!r}, saved {saved!r}"]
+
+
+def check_same_run(record: dict, saved: dict, where: str, skip: tuple = ()) -> None:
+    """ConfigError naming each setting in which ``record`` differs from the run's ``saved`` one."""
+    found = differences({k: v for k, v in record.items() if k not in skip},
+                        {k: v for k, v in saved.items() if k not in skip})
+    if found:
+        raise ConfigError(f"--resume: the config differs from the run's ({where}) in {'; '.join(found)}; "
+                          "resume with the run's own settings (or none: --out and --resume alone), or train "
+                          "afresh into another --out")
+
+
+def check_resumable(out: Path, config: dict, bank_size) -> dict:
+    """The run record of ``out/config.yaml`` when ``config`` and ``bank_size`` are its run's and ``out`` has a
+    checkpoint state; ConfigError otherwise (read from the files alone: nothing is built)."""
+    saved = read_record(out)
+    check_same_run(run_record(config, bank_size, saved.get("fast_env", "")), saved, f"{out}/config.yaml",
+                   skip=("fast_env",))
+    if not states(Path(out) / "checkpoints"):
+        raise ConfigError(f"--resume: nothing to resume: no checkpoint state (model_<N>_steps{STATE_SUFFIX}) in "
+                          f"{Path(out) / 'checkpoints'}; train afresh (delete {out} or choose another --out)")
+    return saved
+
+
+def states(directory: Path) -> list[tuple[int, Path]]:
+    """(timesteps, path) of the checkpoint training states in ``directory``, oldest first."""
+    found = []
+    if Path(directory).is_dir():
+        for path in Path(directory).iterdir():
+            match = STATE_NAME.match(path.name)
+            if match:
+                found.append((int(match.group(1)), path))
+    return sorted(found)
+
+
+def write_state(stem: Path, state, progress: dict, record: dict, evaluations: EvalLog) -> Path:
+    """``stem.state.npz`` (atomically; never pickled): every array of the ``TrainState`` (``state.<path>``), the
+    loop's counters and the run record as JSON (``meta``), the evaluation history (``eval.<name>``). Then only
+    the newest ``KEEP_STATES`` states are kept."""
+    from train import fast_ppo
+    from train.trainer import _atomic
+
+    arrays = {f"state{name}": value for name, value in fast_ppo.state_arrays(state).items()}
+    arrays["meta"] = np.array(json.dumps({"format": STATE_FORMAT, **progress, "config": record}))
+    arrays.update({f"eval.{name}": value for name, value in evaluations.arrays().items()})
+    Path(stem).parent.mkdir(parents=True, exist_ok=True)
+    path = _atomic(str(stem) + STATE_SUFFIX, lambda tmp: _savez(tmp, arrays))
+    for _, old in states(path.parent)[:-KEEP_STATES]:
+        old.unlink(missing_ok=True)
+    return path
+
+
+def read_state(path: Path, template, record: dict):
+    """(``TrainState``, meta, evaluation arrays) of a ``write_state`` file, loaded with ``allow_pickle=False``;
+    ValueError when it is damaged or not this run's (another config, other shapes)."""
+    from train import fast_ppo
+
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {key: archive[key] for key in archive.files}
+    meta = json.loads(str(arrays.pop("meta")))
+    if meta.get("format") != STATE_FORMAT:
+        raise ValueError(f"format {meta.get('format')!r}, this train.fast reads {STATE_FORMAT}")
+    found = differences(record, meta["config"])
+    if found:
+        raise ValueError(f"saved by another config: {'; '.join(found)}")
+    evaluation = {name[len("eval."):]: arrays.pop(name) for name in list(arrays) if name.startswith("eval.")}
+    state = fast_ppo.restore_state({name[len("state"):]: value for name, value in arrays.items()}, template)
+    if int(state.timesteps) != meta["timesteps"]:
+        raise ValueError(f"its state is at {int(state.timesteps)} timesteps, its name says {meta['timesteps']}")
+    return state, meta, evaluation
+
+
+def resume_point(out: Path, template, record: dict):
+    """(path, ``TrainState``, meta, evaluation arrays) of the newest checkpoint state of ``out`` that loads,
+    saying on stderr which newer ones were skipped and why; ConfigError when there is none, or none loads."""
+    reasons = []
+    for _, path in reversed(states(out / "checkpoints")):
+        try:
+            state, meta, evaluation = read_state(path, template, record)
+        except Exception as error:  # any damage: truncated, flipped bytes, a missing array, another run's
+            reasons.append(f"{path.name}: {type(error).__name__}: {error}")
+            print(f"--resume: skipping checkpoint {path} ({reasons[-1]})", file=sys.stderr)
+            continue
+        return path, state, meta, evaluation
+    raise ConfigError(f"--resume: no checkpoint state in {out / 'checkpoints'} can be resumed "
+                      f"({'; '.join(reasons)}); nothing was changed; train afresh into another --out")
+
+
+def _keep_progress(path: Path, up_to: int) -> None:
+    """``progress.csv`` without the rows after ``up_to`` timesteps (an interrupted session's)."""
+    from train.trainer import _atomic
+
+    rows = []
+    if path.is_file():
+        with open(path, newline="") as f:
+            rows = [row for row in csv.DictReader(f) if row.get("timesteps", "").isdigit()
+                    and int(row["timesteps"]) <= up_to]
+
+    def write(tmp):
+        with open(tmp, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(rows)
+    _atomic(path, write)
+
+
+def jitted(settings, env, n_eval: int) -> tuple:
+    """The jitted ``(rollout, update, evaluate)`` of ``train.fast_ppo`` for ``settings`` on ``env`` with ``n_eval``
+    evaluation episodes (compiled at their first call; ``train_fast(programs=...)`` reuses them)."""
     import jax
 
     from train import fast_ppo
-    from train.trainer import _append_summary, versions, write_config
+
+    return (jax.jit(fast_ppo.make_rollout(settings, env), donate_argnums=0),
+            jax.jit(fast_ppo.make_update(settings, env), donate_argnums=0),
+            jax.jit(fast_ppo.make_evaluate(settings, env, n_eval)))
+
+
+def train_fast(config: dict, out: str | Path, env=None, *, resume: bool = False, export: bool = True,
+               verbose: int = 0, bank_size: int = DEFAULT_BANK_SIZE, bank_cache=None, log=sys.stderr,
+               on_update=None, programs: tuple | None = None) -> dict:
+    """Train per ``config`` (``train.config.resolve``, checked by ``fast_settings``) into ``out``; returns the
+    final ``{"params", "obs_rms", "ret_rms", "settings", "timesteps", "evaluations"}``. ``env`` is a
+    ``train.fast_env.BatchedEnv`` (default: the core of the config's suites); ``export`` writes the SB3 zips
+    (the UAV env only). With ``resume``, continue from the newest checkpoint state of ``out`` (the same config:
+    ConfigError naming what differs, or when there is nothing to resume; ``train.trainer.NothingToTrain`` when
+    the run is complete); without, ``config["init_from"]`` (a model zip) gives the initial weights and
+    observation statistics. ``on_update(timesteps, progress_row)`` is called after each update; ``programs`` are
+    ``jitted(settings, env, eval.episodes)`` of the same settings and env, shared by several runs."""
+    import jax
+
+    from train import fast_ppo
+    from train.trainer import MODEL, NothingToTrain, _append_summary, versions, write_config
 
     started = time.perf_counter()
     out = Path(out)
     settings = fast_settings(config)
+    saved = check_resumable(out, config, bank_size) if resume else None
     if env is None:
         env = core_env(config, bank_size, bank_cache, verbose=bool(verbose))
+    record = run_record(config, bank_size, env.name)
+    if saved is not None:
+        check_same_run(record, saved, f"{out}/config.yaml")
     n_eval = config["eval"]["episodes"]
     if env.eval_episodes is not None and env.eval_episodes < n_eval:
         raise ConfigError(f"eval.episodes {n_eval} exceeds the env's {env.eval_episodes} evaluation episodes")
-    version_info = {**versions(), "jax": jax.__version__}
-    write_config(out, {**config, "trainer": "train.fast", "bank_size": bank_size if env.name.startswith("UAV")
-                       else None, "fast_env": env.name}, version_info)
-
-    rollout = jax.jit(fast_ppo.make_rollout(settings, env), donate_argnums=0)
-    update = jax.jit(fast_ppo.make_update(settings, env), donate_argnums=0)
-    evaluate = jax.jit(fast_ppo.make_evaluate(settings, env, n_eval))
-    state = fast_ppo.init_state(jax.random.PRNGKey(config["seed"]), settings, env)
     evaluations = EvalLog(out / "eval" / "evaluations.npz")
+    timesteps, last_eval, last_ckpt, first_update, time_offset, resumed_from = 0, 0, 0, 0, 0.0, None
+    if resume:
+        resumed_from, state, meta, history = resume_point(out, fast_ppo.state_template(settings, env), record)
+        timesteps, last_eval, last_ckpt = meta["timesteps"], meta["last_eval"], meta["timesteps"]
+        first_update, time_offset = meta["update"], meta["time_s"]
+        evaluations.restore(history)
+        if first_update >= settings.n_updates and (out / MODEL).is_file():
+            raise NothingToTrain(f"--resume: nothing is left to train: checkpoint {resumed_from} is at {timesteps} "
+                                 f"timesteps, n_timesteps is {config['n_timesteps']}")
+        print(f"--resume: continuing from {resumed_from} ({timesteps} timesteps)", file=log)
+    else:
+        start_params, start_rms = None, None
+        if config["init_from"] is not None:
+            from train.fast_export import import_model
+
+            template = fast_ppo.state_template(settings, env).params
+            start_params, start_rms = import_model(config, settings, template, env.observation_size)
+        state = fast_ppo.init_state(jax.random.PRNGKey(config["seed"]), settings, env, start_params, start_rms)
+    version_info = {**versions(), "jax": jax.__version__}
+    write_config(out, record, version_info)
+    if resume:  # the interrupted session's evaluations and progress rows after the checkpoint are dropped
+        evaluations.write()
+        _keep_progress(out / "progress.csv", timesteps)
+
+    rollout, update, evaluate = programs or jitted(settings, env, n_eval)
     every_eval, every_ckpt = config["eval"]["freq"], config["checkpoint"]["freq"]
 
     def run_eval(at: int, params, obs_rms):
@@ -241,24 +462,26 @@ def train_fast(config: dict, out: str | Path, env=None, *, export: bool = True, 
               f"mean reward {np.mean(returns):.1f}", file=log)
         return at
 
-    def save(stem: Path, steps: int) -> None:
+    def save(stem: Path, steps: int, update_index: int) -> None:
         if export:
             from train.fast_export import export_model
 
             export_model(config, jax.device_get(state.params), jax.device_get(state.obs_rms),
                          jax.device_get(state.ret_rms), settings, stem, steps, version_info)
+        if stem.parent.name == "checkpoints":  # the state last: a state on disk has its zip beside it
+            progress = {"timesteps": int(steps), "update": int(update_index), "last_eval": int(last_eval),
+                        "time_s": round(time_offset + time.perf_counter() - started, 2)}
+            write_state(stem, state, progress, record, evaluations)
 
+    train_time, compile_time = 0.0, 0.0
     progress_path = out / "progress.csv"
-    fields = ["timesteps", "time_s", "steps_per_s", "ep_rew_mean", "ep_len_mean", "success_rate", "episodes",
-              "loss", "policy_gradient_loss", "value_loss", "entropy_loss", "approx_kl", "clip_fraction",
-              "explained_variance", "learning_rate", "clip_range", "std"]
-    timesteps, last_eval, last_ckpt, train_time, compile_time = 0, 0, 0, 0.0, 0.0
-    with open(progress_path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
-        for i in range(settings.n_updates):
+    with open(progress_path, "a" if resume else "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+        if not resume:
+            writer.writeheader()
+        for i in range(first_update, settings.n_updates):
             if every_ckpt > 0 and timesteps // every_ckpt > last_ckpt // every_ckpt:
-                save(out / "checkpoints" / f"model_{timesteps}_steps", timesteps)
+                save(out / "checkpoints" / f"model_{timesteps}_steps", timesteps, i)
                 last_ckpt = timesteps
             tick = time.perf_counter()
             state, batch, last_value, episodes = rollout(state, env.params)
@@ -273,15 +496,16 @@ def train_fast(config: dict, out: str | Path, env=None, *, export: bool = True, 
             state, metrics = update(state, batch, last_value)
             metrics, episodes = jax.device_get((metrics, episodes))
             elapsed = time.perf_counter() - tick
-            if i == 0:
+            if i == first_update:  # a session's first update compiles
                 compile_time = elapsed
             else:
                 train_time += elapsed
             timesteps = end
             n_episodes = int(episodes["episodes"])
             row = {k: float(v) for k, v in metrics.items()}
-            row.update(timesteps=timesteps, time_s=round(time.perf_counter() - started, 2), episodes=n_episodes,
-                       steps_per_s=round(settings.rollout_size / elapsed) if i else "",  # the first compiles
+            row.update(timesteps=timesteps, time_s=round(time_offset + time.perf_counter() - started, 2),
+                       episodes=n_episodes, steps_per_s=round(settings.rollout_size / elapsed)
+                       if i != first_update else "",
                        ep_rew_mean=float(episodes["return_sum"]) / n_episodes if n_episodes else "",
                        ep_len_mean=float(episodes["length_sum"]) / n_episodes if n_episodes else "",
                        success_rate=float(episodes["success_sum"]) / n_episodes if n_episodes else "")
@@ -290,54 +514,82 @@ def train_fast(config: dict, out: str | Path, env=None, *, export: bool = True, 
             if verbose:
                 print(f"train.fast: {timesteps} timesteps, {row['steps_per_s']} steps/s, ep_rew_mean "
                       f"{row['ep_rew_mean']}, loss {row['loss']:.4f}", file=log)
+            if on_update is not None:
+                on_update(timesteps, row)
     if timesteps != last_eval or not evaluations.timesteps:
-        run_eval(timesteps, state.params, state.obs_rms)
-    save(out / "checkpoints" / f"model_{timesteps}_steps", timesteps)  # as the trainer's final save_now()
-    save(out / "model", timesteps)
+        last_eval = run_eval(timesteps, state.params, state.obs_rms)
+    save(out / "checkpoints" / f"model_{timesteps}_steps", timesteps, settings.n_updates)  # the final save_now()
+    save(out / "model", timesteps, settings.n_updates)
     wall = time.perf_counter() - started
-    measured = settings.rollout_size * (settings.n_updates - 1)
-    _append_summary(out, {"start_timesteps": 0, "end_timesteps": int(timesteps), "wall_time_s": round(wall, 1),
-                          "first_update_with_compile_s": round(compile_time, 1),
+    n_session = settings.n_updates - first_update
+    measured = settings.rollout_size * (n_session - 1)
+    _append_summary(out, {"start_timesteps": int(meta["timesteps"]) if resume else 0,
+                          "end_timesteps": int(timesteps), "wall_time_s": round(wall, 1),
+                          "first_update_with_compile_s": round(compile_time, 1) if n_session else None,
                           "train_steps_per_s": round(measured / train_time) if train_time > 0 else None,
-                          "resumed_from": None, "eval_success_rate": evaluations.last_success_rate,
+                          "resumed_from": None if resumed_from is None else str(resumed_from),
+                          "eval_success_rate": evaluations.last_success_rate,
                           "eval_mean_reward": evaluations.last_mean_reward, "command": " ".join(sys.argv)})
     return {"params": jax.device_get(state.params), "obs_rms": jax.device_get(state.obs_rms),
             "ret_rms": jax.device_get(state.ret_rms), "settings": settings, "timesteps": timesteps,
             "evaluations": evaluations}
 
 
+#: The options that make a run's config (with ``--resume``: given, they must equal the run's).
+CONFIG_OPTIONS = ("config", "set", "timesteps", "n_envs", "seed", "bank_size")
+
+
 def parse_args(argv: list[str] | None = None):
     parser = argparse.ArgumentParser(prog="python -m train.fast", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, required=True, help="run folder, e.g. runs/NAME")
+    parser.add_argument("--resume", action="store_true", help="continue --out from its newest checkpoint, with its "
+                        "config.yaml (options given must equal it)")
     parser.add_argument("--config", help="YAML file in the layout of train/configs/ppo.yaml (its continuous section)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a config key, e.g. n_envs=1024 or hyperparams.n_steps=32")
+                        help="override a config key, e.g. n_envs=1024, hyperparams.n_steps=32 or "
+                        "init_from=models/NAME.zip")
     parser.add_argument("--timesteps", type=int, help="total env steps")
     parser.add_argument("--n-envs", type=int, help="copies of the core stepped together")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the model and of the training maps (default 0)")
-    parser.add_argument("--bank-size", type=int, default=DEFAULT_BANK_SIZE,
-                        help=f"distinct training maps (default {DEFAULT_BANK_SIZE}; built once, cached)")
+    parser.add_argument("--seed", type=int, help="seed of the model and of the training maps (default 0)")
+    parser.add_argument("--bank-size", type=int, help=f"distinct training maps (default {DEFAULT_BANK_SIZE}; built "
+                        "once, cached)")
     parser.add_argument("--bank-cache", type=Path, help="bank cache folder (default $UAV_THREAT_BANK_CACHE or "
                         "~/.cache/uav_threat_env/banks)")
     parser.add_argument("--verbose", type=int, default=0, choices=(0, 1), help="a line per update (1)")
     args = parser.parse_args(argv)
     try:
         check_out(args.out)
-        used = [name for name in ("config.yaml", "model.zip", "checkpoints") if (args.out / name).exists()]
-        if used:
-            raise ConfigError(f"--out {str(args.out)!r} already holds a run ({', '.join(used)}); choose another --out "
-                              "(train.fast does not resume)")
-        check_bank_size(args.bank_size)
-        args.config_dict = resolve("ppo", "continuous", config_file=args.config, timesteps=args.timesteps,
-                                   n_envs=args.n_envs, seed=args.seed, sets=args.set)
-        fast_settings(args.config_dict)
-        check_core_options(args.config_dict)
+        given = [name for name in CONFIG_OPTIONS if getattr(args, name) not in (None, [])]
+        if args.resume and not given:  # the run's own settings
+            saved = read_record(args.out)
+            args.bank_size = saved["bank_size"]
+            config = {k: v for k, v in saved.items() if k not in ("trainer", "bank_size", "fast_env")}
+            from train.config import validate
+
+            validate({**config, "init_from": None})  # the checkpoint holds the weights
+        else:
+            if not args.resume:
+                used = [name for name in ("config.yaml", "model.zip", "checkpoints") if (args.out / name).exists()]
+                if used:
+                    raise ConfigError(f"--out {str(args.out)!r} already holds a run ({', '.join(used)}); pass "
+                                      "--resume to continue it or choose another --out")
+            args.bank_size = DEFAULT_BANK_SIZE if args.bank_size is None else args.bank_size
+            check_bank_size(args.bank_size)
+            config = resolve("ppo", "continuous", config_file=args.config, timesteps=args.timesteps,
+                             n_envs=args.n_envs, seed=0 if args.seed is None else args.seed, sets=args.set)
+        if args.resume:
+            check_resumable(args.out, config, args.bank_size)
+        args.config_dict = config
+        fast_settings(config)
+        check_core_options(config)
         from train.model import check_buildable
 
         with warnings.catch_warnings():  # SB3's batch_size advice is for its rollout buffer, unused here
             warnings.simplefilter("ignore", UserWarning)
-            check_buildable(args.config_dict)  # the export builds this SB3 model at the end
+            # the export builds this SB3 model at the end; init_from is read here (not on resume: the
+            # checkpoint holds the weights)
+            check_buildable({**config, "init_from": None} if args.resume else config)
     except ConfigError as error:
         parser.error(str(error))
     return args
@@ -346,14 +598,17 @@ def parse_args(argv: list[str] | None = None):
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     enable_compilation_cache()
+    from train.trainer import NothingToTrain, closing_line
+
     try:
-        result = train_fast(args.config_dict, args.out, verbose=args.verbose, bank_size=args.bank_size,
-                            bank_cache=args.bank_cache)
+        result = train_fast(args.config_dict, args.out, resume=args.resume, verbose=args.verbose,
+                            bank_size=args.bank_size, bank_cache=args.bank_cache)
     except ConfigError as error:
         print(f"python -m train.fast: error: {error}", file=sys.stderr)
         sys.exit(2)
-    from train.trainer import closing_line
-
+    except NothingToTrain as done:
+        print(done, file=sys.stderr)
+        return
     print(closing_line(args.out, "ppo / continuous (train.fast)", result["timesteps"]), file=sys.stderr)
 
 

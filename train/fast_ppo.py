@@ -220,20 +220,54 @@ def make_optimizer(settings: PPOSettings):
                        optax.inject_hyperparams(optax.adam)(learning_rate=1.0, eps=1e-5))
 
 
-def init_state(key, settings: PPOSettings, env) -> TrainState:
+def init_state(key, settings: PPOSettings, env, params: dict | None = None,
+               obs_rms: RunningMeanStd | None = None) -> TrainState:
     """A fresh state: parameters, optimiser, ``n_envs`` copies reset, statistics updated with the reset
-    observations (as ``VecNormalize.reset``)."""
+    observations (as ``VecNormalize.reset``). ``params`` replace the initial ones they name (``init_from``'s
+    weights); ``obs_rms`` are the observation statistics to start from instead of SB3's initial ones."""
     k_params, k_env, k_run = jax.random.split(key, 3)
-    params = init_params(k_params, settings, env.observation_size, env.action_space)
+    fresh = init_params(k_params, settings, env.observation_size, env.action_space)
+    params = {**fresh, **{name: jnp.asarray(value, fresh[name].dtype) for name, value in (params or {}).items()}}
     opt_state = make_optimizer(settings).init(params)
     env_state, raw = env.reset(env.params, k_env, settings.n_envs)
-    obs_rms = RunningMeanStd.create((env.observation_size,))
+    obs_rms = RunningMeanStd.create((env.observation_size,)) if obs_rms is None else RunningMeanStd(
+        *(jnp.asarray(x, jnp.float32) for x in obs_rms))
     if settings.norm_obs:
         obs_rms = obs_rms.update(raw)
     n = settings.n_envs
     return TrainState(params, opt_state, env_state, normalize_obs(obs_rms, raw, settings), obs_rms,
                       RunningMeanStd.create(()), jnp.zeros(n, jnp.float32), k_run, jnp.asarray(0, jnp.int32),
                       jnp.zeros(n, jnp.float32), jnp.zeros(n, jnp.int32))
+
+
+def state_template(settings: PPOSettings, env):
+    """The shapes and dtypes of ``init_state``'s ``TrainState`` (``jax.eval_shape``: nothing is computed)."""
+    return jax.eval_shape(lambda key: init_state(key, settings, env), jax.random.PRNGKey(0))
+
+
+def state_arrays(state: TrainState) -> dict[str, np.ndarray]:
+    """Every array of ``state`` on the host, named by its pytree path (``jax.tree_util.keystr``): parameters,
+    optimiser moments and count, env state of every copy, last observations, statistics, RNG key, counters."""
+    leaves, _ = jax.tree_util.tree_flatten_with_path(state)
+    return {jax.tree_util.keystr(path): np.asarray(jax.device_get(leaf)) for path, leaf in leaves}
+
+
+def restore_state(arrays: dict, template) -> TrainState:
+    """The ``TrainState`` of ``state_arrays``' ``arrays`` in the structure of ``template`` (``state_template``);
+    ValueError naming an array that is missing, unexpected, or of another shape or dtype than the template's."""
+    leaves, treedef = jax.tree_util.tree_flatten_with_path(template)
+    names = [jax.tree_util.keystr(path) for path, _ in leaves]
+    missing, unexpected = sorted(set(names) - set(arrays)), sorted(set(arrays) - set(names))
+    if missing or unexpected:
+        raise ValueError(f"the saved state is not this run's: missing {missing}, unexpected {unexpected}")
+    restored = []
+    for name, (_, leaf) in zip(names, leaves):
+        value = np.asarray(arrays[name])
+        if value.shape != tuple(leaf.shape) or value.dtype != leaf.dtype:
+            raise ValueError(f"the saved {name} is {value.shape} {value.dtype}, this run's is {tuple(leaf.shape)} "
+                             f"{leaf.dtype}")
+        restored.append(jnp.asarray(value))
+    return jax.tree_util.tree_unflatten(treedef, restored)
 
 
 def make_rollout(settings: PPOSettings, env):
