@@ -128,8 +128,9 @@ def test_only_the_newest_states_are_kept_and_they_need_no_pickle(cartpole):
     meta = yaml.safe_load(str(arrays["meta"]))
     assert (meta["timesteps"], meta["update"], meta["last_eval"]) == (768, 6, 768)
     assert meta["config"]["hyperparams"]["n_epochs"] == 2
-    assert {"state.params['action_net.weight']", "state.key", "state.timesteps", "state.obs_rms.mean", "eval.successes"} \
-        <= set(arrays)
+    names = {"state.params['action_net.weight']", "state.key", "state.timesteps", "state.obs_rms.mean",
+             "eval.successes"}
+    assert names <= set(arrays)
     assert any(name.startswith("state.opt_state") for name in arrays)
     assert any(name.startswith("state.env_state") for name in arrays)
 
