@@ -221,6 +221,15 @@ def test_a_uav_run_resumed_from_its_checkpoint_equals_the_uninterrupted_one(uav,
     assert check_model(out / "model.zip")["algo"] == "ppo"  # rewritten by the resumed session
 
 
+def test_cli_resume_of_a_complete_run_leaves_it_and_exits_0(uav, monkeypatch, capsys):
+    out, cache = uav[3][0], uav[2]
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    monkeypatch.setattr(fast, "enable_compilation_cache", lambda: None)  # keep this process's JAX settings
+    assert fast.main(["--out", str(out), "--resume", "--bank-cache", str(cache)]) is None  # status 0
+    assert "nothing is left to train" in capsys.readouterr().err
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+
+
 def test_cli_resume_refuses_other_options_naming_them(uav, capsys):
     out = uav[3][0]
     with pytest.raises(SystemExit) as exit_info:

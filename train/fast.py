@@ -353,6 +353,22 @@ def read_state(path: Path, template, record: dict):
     return state, meta, evaluation
 
 
+def complete_state(out: Path, n_updates: int) -> Path | None:
+    """The newest checkpoint state of ``out`` when it is after the last of ``n_updates`` and ``out/model.zip``
+    exists (its ``meta`` alone is read); None otherwise."""
+    from train.trainer import MODEL
+
+    found = states(Path(out) / "checkpoints")
+    if not found or not (Path(out) / MODEL).is_file():
+        return None
+    try:
+        with np.load(found[-1][1], allow_pickle=False) as archive:
+            meta = json.loads(str(archive["meta"]))
+    except Exception:  # damaged: resume_point says so and takes an older one
+        return None
+    return found[-1][1] if isinstance(meta, dict) and meta.get("update", -1) >= n_updates else None
+
+
 def resume_point(out: Path, template, record: dict):
     """(path, ``TrainState``, meta, evaluation arrays) of the newest checkpoint state of ``out`` that loads,
     saying on stderr which newer ones were skipped and why; ConfigError when there is none, or none loads."""
@@ -419,6 +435,10 @@ def train_fast(config: dict, out: str | Path, env=None, *, resume: bool = False,
     out = Path(out)
     settings = fast_settings(config)
     saved = check_resumable(out, config, bank_size) if resume else None
+    finished = complete_state(out, settings.n_updates) if resume else None
+    if finished is not None:  # found before the env is built (building a large bank takes minutes)
+        raise NothingToTrain(f"--resume: nothing is left to train: checkpoint {finished} is at the run's end, "
+                             f"n_timesteps is {config['n_timesteps']}")
     if env is None:
         env = core_env(config, bank_size, bank_cache, verbose=bool(verbose))
     record = run_record(config, bank_size, env.name)
