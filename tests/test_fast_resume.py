@@ -323,7 +323,7 @@ def test_init_from_another_network_is_refused_naming_it(uav, dagger_zip, capsys)
 
 
 def test_init_from_another_observation_size_is_refused_naming_it(uav, tmp_path, capsys):
-    from train.fast_export import export_model
+    from train.fast_export import export_model, import_model
 
     # a train.fast export of a network for the lidar observation (the core refuses lidar: exported untrained)
     source = resolve("ppo", "continuous", seed=0, sets=["env.lidar_rays=8", "policy_kwargs.net_arch=[16]",
@@ -336,6 +336,9 @@ def test_init_from_another_observation_size_is_refused_naming_it(uav, tmp_path, 
         fast.parse_args(["--out", str(tmp_path / "run"), *RUN, f"--set=init_from={stem}.zip",
                          "--set=policy_kwargs.net_arch=[16]"])
     error = capsys.readouterr().err
-    assert exit_info.value.code == 2 and "size mismatch for mlp_extractor." in error
-    assert f"torch.Size([16, {size}]) from checkpoint" in error and f"torch.Size([16, {size - 8}])" in error
+    assert exit_info.value.code == 2 and f"observes ({size},) values, this run's env observes ({size - 8},)" in error
+    config = {**uav_config("policy_kwargs.net_arch=[16]"), "init_from": f"{stem}.zip"}
+    settings = fast.fast_settings(config)
+    with pytest.raises(ConfigError, match=rf"observes \({size},\) values"):
+        import_model(config, settings, fp.state_template(settings, uav[0]).params, uav[0].observation_size)
     assert not (tmp_path / "run").exists()

@@ -177,6 +177,18 @@ def check_core_options(config: dict) -> None:
         raise ConfigError(f"the functional core cannot mix these suites: {error}") from error
 
 
+def observation_size(config: dict) -> int:
+    """The length of the observation of the config's env (the core's is the reference env's)."""
+    from train.config import env_kwargs
+    from train.envs import build_env
+
+    env = build_env("continuous", env_kwargs(config), {})
+    try:
+        return int(np.prod(env.observation_space.shape))
+    finally:
+        env.close()
+
+
 def enable_compilation_cache() -> None:
     """JAX's persistent compilation cache in ``$UAV_THREAT_JAX_CACHE`` (default ``~/.cache/uav_threat_env/jax``)."""
     import jax
@@ -604,6 +616,11 @@ def parse_args(argv: list[str] | None = None):
         fast_settings(config)
         check_core_options(config)
         from train.model import check_buildable
+
+        if config["init_from"] is not None and not args.resume:
+            from train.fast_export import check_init_from
+
+            check_init_from(config, observation_size(config))
 
         with warnings.catch_warnings():  # SB3's batch_size advice is for its rollout buffer, unused here
             warnings.simplefilter("ignore", UserWarning)

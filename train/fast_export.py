@@ -112,6 +112,26 @@ def export_model(config: dict, params: dict, obs_rms, ret_rms, settings, stem: s
         return save_model(model, stem)
 
 
+def check_init_from(config: dict, obs_size: int) -> None:
+    """ConfigError when ``config["init_from"]``'s zip records another observation shape than ``(obs_size,)``
+    (its ``data`` entry, read as JSON: nothing is unpickled); the networks are compared by ``import_model``."""
+    import json
+    import zipfile
+
+    from baselines.agents.sb3_policy import stored_space
+    from train.config import ConfigError
+
+    path = config["init_from"]
+    try:
+        with zipfile.ZipFile(path) as archive:
+            shape = stored_space(json.loads(archive.read("data")), "observation_space").get("shape")
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
+        raise ConfigError(f"init_from {path!r} cannot be read: {type(error).__name__}: {error}") from None
+    if shape and tuple(shape) != (obs_size,):
+        raise ConfigError(f"init_from {path!r} observes {tuple(shape)} values, this run's env observes "
+                          f"({obs_size},) (its env options differ: the zip's metadata names them)")
+
+
 def import_model(config: dict, settings, template: dict, obs_size: int) -> tuple[dict, object]:
     """``config["init_from"]``'s policy weights as ``train.fast_ppo`` parameters, and its observation statistics
     (a ``train.fast_ppo.RunningMeanStd``, or None when the zip has none or the run does not normalise), read as
@@ -123,6 +143,7 @@ def import_model(config: dict, settings, template: dict, obs_size: int) -> tuple
     from train.model import NOT_COPIED, start_from
 
     path = config["init_from"]
+    check_init_from(config, obs_size)
     with _sb3_model(config, settings) as model:
         normalizer = model.get_vec_normalize_env()
         initial = None if normalizer is None else normalizer.obs_rms
