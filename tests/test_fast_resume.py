@@ -135,6 +135,19 @@ def test_only_the_newest_states_are_kept_and_they_need_no_pickle(cartpole):
     assert any(name.startswith("state.env_state") for name in arrays)
 
 
+def test_a_state_of_other_shapes_is_not_restored(cartpole):
+    env, _, (out, _) = cartpole
+    settings = fast.fast_settings(cartpole_config())
+    arrays = {k[len("state"):]: v for k, v in saved_arrays(state_file(out, 768)).items() if k.startswith("state")}
+    state = fp.restore_state(arrays, fp.state_template(settings, env))
+    assert int(state.timesteps) == 768 and state.obs.shape == (8, env.observation_size)
+    with pytest.raises(ValueError, match=r"the saved \.env_state\[0\] is \(8, 4\) float32, "
+                       r"this run's is \(4, 4\) float32"):
+        fp.restore_state(arrays, fp.state_template(fast.fast_settings(cartpole_config(n_envs=4)), env))
+    with pytest.raises(ValueError, match=r"missing \['\.key'\]"):
+        fp.restore_state({k: v for k, v in arrays.items() if k != ".key"}, fp.state_template(settings, env))
+
+
 def test_a_damaged_newest_state_is_skipped(cartpole, tmp_path, capsys):
     whole = cartpole[2]
     out = tmp_path / "run"
