@@ -344,7 +344,9 @@ def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS)
 
 #: The agents' run on the same test seeds (the first 100 of each suite's test split) and its configurations:
 #: each configuration's training seeds, in seed order, pooled with the two-level bootstrap.
-AGENT_RUN = ROOT / "results" / "test-0.5-agents"
+AGENT_RUNS = (ROOT / "results" / "test-0.5-agents",)
+#: Cells a run holds that a later run supersedes (its suites, by run), left out of the tables.
+AGENT_SUPERSEDED: dict[Path, tuple[str, ...]] = {}
 AGENT_CONFIGS = {
     "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip", "sb3:models/seeds/ppo_candidate_multi_s1.zip",
                             "sb3:models/seeds/ppo_candidate_multi_s2.zip"),
@@ -357,15 +359,22 @@ AGENT_PAIRS = (("ppo_candidate_multi", "paper-multi"), ("ppo_dagger_finetune", "
                ("ppo_dagger_finetune", "dwa"))
 
 
-def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUN, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
-                         pairs=AGENT_PAIRS) -> str:
+def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUNS, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
+                         pairs=AGENT_PAIRS, superseded=AGENT_SUPERSEDED) -> str:
     """The agents on the test split (one run or several): success [two-level bootstrap over training seeds, then
     episodes; exact for one seed] per configuration × suite, and per training seed the paired verdicts of
     ``pairs`` (exact McNemar on the same episodes, Holm across the suites): against a planner of ``planners``,
-    or against another configuration's training seed of the same number."""
+    or against another configuration's training seed of the same number. ``superseded``: the suites of a run
+    that a later run flew again, left out."""
     from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
 
-    episodes, _ = load_results([run] if isinstance(run, Path) else list(run))
+    episodes = []
+    for path in [run] if isinstance(run, Path) else run:
+        dropped = superseded.get(path, ())
+        episodes += [row for row in load_results([path])[0] if row["suite"] not in dropped]
+    cells = [(row["policy"], row["suite"], row["episode"]) for row in episodes]
+    if len(set(cells)) < len(cells):
+        raise ValueError("two runs hold the same (policy, suite, episode): supersede one's suites")
     flown = {(r["suite"], int(r["seed"]), int(r["episode"])) for r in episodes}
     planner_episodes = [r for r in load_results([planners])[0]
                         if (r["suite"], int(r["seed"]), int(r["episode"])) in flown]
@@ -402,9 +411,10 @@ def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUN, planners: Path 
     return "\n".join(lines)
 
 
-#: The disturbed suites on the test split, against multi-v1 (their clean twin): the planners, and two agents on
-#: the suites their observation allows (late-v1's 30 m sensor range is not the models' 40 m).
-DISTURBED_RUNS = (ROOT / "results" / "test-0.5-disturbed", ROOT / "results" / "test-0.5-disturbed-agents")
+#: The disturbed suites on the test split, against multi-v1 (their clean twin): the planners, and two agents (on
+#: late-v1 flown once they could keep their own observation scale, ``observation_range``).
+DISTURBED_RUNS = (ROOT / "results" / "test-0.5-disturbed", ROOT / "results" / "test-0.5-disturbed-agents",
+                  ROOT / "results" / "test-0.5-disturbed-agents-late")
 DISTURBED_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("dwa", "vo"))
 
 
