@@ -60,7 +60,8 @@ def reference_observation(env) -> np.ndarray:
         rows.append((clearance, _clip([bx / scale, by / scale, clearance / scale, r / scale]) + [1.0]))
     rows = [row for _, row in sorted(rows)[: cfg.observed_obstacles]]
     obs += [v for row in rows for v in row] + [0.0] * 5 * (cfg.observed_obstacles - len(rows))
-    velocity_scale = cfg.max_speed + cfg.dynamic_speed_range[1]
+    velocity_scale = (cfg.max_speed + cfg.dynamic_speed_range[1] if cfg.observation_speed_range is None
+                      else cfg.observation_speed_range)
     ux, uy = speed * math.cos(heading), speed * math.sin(heading)
     rows = []
     for threat_id, (tx, ty, vx, vy, r) in enumerate(u.threat_states()):  # every appeared threat, in order
@@ -84,6 +85,8 @@ def reference_observation(env) -> np.ndarray:
     {"num_static_threats": 2, "num_dynamic_threats": 2, "sensor_range": 30.0, "observation_range": 40.0,
      "dynamic_lead_range": (12.0, 16.5)},
     {"num_static_threats": 1, "num_dynamic_threats": 2, "observation_range": 15.0},
+    {"num_static_threats": 1, "num_dynamic_threats": 2, "dynamic_speed_range": (12.0, 16.0),
+     "dynamic_lead_range": (8.0, 13.0), "observation_speed_range": 18.0},
 ])
 def test_observation_matches_the_documented_table(overrides):
     env = gym.make(ENV_ID, **overrides)

@@ -27,6 +27,7 @@ CONFIGS = {
     "dense-v1": SUITES["dense"].overrides,
     "observation-range": dict(num_static_threats=1, num_dynamic_threats=2, sensor_range=30.0, observation_range=40.0,
                               dynamic_lead_range=(12.0, 16.5)),
+    "observation-speed-range": {**SUITES["fast"].overrides, "observation_speed_range": 18.0},
 }
 
 

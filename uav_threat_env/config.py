@@ -190,6 +190,11 @@ class EnvConfig:
     by and saturate at, None or a finite number > 0; None: ``sensor_range``. It scales the observation only:
     which threats are sensed stays ``sensor_range`` and ``sensor_fov``'s. A model flies an env of another
     ``sensor_range`` on its training scale with it (``observation_scale``)."""
+    observation_speed_range: float | None = None
+    """The speed (m/s) the observation's relative threat velocities are divided by (and saturate at), None or a
+    finite number > 0; None: ``max_speed + dynamic_speed_range[1]``. It scales the observation only: threats fly
+    at ``dynamic_speed_range``'s speeds. A model flies an env of other threat speeds on its training scale with
+    it (``observation_speed_scale``)."""
 
     # --- rendering -----------------------------------------------------------------------------------
     render_size: tuple[int, int] = (600, 600)
@@ -247,6 +252,14 @@ class EnvConfig:
     def observation_scale(self) -> float:
         """The observation's position scale (m): ``observation_range``, or ``sensor_range`` when None."""
         return self.sensor_range if self.observation_range is None else self.observation_range
+
+    @property
+    def observation_speed_scale(self) -> float:
+        """The observation's relative-velocity scale (m/s): ``observation_speed_range``, or ``max_speed +
+        dynamic_speed_range[1]`` when None."""
+        if self.observation_speed_range is None:
+            return self.max_speed + self.dynamic_speed_range[1]
+        return self.observation_speed_range
 
     @property
     def route_clearance(self) -> float:
@@ -351,6 +364,10 @@ def _validate(cfg: EnvConfig) -> None:
 
     check_field(cfg.observation_range is None or (_finite(cfg.observation_range) and cfg.observation_range > 0),
                 "observation_range", cfg.observation_range, "None (the sensor_range) or a finite number > 0 (m)")
+    check_field(cfg.observation_speed_range is None
+                or (_finite(cfg.observation_speed_range) and cfg.observation_speed_range > 0),
+                "observation_speed_range", cfg.observation_speed_range,
+                "None (max_speed + dynamic_speed_range[1]) or a finite number > 0 (m/s)")
     check_field(_finite(cfg.shaping_clearance_distance) and cfg.shaping_clearance_distance > 0,
                 "shaping_clearance_distance", cfg.shaping_clearance_distance, "a finite number > 0 (m)")
     check_field(_finite(cfg.shaping_gamma) and 0 < cfg.shaping_gamma <= 1, "shaping_gamma", cfg.shaping_gamma,

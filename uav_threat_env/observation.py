@@ -3,8 +3,11 @@
 All relative quantities are in the UAV's body frame (x forward, y left). Positions and clearances are
 divided by the observation's range R and clipped to [-1, 1] (things beyond R saturate); R is
 ``EnvConfig.observation_scale``: ``observation_range``, or ``sensor_range`` when that is None (the default), so
-a model trained at one sensor range can fly another on its own scale. Speeds are divided by the largest
-possible speed; the vector is float32 and always inside its ``Box``.
+a model trained at one sensor range can fly another on its own scale. The UAV's speed is divided by
+``max_speed``; relative threat velocities by V = ``EnvConfig.observation_speed_scale``: ``observation_speed_range``,
+or the largest possible closing speed ``max_speed + dynamic_speed_range[1]`` when that is None (the default), so a
+model trained on one threat speed range can fly faster threats on its own scale. The vector is float32 and always
+inside its ``Box``.
 
 See ``OBSERVATION_TABLE`` below (also in the env's class docstring).
 
@@ -25,7 +28,8 @@ from uav_threat_env.config import EnvConfig
 
 OBSERVATION_TABLE = """\
 With K = ``route_lookahead_points``, M_o = ``observed_obstacles``, M_t = ``observed_threats`` (defaults 5, 4, 3:
-62 slots), and R the observation's range (``observation_range``, default ``sensor_range``):
+62 slots), R the observation's range (``observation_range``, default ``sensor_range``) and V its speed scale
+(``observation_speed_range``, default ``max_speed + dynamic_speed_range[1]``):
 
 | slots | name | meaning |
 |---|---|---|
@@ -37,7 +41,7 @@ With K = ``route_lookahead_points``, M_o = ``observed_obstacles``, M_t = ``obser
 | 7 | goal_distance | distance to the goal / world diagonal, in [0, 1] |
 | 8 … 7+2K | route_ahead | K route points at 1…K × look-ahead spacing ahead: x, y / R |
 | 8+2K … 7+2K+5M_o | obstacles | per obstacle, nearest first by clearance: x, y, clearance, radius (/ R), present |
-| 8+2K+5M_o … 7+2K+5M_o+8M_t | threats | per *visible* threat, nearest first: x, y (/ R), relative vx, vy (/ (max_speed + max threat speed)), clearance, radius (/ R), dynamic (0/1), present |
+| 8+2K+5M_o … 7+2K+5M_o+8M_t | threats | per *visible* threat, nearest first: x, y (/ R), relative vx, vy (/ V), clearance, radius (/ R), dynamic (0/1), present |
 
 """
 
@@ -62,7 +66,7 @@ class ObservationLayout:
     def from_config(cls, cfg: EnvConfig) -> ObservationLayout:
         return cls(lookahead_points=cfg.route_lookahead_points, observed_obstacles=cfg.observed_obstacles,
                    observed_threats=cfg.observed_threats, position_scale=cfg.observation_scale,
-                   speed_scale=cfg.max_speed + cfg.dynamic_speed_range[1], max_speed=cfg.max_speed,
+                   speed_scale=cfg.observation_speed_scale, max_speed=cfg.max_speed,
                    world_diagonal=cfg.world_size * math.sqrt(2.0))
 
     @property

@@ -23,7 +23,8 @@ How the pieces match the single env:
   (rare: an episode ends at its first contact).
 * Scalar functions whose numpy versions round differently from ``math`` (``atan2``, ``hypot``) are
   evaluated with ``math`` per copy, so states stay bit-identical.
-* The observation is on the single env's scale (``ObservationLayout.from_config``: ``observation_range`` too).
+* The observation is on the single env's scales (``ObservationLayout.from_config``: ``observation_range`` and
+  ``observation_speed_range`` too).
 """
 
 from __future__ import annotations

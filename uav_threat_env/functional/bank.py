@@ -37,10 +37,10 @@ BANK_FORMAT = 1
 #: rewards). The other fields only shape the draw and may differ per row.
 STEP_FIELDS = ("world_size", "uav_radius", "cruise_speed", "max_speed", "max_acceleration", "max_yaw_rate", "dt",
                "goal_radius", "sensor_range", "safety_margin", "trigger_mode", "route_lookahead_points",
-               "route_lookahead_spacing", "observed_obstacles", "observed_threats", "observation_range", "lidar_rays",
-               "approach_threats", "reward_progress", "reward_goal", "reward_collision", "reward_control",
-               "reward_deviation", "shaping_clearance", "shaping_clearance_distance", "shaping_progress",
-               "shaping_deviation", "shaping_gamma")
+               "route_lookahead_spacing", "observed_obstacles", "observed_threats", "observation_range",
+               "observation_speed_range", "lidar_rays", "approach_threats", "reward_progress", "reward_goal",
+               "reward_collision", "reward_control", "reward_deviation", "shaping_clearance",
+               "shaping_clearance_distance", "shaping_progress", "shaping_deviation", "shaping_gamma")
 #: Cache directory when none is passed: ``$UAV_THREAT_BANK_CACHE``, else ``~/.cache/uav_threat_env/banks``.
 CACHE_ENV = "UAV_THREAT_BANK_CACHE"
 
@@ -68,7 +68,7 @@ class Bank(NamedTuple):
     threat_radius: np.ndarray  # (B, T) m
     dynamic: np.ndarray  # (B, T) bool
     n_threats: np.ndarray  # (B,) int64
-    speed_scale: np.ndarray  # (B,) the observation's relative-velocity scale, max_speed + dynamic_speed_range[1]
+    speed_scale: np.ndarray  # (B,) the observation's relative-velocity scale, EnvConfig.observation_speed_scale
     configs: np.ndarray  # (B,) int64 index into ``config_json``
     config_json: np.ndarray  # uint8 bytes of a JSON list of the distinct configs' fields
 
@@ -158,7 +158,7 @@ def _pad(rows: list, configs: list[EnvConfig]) -> Bank:
         out["threat_speed"][i, :nt] = [math.hypot(*v) for v in schedule.velocity.tolist()]
         out["threat_radius"][i, :nt], out["dynamic"][i, :nt] = schedule.radius, schedule.dynamic
         out["n_threats"][i] = nt
-        out["speed_scale"][i] = cfg.max_speed + cfg.dynamic_speed_range[1]
+        out["speed_scale"][i] = cfg.observation_speed_scale
     text = json.dumps([_to_json(dataclasses.asdict(c)) for c in configs], sort_keys=True)
     return Bank(**out, config_json=np.frombuffer(text.encode(), dtype=np.uint8).copy())
 

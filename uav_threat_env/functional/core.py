@@ -18,7 +18,7 @@ How the step follows the reference (``env.py``, ``physics.py``, ``observation.py
 * The route projection searches the same window of segments around the last index; look-ahead points, triggers
   (progress triggers; time triggers are refused), rewards (every term of ``info["rewards"]``, the optional
   ``clearance`` and ``shaping`` terms too), termination and the observation as the env computes them (on its
-  scale, ``ObservationLayout.from_config``: ``observation_range`` too).
+  scales, ``ObservationLayout.from_config``: ``observation_range`` and ``observation_speed_range`` too).
 * The optional observation slots (``lidar_rays``, ``approach_threats``) are refused by name.
 
 For speed under ``vmap`` on CPU the observation is written per value over the obstacles and threats (elementwise
