@@ -558,31 +558,36 @@ def model_env_config(metadata: dict | None):
     return EnvConfig.from_kwargs(**{**registered, **metadata.get("env", {})})
 
 
-#: The ``EnvConfig`` fields (and ``observation_scale``) that lay out and scale the observation: a model flies only
-#: an env that has its own values of them.
+#: The ``EnvConfig`` fields (and the ``observation_scale`` and ``observation_speed_scale`` properties) that lay out
+#: and scale the observation: a model flies only an env that has its own values of them.
 LAYOUT_FIELDS = ("route_lookahead_points", "route_lookahead_spacing", "observed_obstacles", "observed_threats",
-                 "observation_scale", "max_speed", "world_size", "uav_radius")
+                 "observation_scale", "observation_speed_scale", "max_speed", "world_size", "uav_radius")
+#: The observation's scales (``EnvConfig`` properties) and the field that sets each apart from what it follows
+#: by default (``sensor_range``; ``max_speed + dynamic_speed_range[1]``).
+SCALE_FIELDS = {"observation_scale": "observation_range", "observation_speed_scale": "observation_speed_range"}
 
 
 def model_env_kwargs(spec: str | ModelSpec, env_kwargs: dict) -> dict:
     """``env_kwargs`` (``gym.make(ENV_ID, ...)`` keywords) for flying the model ``spec`` as in training: with
-    ``observation_range`` set to the model's observation scale when the env's differs (an env of another
-    ``sensor_range``, such as late-v1's 30 m for a model trained at 40 m). Sensing stays the env's. Unchanged
-    for a model without metadata, an env already on the model's scale, or keywords that set
-    ``observation_range`` themselves (``ObservationAdapter`` then refuses a mismatch by name)."""
+    each ``SCALE_FIELDS`` field set to the model's scale when the env's differs: ``observation_range`` on an env
+    of another ``sensor_range`` (late-v1's 30 m for a model trained at 40 m), ``observation_speed_range`` on one
+    of other threat speeds (fast-v1's 28 m/s for a model trained at 18 m/s). Sensing and threat speeds stay the
+    env's. Unchanged for a model without metadata, an env already on the model's scales, and a field the keywords
+    set themselves (``ObservationAdapter`` then refuses a mismatch by name)."""
     from uav_threat_env.config import EnvConfig
 
     spec = parse_spec(spec) if isinstance(spec, str) else spec
     model = model_env_config(describe_model(spec).metadata)
     kwargs = dict(env_kwargs)
-    if model is None or "observation_range" in kwargs:
+    if model is None:
         return kwargs
     names = set(EnvConfig.field_names())
     registered = {k: v for k, v in gym.spec(ENV_ID).kwargs.items() if k in names}
     env = EnvConfig.from_kwargs(kwargs.get("config"), **{**registered, **{k: v for k, v in kwargs.items()
                                                                         if k in names}})
-    if env.observation_scale != model.observation_scale:
-        kwargs["observation_range"] = model.observation_scale
+    for scale, field in SCALE_FIELDS.items():
+        if field not in kwargs and getattr(env, scale) != getattr(model, scale):
+            kwargs[field] = getattr(model, scale)
     return kwargs
 
 
@@ -591,9 +596,10 @@ class ObservationAdapter:
     lacks, computed from ``planner_view()`` with ``uav_threat_env.lidar.features`` — the function the env
     itself uses, on the same arrays — and appended to the env's observation. The rest of the observation
     (``LAYOUT_FIELDS``: layout, scales) must be the env's own, whether slots are added or not: ``check_layout``
-    raises ValueError naming the fields otherwise (for the observation's scale, with the ``observation_range``
-    to build the env with: ``model_env_kwargs``). ``__init__`` runs it unless ``check_layout`` is False
-    (``SB3Policy`` runs it after its own check of the observation's shape, whose message names both shapes)."""
+    raises ValueError naming the fields otherwise (for the observation's scales, with the ``observation_range`` /
+    ``observation_speed_range`` to build the env with: ``model_env_kwargs``). ``__init__`` runs it unless
+    ``check_layout`` is False (``SB3Policy`` runs it after its own check of the observation's shape, whose message
+    names both shapes)."""
 
     def __init__(self, model_config, env: gym.Env, where: str, check_layout: bool = True) -> None:
         from uav_threat_env.env import feature_options
@@ -611,15 +617,15 @@ class ObservationAdapter:
 
     def check_layout(self) -> None:
         """ValueError naming every ``LAYOUT_FIELDS`` value on which the model's training env and this env
-        differ."""
+        differ, and the ``SCALE_FIELDS`` keywords to build the env with when only scales differ."""
         model, env = self.model_config, self.env.unwrapped.config
-        differ = [f"{name}={getattr(model, name)!r} (env: {getattr(env, name)!r})"
-                  for name in LAYOUT_FIELDS if getattr(model, name) != getattr(env, name)]
+        names = [name for name in LAYOUT_FIELDS if getattr(model, name) != getattr(env, name)]
+        differ = [f"{name}={getattr(model, name)!r} (env: {getattr(env, name)!r})" for name in names]
         if differ:
-            scale = model.observation_scale
-            hint = (f"build the env with observation_range={scale!r} (its sensing stays sensor_range's; "
-                    "baselines.agents.policies.env_kwargs_for(spec, kwargs) adds it to gym.make keywords)"
-                    if scale != env.observation_scale else "use an env with the model's observation settings")
+            scales = [f"{SCALE_FIELDS[name]}={getattr(model, name)!r}" for name in names if name in SCALE_FIELDS]
+            hint = (f"build the env with {', '.join(scales)} (its sensing and threat speeds stay its own; "
+                    "baselines.agents.policies.env_kwargs_for(spec, kwargs) adds them to gym.make keywords)"
+                    if len(scales) == len(names) else "use an env with the model's observation settings")
             raise ValueError(f"{self.where} was trained on another observation layout or scale than this env's: "
                              f"{', '.join(differ)}; {hint}")
 
@@ -696,7 +702,7 @@ class SB3Policy:
                              "use the observation settings the model was trained with "
                              f"(training env overrides: {self.metadata.get('env') if self.metadata else 'unknown'})")
         if self.adapter is not None:
-            self.adapter.check_layout()  # the same shape on another layout or scale (late-v1's sensor_range)
+            self.adapter.check_layout()  # the same shape on another layout or scale (late-v1, fast-v1)
         self.pilot = self.residual = None
         self.decisions: list[dict] = []
         if self.action_type == "candidate":
