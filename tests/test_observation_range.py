@@ -7,6 +7,10 @@ documented table: ``tests/test_observation.py``). The JAX core computes it (here
 an env of another ``sensor_range`` (late-v1's 30 m) on their training scale
 (``baselines.agents.policies.env_kwargs_for``), and a model on an env of another observation layout or scale is
 refused with the fields named.
+
+``EnvConfig.observation_speed_range`` does the same for the relative threat velocities: off (None) their scale is
+``max_speed + dynamic_speed_range[1]`` and every episode is v0's bit for bit; on, a model trained at 18 m/s flies
+paper-v2 (17), crossing-v1 (20) and fast-v1 (28) on its own scale while the threats fly at the suite's speeds.
 """
 
 import math
@@ -21,7 +25,7 @@ import pytest
 
 import uav_threat_env  # noqa: F401  (registers the env)
 from baselines.agents.policies import env_kwargs_for, make_policy
-from baselines.agents.sb3_policy import SB3Policy, model_env_kwargs
+from baselines.agents.sb3_policy import SCALE_FIELDS, SB3Policy, model_env_kwargs
 from baselines.bench import benchmark
 from baselines.bench.suites import SUITES
 from uav_threat_env import ENV_ID, EnvConfig
@@ -70,17 +74,21 @@ def _same_info(a, b):
 
 
 # --- the field -------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("overrides", [{}, THREATS, {**THREATS, **LIDAR}])
-def test_off_or_at_the_sensor_range_is_the_v0_episode_bit_for_bit(overrides):
+@pytest.mark.parametrize("overrides", [{}, THREATS, {**THREATS, **LIDAR}, SUITES["fast"].overrides])
+@pytest.mark.parametrize("scale, field", sorted(SCALE_FIELDS.items()))
+def test_off_or_at_its_default_is_the_v0_episode_bit_for_bit(overrides, scale, field):
+    """observation_range at sensor_range, observation_speed_range at max_speed + dynamic_speed_range[1]."""
+    value = getattr(EnvConfig(**overrides), scale)
     for seed in (0, 1, 2):
         v0 = _fly(gym.make(ENV_ID, **overrides), seed)
-        same = _fly(gym.make(ENV_ID, **overrides, observation_range=40.0), seed)
+        same = _fly(gym.make(ENV_ID, **overrides, **{field: value}), seed)
         assert len(v0) == len(same) > 5
         for (o1, r1, t1, u1, i1), (o2, r2, t2, u2, i2) in zip(v0, same):
             assert o1.dtype == o2.dtype and o1.tobytes() == o2.tobytes()
             assert (r1, t1, u1) == (r2, t2, u2)
             _same_info(i1, i2)
-    assert EnvConfig(observation_range=None) == EnvConfig() and EnvConfig().observation_scale == 40.0
+    assert EnvConfig(**{field: None}) == EnvConfig()
+    assert (EnvConfig().observation_scale, EnvConfig().observation_speed_scale) == (40.0, 18.0)
 
 
 @pytest.mark.parametrize("lidar", [{}, LIDAR])
@@ -124,33 +132,39 @@ def test_a_scale_below_the_sensor_range_saturates_sensed_threats():
     assert all(np.abs(row).max() <= 1.0 for row in rows)
 
 
-@pytest.mark.parametrize("value, error, text", [
-    (0.0, ValueError, "observation_range=0.0 is out of range; allowed: None (the sensor_range) or a finite number > 0"),
-    (-5.0, ValueError, "observation_range=-5.0 is out of range"),
-    (math.inf, ValueError, "observation_range=inf is out of range"),
-    (math.nan, ValueError, "observation_range=nan is out of range"),
-    ("40", TypeError, "observation_range='40' has the wrong type str; expected a real number or None"),
-    (True, TypeError, "observation_range=True has the wrong type bool"),
-])
-def test_bad_values_are_refused_naming_the_value_and_the_range(value, error, text):
+#: What each field allows, as its error message says.
+ALLOWED = {"observation_range": "None (the sensor_range) or a finite number > 0 (m)",
+           "observation_speed_range": "None (max_speed + dynamic_speed_range[1]) or a finite number > 0 (m/s)"}
+BAD = [(0.0, ValueError, "{name}=0.0 is out of range; allowed: {allowed}"),
+       (-5.0, ValueError, "{name}=-5.0 is out of range"), (math.inf, ValueError, "{name}=inf is out of range"),
+       (math.nan, ValueError, "{name}=nan is out of range"),
+       ("40", TypeError, "{name}='40' has the wrong type str; expected a real number or None"),
+       (True, TypeError, "{name}=True has the wrong type bool")]
+
+
+@pytest.mark.parametrize("name", sorted(ALLOWED))
+@pytest.mark.parametrize("value, error, text", BAD)
+def test_bad_values_are_refused_naming_the_value_and_the_range(name, value, error, text):
     with pytest.raises(error) as raised:
-        gym.make(ENV_ID, observation_range=value)
-    assert text in str(raised.value)
+        gym.make(ENV_ID, **{name: value})
+    assert text.format(name=name, allowed=ALLOWED[name]) in str(raised.value)
 
 
-def test_numpy_and_integer_values_become_floats():
-    assert EnvConfig(observation_range=np.float32(35.0)).observation_range == 35.0
-    assert type(EnvConfig(observation_range=35).observation_range) is float
+@pytest.mark.parametrize("name", ["observation_range", "observation_speed_range"])
+def test_numpy_and_integer_values_become_floats(name):
+    assert getattr(EnvConfig(**{name: np.float32(35.0)}), name) == 35.0
+    assert type(getattr(EnvConfig(**{name: 35}), name)) is float
 
 
 # --- the batched env and the JAX core ---------------------------------------------------------------------
-def test_the_jax_core_computes_it_over_whole_episodes(tmp_path):
+def test_the_jax_core_computes_both_scales_over_whole_episodes(tmp_path):
     """The core's float64 replay (``tests/functional_replay.py``, as ``tests/test_functional_core.py`` runs it)
-    of DWA's episodes on sensor_range 30 with observation_range 40 matches the reference env."""
+    of DWA's episodes on sensor_range 30 with observation_range 40 and observation_speed_range 24 (the default
+    would be 18) matches the reference env: one bank, one compiled core for both options."""
     from uav_threat_env.functional import build_bank, save_bank
 
     config = EnvConfig(**{**SUITES["multi"].overrides, "sensor_range": 30.0, "observation_range": 40.0,
-                          "dynamic_lead_range": (12.0, 16.5)})
+                          "observation_speed_range": 24.0, "dynamic_lead_range": (12.0, 16.5)})
     seeds = (0, 1)
     references, actions = [], np.zeros((len(seeds), 200, 2), np.float32)
     for i, seed in enumerate(seeds):
@@ -172,7 +186,8 @@ def test_the_jax_core_computes_it_over_whole_episodes(tmp_path):
                                        atol=1e-6)
             np.testing.assert_array_equal(out["info/visible_threats"][i, : len(steps)],
                                           [s[4]["visible_threats"] for s in steps])
-    assert config.observation_scale == 40.0 and len(references[0]) > 20
+    assert (config.observation_scale, config.observation_speed_scale) == (40.0, 24.0) and len(references[0]) > 20
+    assert list(bank.speed_scale) == [24.0, 24.0]
 
 
 def test_a_bank_refuses_rows_of_different_observation_ranges():
@@ -180,6 +195,8 @@ def test_a_bank_refuses_rows_of_different_observation_ranges():
 
     with pytest.raises(ValueError, match=r"EnvConfig.observation_range differs: None and 30.0"):
         build_bank([(EnvConfig(), 0), (EnvConfig(observation_range=30.0), 1)])
+    with pytest.raises(ValueError, match=r"EnvConfig.observation_speed_range differs: None and 18.0"):
+        build_bank([(EnvConfig(), 0), (EnvConfig(observation_speed_range=18.0), 1)])
 
 
 # --- models on late-v1 -------------------------------------------------------------------------------------
@@ -260,3 +277,129 @@ def test_the_recorder_flies_a_model_on_late_v1(tmp_path):
     assert record.main(["--policy", LIDAR_MODEL, "--suite", "late", "--steps", "3", "--size", "64", "--out",
                         str(out), "--no-progress"]) == 0
     assert out.stat().st_size > 0
+
+
+# --- observation_speed_range -------------------------------------------------------------------------------
+FAST = SUITES["fast"]
+
+
+def _velocity_slots(layout: ObservationLayout) -> np.ndarray:
+    """Indices of the threat rows' relative vx, vy slots."""
+    return np.arange(layout.threat_slice.start, layout.threat_slice.stop).reshape(-1, 8)[:, 2:4].ravel()
+
+
+def test_the_suites_leave_it_off_and_three_of_them_have_another_speed_scale_than_the_models():
+    scales = {}
+    for name, suite in SUITES.items():
+        config = EnvConfig.from_kwargs(**{k: v for k, v in suite.env_kwargs(0).items() if k != "scenario"})
+        assert config.observation_speed_range is None
+        scales[name] = config.observation_speed_scale
+    assert {name: scale for name, scale in scales.items() if scale != 18.0} == {"paper": 17.0, "crossing": 20.0,
+                                                                               "fast": 28.0}
+
+
+def test_on_it_scales_the_velocities_as_a_twin_whose_threat_speeds_give_that_scale():
+    """A paper preset fixes its threats' speeds, so dynamic_speed_range changes only the velocity scale there:
+    observation_speed_range=28 observes bit for bit as dynamic_speed_range=(12, 16) does, and differs from the
+    default 18 m/s scale only in the velocity slots."""
+    lead = dict(dynamic_lead_range=(8.0, 13.0))  # fits both speed ranges' spawn bound
+    layout = ObservationLayout.from_config(EnvConfig(scenario="paper-1-left", **lead))
+    velocity = np.zeros(layout.size, bool)
+    velocity[_velocity_slots(layout)] = True
+    moved = 0
+    for seed in (0, 1):
+        actions = []  # DWA's, so that the UAV meets the threats
+        default = _fly(gym.make(ENV_ID, scenario="paper-1-left", **lead), seed, actions)
+        scaled = _fly(gym.make(ENV_ID, scenario="paper-1-left", **lead, observation_speed_range=28.0), seed, actions)
+        twin = _fly(gym.make(ENV_ID, scenario="paper-1-left", **lead, dynamic_speed_range=(12.0, 16.0)), seed, actions)
+        assert len(scaled) == len(twin) == len(default) > 20
+        for (o, r, *_), (o_twin, r_twin, *_), (o18, r18, *_) in zip(scaled, twin, default):
+            assert o.tobytes() == o_twin.tobytes() and r == r_twin == r18
+            assert o[~velocity].tobytes() == o18[~velocity].tobytes()  # positions, clearances, route: unchanged
+            inside = np.abs(o18[velocity]) < 1.0
+            np.testing.assert_allclose(o[velocity][inside], o18[velocity][inside] * 18 / 28, rtol=0, atol=1e-6)
+            moved += int(np.count_nonzero(o[velocity] != o18[velocity]))
+    assert moved > 50
+
+
+def test_on_fast_v1_the_models_scale_saturates_where_the_suites_did_not():
+    """fast-v1 on an 18 m/s scale: only the velocity slots change, by 28 / 18, saturating at 1."""
+    layout = ObservationLayout.from_config(EnvConfig(**FAST.overrides))
+    velocity = np.zeros(layout.size, bool)
+    velocity[_velocity_slots(layout)] = True
+    saturated = compared = 0
+    for seed in (0, 1):
+        scaled = _fly(gym.make(ENV_ID, **FAST.overrides, observation_speed_range=18.0), seed)
+        suite = _fly(gym.make(ENV_ID, **FAST.overrides), seed)
+        assert len(scaled) == len(suite) > 5
+        for (o, r, *_, i), (o28, r28, *_, i28) in zip(scaled, suite):
+            assert o[~velocity].tobytes() == o28[~velocity].tobytes() and r == r28
+            _same_info(i, i28)
+            np.testing.assert_allclose(o[velocity], np.clip(o28[velocity] * 28 / 18, -1, 1), rtol=0, atol=1e-6)
+            saturated += int(np.count_nonzero((np.abs(o[velocity]) == 1.0) & (np.abs(o28[velocity]) < 1.0)))
+            compared += int(np.count_nonzero(o28[velocity]))
+    assert saturated > 0 and compared > 50
+
+
+def test_env_kwargs_for_gives_a_model_its_training_speed_scale():
+    fast, multi, paper = FAST.env_kwargs(0), SUITES["multi"].env_kwargs(0), SUITES["paper"].env_kwargs(0)
+    assert env_kwargs_for(CANDIDATE, fast) == {**fast, "observation_speed_range": 18.0}
+    assert env_kwargs_for(CANDIDATE, multi) == multi
+    assert env_kwargs_for(LIDAR_MODEL, paper) == {**paper, "observation_speed_range": 18.0}
+    assert env_kwargs_for(CANDIDATE, {**fast, "observation_speed_range": 28.0})["observation_speed_range"] == 28.0
+    both = {**fast, "sensor_range": 30.0, "dynamic_lead_range": (8.0, 9.5)}  # other sensor range and speeds
+    assert env_kwargs_for(CANDIDATE, both) == {**both, "observation_range": 40.0, "observation_speed_range": 18.0}
+    assert env_kwargs_for("dwa", fast) == fast
+
+
+def test_a_model_on_another_speed_scale_is_refused_naming_the_field():
+    model = MODELS / "ppo_candidate_multi.zip"
+    with pytest.raises(ValueError) as raised:
+        SB3Policy(model, gym.make(ENV_ID, **FAST.env_kwargs(0)))
+    assert "observation_speed_scale=18.0 (env: 28.0)" in str(raised.value)
+    assert "build the env with observation_speed_range=18.0" in str(raised.value)
+    with pytest.raises(ValueError, match=r"build the env with observation_range=40.0, observation_speed_range=18.0"):
+        SB3Policy(MODELS / "ppo_continuous.zip", gym.make(ENV_ID, **{**FAST.env_kwargs(0), "sensor_range": 30.0,
+                                                                    "dynamic_lead_range": (8.0, 9.5)}))
+    SB3Policy(model, gym.make(ENV_ID, **FAST.env_kwargs(0), observation_speed_range=18.0))
+
+
+def test_the_benchmark_flies_a_model_on_fast_v1_on_its_own_speed_scale(monkeypatch):
+    """``run_task`` on one fast-v1 validation episode: what the policy is given is, step by step, what a hand-built
+    fast-v1 env with observation_speed_range=18 shows, and not what the suite's own 28 m/s scale shows."""
+    seen, actions, envs = [], [], []
+    real = benchmark.make_policy
+
+    def recording(spec, env, *args, **kwargs):
+        policy = real(spec, env, *args, **kwargs)
+        predict = policy.predict
+
+        def watched(obs, **options):
+            seen.append(np.array(obs))
+            action, state = predict(obs, **options)
+            actions.append(np.array(action))
+            return action, state
+
+        policy.predict = watched
+        envs.append(env)
+        return policy
+
+    monkeypatch.setattr(benchmark, "make_policy", recording)
+    seed = FAST.seeds(1, split="validation")[0]
+    rows = benchmark.run_task(benchmark.Task(CANDIDATE, "fast", (0,), (seed,)))
+    assert [row["seed"] for row in rows] == [seed] and rows[0]["steps"] == len(actions) > 5
+    assert envs[0].unwrapped.config.observation_speed_scale == 18.0
+
+    layout = ObservationLayout.from_config(envs[0].unwrapped.config)
+    velocity = _velocity_slots(layout)
+    hand = gym.make(ENV_ID, **FAST.env_kwargs(0), observation_speed_range=18.0)
+    suite = gym.make(ENV_ID, **FAST.env_kwargs(0))
+    obs, _ = hand.reset(seed=seed)
+    obs28, _ = suite.reset(seed=seed)
+    differ = 0
+    for k, action in enumerate(actions):
+        assert seen[k].tobytes() == obs.tobytes()
+        differ += int(not np.array_equal(obs[velocity], obs28[velocity]))
+        obs, *_ = hand.step(action)
+        obs28, *_ = suite.step(action)
+    assert differ > 5
