@@ -344,12 +344,16 @@ def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS)
 
 #: The agents' run on the same test seeds (the first 100 of each suite's test split) and its configurations:
 #: each configuration's training seeds, in seed order, pooled with the two-level bootstrap.
-AGENT_RUNS = (ROOT / "results" / "test-0.5-agents",)
-#: Cells a run holds that a later run supersedes (its suites, by run), left out of the tables.
-AGENT_SUPERSEDED: dict[Path, tuple[str, ...]] = {}
+AGENT_RUNS = (ROOT / "results" / "test-0.5-agents", ROOT / "results" / "test-0.5-agents-rescaled",
+              ROOT / "results" / "test-0.5-agents-cmulti-s34")
+#: Cells a run holds that a later run supersedes (its suites, by run), left out of the tables: the first run flew
+#: paper-v2, crossing-v1 and fast-v1 with the relative threat velocities on the suite's scale, not the model's
+#: (``observation_speed_range`` fixed it; the second run flew them again).
+AGENT_SUPERSEDED = {AGENT_RUNS[0]: ("paper-v2", "crossing-v1", "fast-v1")}
 AGENT_CONFIGS = {
     "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip", "sb3:models/seeds/ppo_candidate_multi_s1.zip",
-                            "sb3:models/seeds/ppo_candidate_multi_s2.zip"),
+                            "sb3:models/seeds/ppo_candidate_multi_s2.zip", "sb3:models/seeds/ppo_candidate_multi_s3.zip",
+                            "sb3:models/seeds/ppo_candidate_multi_s4.zip"),
     "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip", "sb3:models/seeds/ppo_dagger_finetune_s1.zip",
                             "sb3:models/seeds/ppo_dagger_finetune_s2.zip"),
     "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip",),
@@ -380,7 +384,9 @@ def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUNS, planners: Path
                         if (r["suite"], int(r["seed"]), int(r["episode"])) in flown]
     members = {spec: (name, seed) for name, specs in configs.items() for seed, spec in enumerate(specs)}
     rows = leaderboard_rows(episodes, members)
-    suites = list(dict.fromkeys(r["suite"] for r in rows))
+    from baselines.bench.suites import SUITE_VERSIONS
+
+    suites = sorted(dict.fromkeys(r["suite"] for r in rows), key=lambda s: SUITE_VERSIONS[s].index)
     cell = {(r["policy"], r["suite"]): r for r in rows}
     lines = ["| configuration | seeds | " + " | ".join(s.rsplit("-", 1)[0] for s in suites) + " | mean |",
              "|---|---|" + "---|" * (len(suites) + 1)]
