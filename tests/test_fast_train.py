@@ -95,9 +95,10 @@ def counting_env(terminate_at_limit: bool):
 def test_only_timeouts_bootstrap_from_the_final_observation(terminate_at_limit):
     env = counting_env(terminate_at_limit)
     settings = fp.PPOSettings(n_envs=2, n_steps=4, gamma=0.9)
-    state = fp.init_state(jax.random.PRNGKey(0), settings, env)
-    _, batch, _, episodes = fp.make_rollout(settings, env)(state, None)
-    _, final_value = fp.forward(state.params, jnp.ones((1,)), settings)
+    # jitted as train.fast runs them (one compile each, not one per operation)
+    state = jax.jit(lambda key: fp.init_state(key, settings, env))(jax.random.PRNGKey(0))
+    _, batch, _, episodes = jax.jit(fp.make_rollout(settings, env))(state, None)
+    _, final_value = jax.jit(fp.forward, static_argnums=2)(state.params, jnp.ones((1,)), settings)
     expected = np.ones((4, 2))
     if not terminate_at_limit:  # SB3 adds gamma * V(terminal observation) to a TimeLimit.truncated step only
         expected[2] += 0.9 * float(final_value)
