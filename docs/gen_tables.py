@@ -351,9 +351,8 @@ AGENT_RUNS = (ROOT / "results" / "test-0.5-agents", ROOT / "results" / "test-0.5
 #: (``observation_speed_range`` fixed it; the second run flew them again).
 AGENT_SUPERSEDED = {AGENT_RUNS[0]: ("paper-v2", "crossing-v1", "fast-v1")}
 AGENT_CONFIGS = {
-    "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip", "sb3:models/seeds/ppo_candidate_multi_s1.zip",
-                            "sb3:models/seeds/ppo_candidate_multi_s2.zip", "sb3:models/seeds/ppo_candidate_multi_s3.zip",
-                            "sb3:models/seeds/ppo_candidate_multi_s4.zip"),
+    "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip",
+                            *(f"sb3:models/seeds/ppo_candidate_multi_s{seed}.zip" for seed in range(1, 5))),
     "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip", "sb3:models/seeds/ppo_dagger_finetune_s1.zip",
                             "sb3:models/seeds/ppo_dagger_finetune_s2.zip"),
     "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip",),
