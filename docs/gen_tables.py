@@ -345,7 +345,7 @@ def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS)
 #: The agents' run on the same test seeds (the first 100 of each suite's test split) and its configurations:
 #: each configuration's training seeds, in seed order, pooled with the two-level bootstrap.
 AGENT_RUNS = (ROOT / "results" / "test-0.5-agents", ROOT / "results" / "test-0.5-agents-rescaled",
-              ROOT / "results" / "test-0.5-agents-cmulti-s34")
+              ROOT / "results" / "test-0.5-agents-cmulti-s34", ROOT / "results" / "test-0.5-agents-dagger-s3")
 #: Cells a run holds that a later run supersedes (its suites, by run), left out of the tables: the first run flew
 #: paper-v2, crossing-v1 and fast-v1 with the relative threat velocities on the suite's scale, not the model's
 #: (``observation_speed_range`` fixed it; the second run flew them again).
@@ -353,8 +353,8 @@ AGENT_SUPERSEDED = {AGENT_RUNS[0]: ("paper-v2", "crossing-v1", "fast-v1")}
 AGENT_CONFIGS = {
     "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip",
                             *(f"sb3:models/seeds/ppo_candidate_multi_s{seed}.zip" for seed in range(1, 5))),
-    "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip", "sb3:models/seeds/ppo_dagger_finetune_s1.zip",
-                            "sb3:models/seeds/ppo_dagger_finetune_s2.zip"),
+    "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip",
+                            *(f"sb3:models/seeds/ppo_dagger_finetune_s{seed}.zip" for seed in range(1, 4))),
     "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip",),
 }
 #: Each configuration's seeds against the planner it is measured by (paired, on the episodes both flew).
