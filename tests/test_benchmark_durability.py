@@ -137,6 +137,19 @@ def test_sigterm_to_two_workers_writes_the_finished_episodes_and_leaves_no_orpha
     assert stdout.index("| policy |") < stdout.index("wrote")
 
 
+def test_a_sigterm_that_a_library_turns_into_a_plain_keyboardinterrupt_still_counts_as_sigterm():
+    with journal.SigtermAsInterrupt() as sigterm:
+        assert type(sigterm.stopped_by(KeyboardInterrupt())) is KeyboardInterrupt  # Ctrl-C, no SIGTERM
+        with pytest.raises(journal.Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)  # the handler raises at the next bytecode
+        # Ray's ray.get/ray.wait re-raise a handler's exception during their wait as a plain KeyboardInterrupt
+        assert isinstance(sigterm.stopped_by(KeyboardInterrupt()), journal.Terminated)
+        error = ValueError("boom")
+        assert sigterm.stopped_by(error) is error and sigterm.stopped_by(None) is None
+    assert signal.getsignal(signal.SIGTERM) is not sigterm._handle
+
+
 def test_sigterm_to_the_ray_backend_exits_cleanly_and_keeps_the_journal(tmp_path):
     out = tmp_path / "bench"
     process = _start(["--policies", "route-follow", "--suites", "static", "--episodes", "400", "--workers", "2",

@@ -915,7 +915,7 @@ def _run(args: argparse.Namespace, folder: journal.RunFolder, executor: Executor
                           progress=not args.no_progress, torch_threads=args.torch_threads, rows=rows,
                           executor=executor, split=args.split, trust_pickle=args.trust_pickle, folder=folder)
         except (KeyboardInterrupt, Exception) as error:
-            stopped = error
+            stopped = sigterm.stopped_by(error)
         finally:
             sigterm.hold()
             executor.close()

@@ -78,16 +78,26 @@ def writing(path):
 class SigtermAsInterrupt:
     """A context in which SIGTERM raises ``Terminated`` in the main thread, once (a second SIGTERM is
     ignored), until ``hold()``, after which it is ignored (while the run writes what it has); the previous
-    handler comes back on exit. A no-op outside the main thread."""
+    handler comes back on exit. A no-op outside the main thread. ``received`` says a SIGTERM came: Ray's
+    ``ray.get``/``ray.wait`` turn an exception raised by a signal handler during their wait into a plain
+    ``KeyboardInterrupt``, so the exception's type alone cannot tell SIGTERM from Ctrl-C."""
 
     def __init__(self) -> None:
         self.raising = True
+        self.received = False
         self._previous = None
 
     def _handle(self, signum, frame) -> None:
+        self.received = True
         if self.raising:
             self.raising = False
             raise Terminated("SIGTERM")
+
+    def stopped_by(self, error: BaseException | None) -> BaseException | None:
+        """``error``, or ``Terminated`` in its place when it is a ``KeyboardInterrupt`` after a SIGTERM."""
+        if self.received and isinstance(error, KeyboardInterrupt) and not isinstance(error, Terminated):
+            return Terminated("SIGTERM")
+        return error
 
     def hold(self) -> None:
         self.raising = False
