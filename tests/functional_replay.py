@@ -10,7 +10,10 @@ with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
 holds the arrays flattened by key path ("obs", "info/rewards/progress", ...).
 """
 
+import os
+import subprocess
 import sys
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -45,6 +48,23 @@ def main(bank_path: str, actions_path: str, out_path: str, dtype: str = "float64
         raise SystemExit("XLA contracts multiply-adds here: run with XLA_FLAGS=--xla_cpu_max_isa=AVX")
     core = Core(load_bank(bank_path), dtype=getattr(jnp, dtype))
     np.savez(out_path, **replay(core, np.load(actions_path)))
+
+
+def replay_in_subprocess(folder: Path, dtype: str = "float64") -> dict:
+    """Run this file on ``folder``'s ``bank.npz`` and ``actions.npy`` in a subprocess: float64 without fused
+    multiply-adds, or float32 with XLA's default flags (the training build); its output arrays by key."""
+    root = Path(__file__).resolve().parent.parent
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
+           "XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
+    if dtype == "float64":
+        env.update(JAX_ENABLE_X64="1", XLA_FLAGS="--xla_cpu_max_isa=AVX " + env["XLA_FLAGS"])
+    else:
+        env.pop("JAX_ENABLE_X64", None)
+    out = folder / f"out_{dtype}.npz"
+    subprocess.run([sys.executable, __file__, str(folder / "bank.npz"), str(folder / "actions.npy"), str(out),
+                    dtype], env=env, check=True, cwd=root)
+    with np.load(out, allow_pickle=False) as data:
+        return {key: data[key] for key in data.files}
 
 
 if __name__ == "__main__":

@@ -8,14 +8,12 @@ The core runs in float64 without fused multiply-adds (``tests/functional_replay.
 bank holds every suite's episodes (padded), so the core compiles once for the module.
 """
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from functional_replay import replay_in_subprocess
 
 import uav_threat_env  # noqa: F401  (registers the env)
 from baselines.bench.suites import SUITES
@@ -90,27 +88,13 @@ def replayed(tmp_path_factory):
     folder = tmp_path_factory.mktemp("replay")
     save_bank(bank, folder / "bank.npz")
     np.save(folder / "actions.npy", actions)
-    env = {**os.environ, "JAX_ENABLE_X64": "1", "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get(
-        "PYTHONPATH", "")]), "XLA_FLAGS": "--xla_cpu_max_isa=AVX --xla_force_host_platform_device_count=1"}
-    subprocess.run([sys.executable, str(ROOT / "tests" / "functional_replay.py"), str(folder / "bank.npz"),
-                    str(folder / "actions.npy"), str(folder / "out.npz")], env=env, check=True, cwd=ROOT)
-    with np.load(folder / "out.npz", allow_pickle=False) as data:
-        out = {key: data[key] for key in data.files}
-    return episodes, references, bank, out, folder
+    return episodes, references, bank, replay_in_subprocess(folder), folder
 
 
 @pytest.fixture(scope="module")
 def replayed32(replayed):
     """The same replays on a float32 core (the training dtype; default XLA flags, fused multiply-adds allowed)."""
-    folder = replayed[4]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
-           "XLA_FLAGS": "--xla_force_host_platform_device_count=1"}
-    env.pop("JAX_ENABLE_X64", None)
-    subprocess.run([sys.executable, str(ROOT / "tests" / "functional_replay.py"), str(folder / "bank.npz"),
-                    str(folder / "actions.npy"), str(folder / "out32.npz"), "float32"], env=env, check=True,
-                   cwd=ROOT)
-    with np.load(folder / "out32.npz", allow_pickle=False) as data:
-        return {key: data[key] for key in data.files}
+    return replay_in_subprocess(replayed[4], "float32")
 
 
 def test_bank_rows_are_the_reference_episodes(replayed):

@@ -14,9 +14,6 @@ paper-v2 (17), crossing-v1 (20) and fast-v1 (28) on its own scale while the thre
 """
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -161,6 +158,8 @@ def test_the_jax_core_computes_both_scales_over_whole_episodes(tmp_path):
     """The core's float64 replay (``tests/functional_replay.py``, as ``tests/test_functional_core.py`` runs it)
     of DWA's episodes on sensor_range 30 with observation_range 40 and observation_speed_range 24 (the default
     would be 18) matches the reference env: one bank, one compiled core for both options."""
+    from functional_replay import replay_in_subprocess
+
     from uav_threat_env.functional import build_bank, save_bank
 
     config = EnvConfig(**{**SUITES["multi"].overrides, "sensor_range": 30.0, "observation_range": 40.0,
@@ -174,18 +173,13 @@ def test_the_jax_core_computes_both_scales_over_whole_episodes(tmp_path):
     bank = build_bank([(config, seed) for seed in seeds])
     save_bank(bank, tmp_path / "bank.npz")
     np.save(tmp_path / "actions.npy", actions)
-    env = {**os.environ, "JAX_ENABLE_X64": "1", "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get(
-        "PYTHONPATH", "")]), "XLA_FLAGS": "--xla_cpu_max_isa=AVX --xla_force_host_platform_device_count=1"}
-    subprocess.run([sys.executable, str(ROOT / "tests" / "functional_replay.py"), str(tmp_path / "bank.npz"),
-                    str(tmp_path / "actions.npy"), str(tmp_path / "out.npz")], env=env, check=True, cwd=ROOT)
-    with np.load(tmp_path / "out.npz", allow_pickle=False) as out:
-        for i, record in enumerate(references):
-            np.testing.assert_allclose(out["obs0"][i], record[0][0], rtol=0, atol=1e-6)
-            steps = record[1:]
-            np.testing.assert_allclose(out["obs"][i, : len(steps)], np.array([s[0] for s in steps]), rtol=0,
-                                       atol=1e-6)
-            np.testing.assert_array_equal(out["info/visible_threats"][i, : len(steps)],
-                                          [s[4]["visible_threats"] for s in steps])
+    out = replay_in_subprocess(tmp_path)
+    for i, record in enumerate(references):
+        np.testing.assert_allclose(out["obs0"][i], record[0][0], rtol=0, atol=1e-6)
+        steps = record[1:]
+        np.testing.assert_allclose(out["obs"][i, : len(steps)], np.array([s[0] for s in steps]), rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(out["info/visible_threats"][i, : len(steps)],
+                                      [s[4]["visible_threats"] for s in steps])
     assert (config.observation_scale, config.observation_speed_scale) == (40.0, 24.0) and len(references[0]) > 20
     assert list(bank.speed_scale) == [24.0, 24.0]
 
