@@ -14,7 +14,6 @@ settings.register_profile("mutation", derandomize=True, deadline=None, phases=[P
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
-
 #: Test files, and single tests, that start a local Ray: pytest-xdist runs them in one worker one after another
 #: (``make test`` passes ``--dist loadgroup``), since two Rays starting at once on two cores can time out.
 RAY_FILES = {"test_ray_benchmark.py", "test_sweep.py"}
@@ -23,8 +22,10 @@ RAY_TESTS = {"test_bench_script_runs_as_written[bench_ray.py]"}
 
 #: Test files whose module-scoped fixtures cost the most (JAX compiles, a training run, a docs build, the paper's
 #: figures): each runs whole on one xdist worker, so the fixture is built once, not once per worker.
-HEAVY_FIXTURE_FILES = {"test_functional_core.py", "test_functional_envs.py", "test_fast_train.py",
-                       "test_paper_figures_cli.py", "test_docs_browser.py", "test_docs_tables.py"}
+HEAVY_FIXTURE_FILES = {"test_functional_core.py", "test_functional_envs.py", "test_paper_figures_cli.py",
+                       "test_docs_browser.py", "test_docs_tables.py"}
+#: Test files that share the session fixture ``fast_uav_run``: one xdist group, so one worker builds it once.
+FAST_RUN_FILES = {"test_fast_train.py", "test_fast_resume.py"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -33,3 +34,13 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group("ray"))
         elif item.path.name in HEAVY_FIXTURE_FILES:
             item.add_marker(pytest.mark.xdist_group(item.path.name))
+        elif item.path.name in FAST_RUN_FILES:
+            item.add_marker(pytest.mark.xdist_group("fast_uav_run"))
+
+
+@pytest.fixture(scope="session")
+def fast_uav_run(tmp_path_factory):
+    """``tests/fast_uav.py``'s tiny train.fast run: (env, jitted programs, bank cache, (run folder, result))."""
+    from fast_uav import build_run
+
+    return build_run(tmp_path_factory.mktemp("fast-uav"))

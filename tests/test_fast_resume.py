@@ -15,13 +15,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import yaml
+from fast_uav import RUN
 
 from train import fast
 from train import fast_ppo as fp
 from train.config import ConfigError, resolve
 from train.trainer import NothingToTrain
-
-pytestmark = pytest.mark.xdist_group("test_fast_resume.py")  # module fixtures compile once, on one worker
 
 TIMING = {"time_s", "steps_per_s"}
 
@@ -198,22 +197,10 @@ def test_resume_refuses_a_folder_with_nothing_to_resume(tmp_path, capsys):
 
 # ---------------------------------------------------------------- the UAV core, the CLI, init_from
 
-RUN = ["--set", "n_envs=16", "--set", "hyperparams.n_steps=16", "--set", "hyperparams.batch_size=64",
-       "--set", "hyperparams.n_epochs=2", "--set", "eval.episodes=3", "--set", "eval.freq=256",
-       "--set", "checkpoint.freq=512", "--timesteps", "768", "--bank-size", "32"]
-
-
 @pytest.fixture(scope="module")
-def uav(tmp_path_factory):
-    """The tiny UAV run of tests/test_fast_train.py, uninterrupted, with its env and programs."""
-    root = tmp_path_factory.mktemp("uav")
-    cache = root / "banks"
-    args = fast.parse_args(["--out", str(root / "whole"), "--bank-cache", str(cache), *RUN])
-    env = fast.core_env(args.config_dict, args.bank_size, cache)
-    programs = fast.jitted(fast.fast_settings(args.config_dict), env, args.config_dict["eval"]["episodes"])
-    result = fast.train_fast(args.config_dict, args.out, env, bank_size=args.bank_size, log=io.StringIO(),
-                             programs=programs)
-    return env, programs, cache, (args.out, result)
+def uav(fast_uav_run):
+    """The tiny UAV run of tests/fast_uav.py, uninterrupted, with its env and programs."""
+    return fast_uav_run
 
 
 def test_a_uav_run_resumed_from_its_checkpoint_equals_the_uninterrupted_one(uav, tmp_path):

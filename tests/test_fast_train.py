@@ -148,18 +148,9 @@ def test_ppo_learns_cartpole_functional(tmp_path):
 
 # ---------------------------------------------------------------- the UAV core, the export, the CLI
 
-RUN = ["--set", "n_envs=16", "--set", "hyperparams.n_steps=16", "--set", "hyperparams.batch_size=64",
-       "--set", "hyperparams.n_epochs=2", "--set", "eval.episodes=3", "--set", "eval.freq=256",
-       "--set", "checkpoint.freq=512", "--timesteps", "768", "--bank-size", "32"]
-
-
 @pytest.fixture(scope="module")
-def uav_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fast") / "run"
-    args = fast.parse_args(["--out", str(out), "--bank-cache", str(out.parent / "banks"), *RUN])
-    result = fast.train_fast(args.config_dict, out, bank_size=args.bank_size, bank_cache=args.bank_cache,
-                             log=io.StringIO())
-    return out, result
+def uav_run(fast_uav_run):
+    return fast_uav_run[3]
 
 
 def test_short_uav_run_writes_the_run_folder(uav_run):
