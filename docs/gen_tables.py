@@ -345,7 +345,8 @@ def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS)
 #: The agents' run on the same test seeds (the first 100 of each suite's test split) and its configurations:
 #: each configuration's training seeds, in seed order, pooled with the two-level bootstrap.
 AGENT_RUNS = (ROOT / "results" / "test-0.5-agents", ROOT / "results" / "test-0.5-agents-rescaled",
-              ROOT / "results" / "test-0.5-agents-cmulti-s34", ROOT / "results" / "test-0.5-agents-dagger-s3")
+              ROOT / "results" / "test-0.5-agents-cmulti-s34", ROOT / "results" / "test-0.5-agents-dagger-s3",
+              ROOT / "results" / "test-0.5-agents-dagger-s4")
 #: Cells a run holds that a later run supersedes (its suites, by run), left out of the tables: the first run flew
 #: paper-v2, crossing-v1 and fast-v1 with the relative threat velocities on the suite's scale, not the model's
 #: (``observation_speed_range`` fixed it; the second run flew them again).
@@ -354,7 +355,7 @@ AGENT_CONFIGS = {
     "ppo_candidate_multi": ("sb3:models/ppo_candidate_multi.zip",
                             *(f"sb3:models/seeds/ppo_candidate_multi_s{seed}.zip" for seed in range(1, 5))),
     "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip",
-                            *(f"sb3:models/seeds/ppo_dagger_finetune_s{seed}.zip" for seed in range(1, 4))),
+                            *(f"sb3:models/seeds/ppo_dagger_finetune_s{seed}.zip" for seed in range(1, 5))),
     "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip",),
 }
 #: Each configuration's seeds against the planner it is measured by (paired, on the episodes both flew).
@@ -363,25 +364,27 @@ AGENT_PAIRS = (("ppo_candidate_multi", "paper-multi"), ("ppo_dagger_finetune", "
 
 
 def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUNS, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
-                         pairs=AGENT_PAIRS, superseded=AGENT_SUPERSEDED) -> str:
+                         pairs=AGENT_PAIRS, superseded=AGENT_SUPERSEDED, suites: Sequence[str] | None = None) -> str:
     """The agents on the test split (one run or several): success [two-level bootstrap over training seeds, then
     episodes; exact for one seed] per configuration × suite, and per training seed the paired verdicts of
     ``pairs`` (exact McNemar on the same episodes, Holm across the suites): against a planner of ``planners``,
-    or against another configuration's training seed of the same number. ``superseded``: the suites of a run
-    that a later run flew again, left out."""
+    or against another configuration's training seed of the same number. Only the episodes of ``configs``'
+    models count (on ``suites`` if given); ``superseded``: the suites of a run that a later run flew again, left
+    out."""
     from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
 
+    members = {spec: (name, seed) for name, specs in configs.items() for seed, spec in enumerate(specs)}
     episodes = []
     for path in [run] if isinstance(run, Path) else run:
         dropped = superseded.get(path, ())
-        episodes += [row for row in load_results([path])[0] if row["suite"] not in dropped]
+        episodes += [row for row in load_results([path])[0] if row["suite"] not in dropped
+                     and row["policy"] in members and (suites is None or row["suite"] in suites)]
     cells = [(row["policy"], row["suite"], row["episode"]) for row in episodes]
     if len(set(cells)) < len(cells):
         raise ValueError("two runs hold the same (policy, suite, episode): supersede one's suites")
     flown = {(r["suite"], int(r["seed"]), int(r["episode"])) for r in episodes}
     planner_episodes = [r for r in load_results([planners])[0]
                         if (r["suite"], int(r["seed"]), int(r["episode"])) in flown]
-    members = {spec: (name, seed) for name, specs in configs.items() for seed, spec in enumerate(specs)}
     rows = leaderboard_rows(episodes, members)
     from baselines.bench.suites import SUITE_VERSIONS
 
