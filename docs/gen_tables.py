@@ -222,7 +222,8 @@ def save(fig, path: Path) -> None:
     _pyplot().close(fig)
 
 
-def leaderboard_figure(results: Iterable[Mapping]):
+def leaderboard_figure(results: Iterable[Mapping],
+                       title: str = "success rate [95 % interval], sorted by mean over suites"):
     """Heatmap of success (its interval printed in each cell), policies by mean success, and beside it each
     policy's outcomes over all suites: success, threat hit, obstacle/edge hit, time-out."""
     plt = _pyplot()
@@ -238,10 +239,10 @@ def leaderboard_figure(results: Iterable[Mapping]):
             ax.text(j, i, f"{r['success_rate']:.2f}\n[{r['success_ci_low']:.2f}, {r['success_ci_high']:.2f}]",
                     ha="center", va="center", fontsize=7,
                     color="white" if not 0.12 <= r["success_rate"] <= 0.88 else "black")
-    ax.set_xticks(range(len(suites)), [s.removesuffix("-v1") for s in suites])
+    ax.set_xticks(range(len(suites)), [s.rsplit("-", 1)[0] for s in suites])
     ax.set_yticks(range(len(policies)), [label(p) for p in policies])
     ax.xaxis.tick_top()
-    ax.set_title("success rate [95 % interval], sorted by mean over suites", pad=22)
+    ax.set_title(title, pad=22)
     fig.colorbar(image, ax=ax, fraction=0.025, pad=0.01)
 
     parts = (("success_rate", "success", "#4caf50"), ("threat_collision_rate", "threat hit", "#e53935"),
@@ -363,15 +364,12 @@ AGENT_PAIRS = (("ppo_candidate_multi", "paper-multi"), ("ppo_dagger_finetune", "
                ("ppo_dagger_finetune", "dwa"))
 
 
-def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUNS, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
-                         pairs=AGENT_PAIRS, superseded=AGENT_SUPERSEDED, suites: Sequence[str] | None = None) -> str:
-    """The agents on the test split (one run or several): success [two-level bootstrap over training seeds, then
-    episodes; exact for one seed] per configuration × suite, and per training seed the paired verdicts of
-    ``pairs`` (exact McNemar on the same episodes, Holm across the suites): against a planner of ``planners``,
-    or against another configuration's training seed of the same number. Only the episodes of ``configs``'
-    models count (on ``suites`` if given); ``superseded``: the suites of a run that a later run flew again, left
-    out."""
-    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
+def config_episodes(run: Path | Sequence[Path], configs: Mapping[str, Sequence[str]], superseded=AGENT_SUPERSEDED,
+                    suites: Sequence[str] | None = None) -> tuple[dict, list[dict]]:
+    """The configurations' members ({model spec: (configuration, training seed)}) and the episode rows of ``run``
+    (one run or several) that they flew (on ``suites`` if given), without the suites ``superseded`` drops by run;
+    ValueError if two runs hold the same (policy, suite, episode)."""
+    from baselines.bench.leaderboard_stats import load_results
 
     members = {spec: (name, seed) for name, specs in configs.items() for seed, spec in enumerate(specs)}
     episodes = []
@@ -382,6 +380,20 @@ def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUNS, planners: Path
     cells = [(row["policy"], row["suite"], row["episode"]) for row in episodes]
     if len(set(cells)) < len(cells):
         raise ValueError("two runs hold the same (policy, suite, episode): supersede one's suites")
+    return members, episodes
+
+
+def agents_test_markdown(run: Path | Sequence[Path] = AGENT_RUNS, planners: Path = TEST_RUN, configs=AGENT_CONFIGS,
+                         pairs=AGENT_PAIRS, superseded=AGENT_SUPERSEDED, suites: Sequence[str] | None = None) -> str:
+    """The agents on the test split (one run or several): success [two-level bootstrap over training seeds, then
+    episodes; exact for one seed] per configuration × suite, and per training seed the paired verdicts of
+    ``pairs`` (exact McNemar on the same episodes, Holm across the suites): against a planner of ``planners``,
+    or against another configuration's training seed of the same number. Only the episodes of ``configs``'
+    models count (on ``suites`` if given); ``superseded``: the suites of a run that a later run flew again, left
+    out."""
+    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results, pairwise_verdicts
+
+    members, episodes = config_episodes(run, configs, superseded, suites)
     flown = {(r["suite"], int(r["seed"]), int(r["episode"])) for r in episodes}
     planner_episodes = [r for r in load_results([planners])[0]
                         if (r["suite"], int(r["seed"]), int(r["episode"])) in flown]
@@ -425,6 +437,63 @@ DISTURBED_RUNS = (ROOT / "results" / "test-0.5-disturbed", ROOT / "results" / "t
                   ROOT / "results" / "test-0.5-disturbed-agents-late")
 DISTURBED_PAIRS = (("paper-multi", "dwa"), ("paper-multi", "paper-multi-noguard"), ("dwa", "vo"))
 
+#: ``ppo_candidate_multi`` trained with domain randomisation over the disturbances (``disturbances=[none, wind,
+#: noise, latency]``) against the same configuration trained clean, five seeds each, on multi-v1 and its three
+#: disturbed twins; seed 0 clean on multi-v1 was flown twice (the agents' run and the disturbed agents' run), the
+#: second copy is left out.
+DR_SUITES = ("multi-v1", "windy-v1", "noisy-v1", "late-v1")
+DR_RUNS = (*AGENT_RUNS, *DISTURBED_RUNS[1:], ROOT / "results" / "test-0.5-disturbed-cmulti-s12",
+           ROOT / "results" / "test-0.5-disturbed-cmulti-s34", ROOT / "results" / "test-0.5-disturbed-dr-s012",
+           ROOT / "results" / "test-0.5-disturbed-dr-s34")
+DR_SUPERSEDED = {DISTURBED_RUNS[1]: ("multi-v1",)}
+DR_CONFIGS = {"ppo_candidate_multi_dr": tuple(f"sb3:models/seeds/ppo_candidate_multi_dr_s{seed}.zip"
+                                              for seed in range(5)),
+              "ppo_candidate_multi": AGENT_CONFIGS["ppo_candidate_multi"]}
+DR_PAIRS = (("ppo_candidate_multi_dr", "ppo_candidate_multi"), ("ppo_candidate_multi_dr", "paper-multi"),
+            ("ppo_candidate_multi", "paper-multi"))
+
+
+# --- the test split's figures ---------------------------------------------------------------------------
+def frame(rows: Iterable[Mapping]) -> list[dict]:
+    """``leaderboard_stats.leaderboard_rows`` rows as a results frame (the columns ``leaderboard_figure`` draws),
+    suites in ``SUITE_VERSIONS`` order; a configuration pooled over training seeds says how many."""
+    from baselines.bench.suites import SUITE_VERSIONS
+
+    out = [{"policy": r["policy"] + (f" ({r['seeds']} seeds)" if int(r["seeds"]) > 1 else ""), "suite": r["suite"],
+            "episodes": int(r["distinct_episodes"]),
+            "success_rate": float(r["success"]), "success_ci_low": float(r["success_low"]),
+            "success_ci_high": float(r["success_high"]), "threat_collision_rate": float(r["threat_hit"]),
+            "obstacle_boundary_collision_rate": float(r["obstacle_edge_hit"]), "timeout_rate": float(r["timeout"])}
+           for r in rows]
+    return sorted(out, key=lambda r: SUITE_VERSIONS[r["suite"]].index)
+
+
+def test_frame() -> list[dict]:
+    """The headline figure's frame: the planners of ``TEST_RUN`` and the configurations of ``AGENT_CONFIGS``
+    (pooled over their training seeds) on the default suites' test split."""
+    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results
+
+    members, episodes = config_episodes(AGENT_RUNS, AGENT_CONFIGS)
+    return frame(leaderboard_rows(load_results([TEST_RUN])[0]) + leaderboard_rows(episodes, members))
+
+
+def disturbed_frame() -> list[dict]:
+    """The disturbed suites' figure frame: the planners of ``DISTURBED_RUNS``, ``ppo_dagger_finetune``'s seed 0,
+    and ``DR_CONFIGS`` (pooled over their training seeds) on multi-v1 and its disturbed twins' test split."""
+    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results
+
+    dagger = {"ppo_dagger_finetune (seed 0)": ("sb3:models/ppo_dagger_finetune.zip",)}
+    rows = leaderboard_rows(load_results([DISTURBED_RUNS[0]])[0])
+    for runs, configs, superseded in ((DISTURBED_RUNS[1:], dagger, {}), (DR_RUNS, DR_CONFIGS, DR_SUPERSEDED)):
+        members, episodes = config_episodes(runs, configs, superseded, DR_SUITES)
+        rows += leaderboard_rows(episodes, members)
+    return frame(rows)
+
+
+#: What the test split's figures say their intervals are
+TEST_FIGURE_TITLE = ("test split: success [95 % interval: exact, or a two-level bootstrap over training seeds],\n"
+                     "sorted by mean over suites")
+
 
 # --- blocks -------------------------------------------------------------------------------------------
 def replace_block(text: str, name: str, body: str) -> str:
@@ -446,7 +515,10 @@ def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, st
                                            "leaderboard": leaderboard_markdown(results),
                                            "full-table": full_table_markdown(results)},
         ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},
-        ROOT / "docs" / "disturbances.md": {"test-disturbed": test_split_markdown(DISTURBED_RUNS, DISTURBED_PAIRS)},
+        ROOT / "docs" / "disturbances.md": {
+            "test-disturbed": test_split_markdown(DISTURBED_RUNS, DISTURBED_PAIRS),
+            "test-dr": agents_test_markdown(DR_RUNS, DISTURBED_RUNS[0], DR_CONFIGS, DR_PAIRS, DR_SUPERSEDED,
+                                            DR_SUITES)},
     }
 
 
@@ -497,9 +569,12 @@ def main(argv: list[str] | None = None) -> int:
     FIGURES.mkdir(exist_ok=True)
     _write_atomically(FIGURES / "leaderboard.png", lambda tmp: save(leaderboard_figure(results), tmp))
     _write_atomically(FIGURES / "decision_time.png", lambda tmp: save(decision_time_figure(episodes, results), tmp))
+    for name, rows in (("test_leaderboard.png", test_frame()), ("test_disturbed.png", disturbed_frame())):
+        _write_atomically(FIGURES / name, lambda tmp, rows=rows: save(leaderboard_figure(rows, TEST_FIGURE_TITLE), tmp))
     for path in stale:
         print(f"rewrote {path.relative_to(ROOT)}")
-    print(f"drew {FIGURES.relative_to(ROOT)}/leaderboard.png, decision_time.png")
+    print(f"drew {FIGURES.relative_to(ROOT)}/leaderboard.png, decision_time.png, test_leaderboard.png, "
+          "test_disturbed.png")
     return 0
 
 

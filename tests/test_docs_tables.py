@@ -62,6 +62,37 @@ def test_agents_block_pools_each_configurations_seeds_on_the_test_split():
         assert all(f"seed {seed} " in line for seed in range(len(gen.AGENT_CONFIGS[name])))
 
 
+def test_dr_block_sets_each_randomised_seed_against_the_clean_seed_of_its_number():
+    text = (ROOT / "docs" / "disturbances.md").read_text(encoding="utf-8")
+    block = text.split("<!-- BEGIN test-dr")[1].split("<!-- END test-dr -->")[0]
+    rows = {line.split("`")[1]: line.split(" | ")[1] for line in block.splitlines() if line.startswith("| `")}
+    assert rows == {"ppo_candidate_multi_dr": "5", "ppo_candidate_multi": "5"}
+    (header,) = [line for line in block.splitlines() if line.startswith("| configuration")]
+    assert header.split(" | ")[2:6] == ["multi", "windy", "noisy", "late"]
+    for name, other in gen.DR_PAIRS:
+        (line,) = [line for line in block.splitlines() if line.startswith(f"* `{name}` vs `{other}`")]
+        assert all(f"seed {seed} " in line for seed in range(5))
+    assert "its seed of the same number" in block
+
+
+@pytest.mark.parametrize("make, suites, pooled", [
+    ("test_frame", ("static", "dynamic", "mixed", "multi", "paper", "crossing", "fast", "dense"),
+     {"ppo_candidate_multi (5 seeds)", "ppo_dagger_finetune (5 seeds)"}),
+    ("disturbed_frame", ("multi", "windy", "noisy", "late"),
+     {"ppo_candidate_multi (5 seeds)", "ppo_candidate_multi_dr (5 seeds)"}),
+])
+def test_test_split_figures_hold_every_policy_on_every_suite(make, suites, pooled):
+    rows = getattr(gen, make)()
+    policies, ordered, by = gen._grid(rows)  # raises on a missing cell
+    assert [s.rsplit("-", 1)[0] for s in ordered] == list(suites)
+    assert pooled <= set(policies) and {"paper-multi", "dwa", "vo"} <= set(policies)
+    for row in by.values():
+        assert row["success_ci_low"] <= row["success_rate"] <= row["success_ci_high"]
+    fig = gen.leaderboard_figure(rows, gen.TEST_FIGURE_TITLE)
+    assert fig.axes[0].get_title().startswith("test split")
+    gen.save(fig, Path("/dev/null"))
+
+
 def test_validation_leaderboard_is_every_policy_by_every_suite(committed):
     results, _ = committed
     page = (ROOT / "docs" / "leaderboard.md").read_text(encoding="utf-8")
