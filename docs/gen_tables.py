@@ -451,6 +451,9 @@ DR_CONFIGS = {"ppo_candidate_multi_dr": tuple(f"sb3:models/seeds/ppo_candidate_m
               "ppo_candidate_multi": AGENT_CONFIGS["ppo_candidate_multi"]}
 DR_PAIRS = (("ppo_candidate_multi_dr", "ppo_candidate_multi"), ("ppo_candidate_multi_dr", "paper-multi"),
             ("ppo_candidate_multi", "paper-multi"))
+#: Every agent configuration of the headline table, all its training seeds, on the same four suites (the
+#: raw-control agents' seeds 1-4 and fast_ppo_10m flew the disturbed suites in a run of their own).
+DISTURBED_AGENT_RUNS = (*DR_RUNS, ROOT / "results" / "test-0.5-disturbed-agents-seeds")
 
 
 # --- the test split's figures ---------------------------------------------------------------------------
@@ -478,16 +481,14 @@ def test_frame() -> list[dict]:
 
 
 def disturbed_frame() -> list[dict]:
-    """The disturbed suites' figure frame: the planners of ``DISTURBED_RUNS``, ``ppo_dagger_finetune``'s seed 0,
-    and ``DR_CONFIGS`` (pooled over their training seeds) on multi-v1 and its disturbed twins' test split."""
+    """The disturbed suites' figure frame: the planners of ``DISTURBED_RUNS`` and every configuration of
+    ``AGENT_CONFIGS`` and ``DR_CONFIGS`` (pooled over their training seeds) on multi-v1 and its disturbed twins'
+    test split."""
     from baselines.bench.leaderboard_stats import leaderboard_rows, load_results
 
-    dagger = {"ppo_dagger_finetune (seed 0)": ("sb3:models/ppo_dagger_finetune.zip",)}
-    rows = leaderboard_rows(load_results([DISTURBED_RUNS[0]])[0])
-    for runs, configs, superseded in ((DISTURBED_RUNS[1:], dagger, {}), (DR_RUNS, DR_CONFIGS, DR_SUPERSEDED)):
-        members, episodes = config_episodes(runs, configs, superseded, DR_SUITES)
-        rows += leaderboard_rows(episodes, members)
-    return frame(rows)
+    members, episodes = config_episodes(DISTURBED_AGENT_RUNS, {**AGENT_CONFIGS, **DR_CONFIGS}, DR_SUPERSEDED,
+                                        DR_SUITES)
+    return frame(leaderboard_rows(load_results([DISTURBED_RUNS[0]])[0]) + leaderboard_rows(episodes, members))
 
 
 #: What the test split's figures say their intervals are
@@ -517,6 +518,8 @@ def blocks(results: list[dict], episodes: list[dict]) -> dict[Path, dict[str, st
         ROOT / "docs" / "performance.md": {"speed-table": speed_markdown(episodes)},
         ROOT / "docs" / "disturbances.md": {
             "test-disturbed": test_split_markdown(DISTURBED_RUNS, DISTURBED_PAIRS),
+            "test-disturbed-agents": agents_test_markdown(DISTURBED_AGENT_RUNS, DISTURBED_RUNS[0], AGENT_CONFIGS,
+                                                          AGENT_PAIRS, DR_SUPERSEDED, DR_SUITES),
             "test-dr": agents_test_markdown(DR_RUNS, DISTURBED_RUNS[0], DR_CONFIGS, DR_PAIRS, DR_SUPERSEDED,
                                             DR_SUITES)},
     }

@@ -62,24 +62,29 @@ def test_agents_block_pools_each_configurations_seeds_on_the_test_split():
         assert all(f"seed {seed} " in line for seed in range(len(gen.AGENT_CONFIGS[name])))
 
 
-def test_dr_block_sets_each_randomised_seed_against_the_clean_seed_of_its_number():
+@pytest.mark.parametrize("name, configs, pairs, paired_seeds", [
+    ("test-dr", "DR_CONFIGS", "DR_PAIRS", "its seed of the same number"),
+    ("test-disturbed-agents", "AGENT_CONFIGS", "AGENT_PAIRS", "the planner"),
+])
+def test_disturbed_agent_blocks_pool_every_seed_on_the_four_suites(name, configs, pairs, paired_seeds):
+    configs, pairs = getattr(gen, configs), getattr(gen, pairs)
     text = (ROOT / "docs" / "disturbances.md").read_text(encoding="utf-8")
-    block = text.split("<!-- BEGIN test-dr")[1].split("<!-- END test-dr -->")[0]
+    block = text.split(f"<!-- BEGIN {name} ")[1].split(f"<!-- END {name} -->")[0]
     rows = {line.split("`")[1]: line.split(" | ")[1] for line in block.splitlines() if line.startswith("| `")}
-    assert rows == {"ppo_candidate_multi_dr": "5", "ppo_candidate_multi": "5"}
+    assert rows == {config: str(len(specs)) for config, specs in configs.items()}  # the seeds column
     (header,) = [line for line in block.splitlines() if line.startswith("| configuration")]
     assert header.split(" | ")[2:6] == ["multi", "windy", "noisy", "late"]
-    for name, other in gen.DR_PAIRS:
-        (line,) = [line for line in block.splitlines() if line.startswith(f"* `{name}` vs `{other}`")]
-        assert all(f"seed {seed} " in line for seed in range(5))
-    assert "its seed of the same number" in block
+    for config, other in pairs:
+        (line,) = [line for line in block.splitlines() if line.startswith(f"* `{config}` vs `{other}`")]
+        assert all(f"seed {seed} " in line for seed in range(len(configs[config])))
+    assert paired_seeds in block
 
 
 @pytest.mark.parametrize("make, suites, pooled", [
     ("test_frame", ("static", "dynamic", "mixed", "multi", "paper", "crossing", "fast", "dense"),
      {"ppo_candidate_multi (5 seeds)", "ppo_dagger_finetune (5 seeds)"}),
     ("disturbed_frame", ("multi", "windy", "noisy", "late"),
-     {"ppo_candidate_multi (5 seeds)", "ppo_candidate_multi_dr (5 seeds)"}),
+     {"ppo_candidate_multi (5 seeds)", "ppo_candidate_multi_dr (5 seeds)", "ppo_dagger_finetune (5 seeds)"}),
 ])
 def test_test_split_figures_hold_every_policy_on_every_suite(make, suites, pooled):
     rows = getattr(gen, make)()
