@@ -112,6 +112,24 @@ def load_yaml(path: str | Path) -> dict:
     return data
 
 
+def read_run_config(out) -> dict:
+    """``out/config.yaml``, a run's saved configuration, without the entries derived from it (``versions``,
+    ``env_kwargs``); ConfigError naming the file when it is missing, unreadable or not a mapping."""
+    path = Path(out) / "config.yaml"
+    if not path.is_file():
+        raise ConfigError(f"--resume: nothing to resume: {str(path)!r} does not exist, so {str(out)!r} is not a "
+                          "training run")
+    try:
+        config = yaml.safe_load(path.read_text())
+    except (UnicodeDecodeError, yaml.YAMLError) as error:
+        raise ConfigError(f"--resume: {str(path)!r} is not a readable config: {error}") from None
+    if not isinstance(config, dict):
+        raise ConfigError(f"--resume: {str(path)!r} is not a run configuration")
+    for derived in ("versions", "env_kwargs"):
+        config.pop(derived, None)
+    return config
+
+
 def check_out(out: str | Path) -> None:
     """ConfigError unless ``out`` is a directory, or can be made one, that this process can write into:
     a probe directory is made and removed in ``out``, or in its nearest existing ancestor."""

@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from train.config import ConfigError, check_out, resolve
+from train.config import ConfigError, check_out, read_run_config, resolve
 
 #: PPO hyperparameters ``train.fast_ppo`` implements (the rest of SB3's are refused by name).
 HYPERPARAMS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "clip_range",
@@ -263,21 +263,12 @@ def run_record(config: dict, bank_size, env_name: str) -> dict:
 
 
 def read_record(out: Path) -> dict:
-    """``out/config.yaml``'s run record; ConfigError when ``out`` holds no ``train.fast`` run."""
-    import yaml
-
-    path = Path(out) / "config.yaml"
-    if not path.is_file():
-        raise ConfigError(f"--resume: nothing to resume: {str(path)!r} does not exist, so {str(out)!r} is not a run")
-    try:
-        record = yaml.safe_load(path.read_text())
-    except (UnicodeDecodeError, yaml.YAMLError) as error:
-        raise ConfigError(f"--resume: {str(path)!r} is not a readable config: {error}") from None
-    if not isinstance(record, dict) or record.get("trainer") != "train.fast":
-        raise ConfigError(f"--resume: {str(path)!r} is not a train.fast run's config (python -m train --resume "
-                          "continues python -m train's runs)")
-    for derived in ("versions", "env_kwargs"):
-        record.pop(derived, None)
+    """``out/config.yaml``'s run record (``train.config.read_run_config``); ConfigError when ``out`` holds no
+    ``train.fast`` run."""
+    record = read_run_config(out)
+    if record.get("trainer") != "train.fast":
+        raise ConfigError(f"--resume: {str(Path(out) / 'config.yaml')!r} is not a train.fast run's config "
+                          "(python -m train --resume continues python -m train's runs)")
     return json.loads(json.dumps(record))
 
 

@@ -48,7 +48,7 @@ from train.callbacks import (
     checkpoint_stem,
     checkpoints,
 )
-from train.config import ConfigError, env_kwargs, training_env_kwargs
+from train.config import ConfigError, env_kwargs, read_run_config, training_env_kwargs
 from train.envs import build_env, eval_seeds, make_venv
 from train.model import _hyperparams, _policy_kwargs, build_model, set_torch_threads, start_from
 
@@ -173,17 +173,9 @@ def write_config(out: Path, config: dict, version_info: dict) -> None:
 
 
 def read_config(out: Path) -> dict:
-    path = Path(out) / "config.yaml"
-    if not path.is_file():
-        raise ConfigError(f"--resume: {str(path)!r} does not exist; {str(out)!r} is not a training run")
-    try:
-        config = yaml.safe_load(path.read_text())
-    except (UnicodeDecodeError, yaml.YAMLError) as error:
-        raise ConfigError(f"--resume: {str(path)!r} is not a readable config: {error}") from None
-    if not isinstance(config, dict):
-        raise ConfigError(f"--resume: {str(path)!r} is not a run configuration")
-    for derived in ("versions", "env_kwargs"):
-        config.pop(derived, None)
+    """``python -m train --resume``'s configuration: the run's saved one (``train.config.read_run_config``), with
+    the keys older runs lack and no pickle trust."""
+    config = read_run_config(out)
     config.setdefault("init_from", None)  # runs from before 0.4 have no init_from
     config["trust_pickle"] = False  # trust is given per invocation (--trust-pickle), never by a file
     return config
