@@ -4,6 +4,8 @@ run, to look for new counterexamples (``tests/test_env_properties.py`` also scal
 ``PROPERTY_EXAMPLES_SCALE``); ``mutation`` is ``ci`` without shrinking, for ``tests/mutation_check.py``."""
 
 import os
+import shutil
+import tempfile
 
 import pytest
 from hypothesis import Phase, settings
@@ -12,6 +14,35 @@ settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True
 settings.register_profile("explore", deadline=None, print_blob=True)
 settings.register_profile("mutation", derandomize=True, deadline=None, phases=[Phase.explicit, Phase.generate])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_configure(config):
+    """Ray's workers at the suite's own priority, and one JAX compilation cache for the run.
+
+    Ray starts its worker processes at niceness 15 (``RAY_worker_niceness``): beside other work at normal
+    priority, the other xdist worker included, its tasks and Tune trials then get a few per cent of a core (the
+    two-trial sweep test: 29 s at niceness 0 beside two busy loops, 335 s at 15). Set here, before any Ray
+    starts, it reaches every Ray the tests start, in this process or a subprocess."""
+    os.environ.setdefault("RAY_worker_niceness", "0")
+    _jax_cache(config)
+
+
+def _jax_cache(config):
+    """One JAX compilation cache for the whole run, xdist workers and the subprocesses they start included
+    (JAX's own variable, and train.fast's, which would otherwise write to the user's cache): tests that compile
+    the same program (the core at one batch size, a PPO update) compile it once. A fresh folder per run,
+    removed at its end, so a run costs here what it costs on a fresh machine."""
+    if "JAX_COMPILATION_CACHE_DIR" not in os.environ:  # the controller (or a plain pytest) makes it
+        config._jax_cache = tempfile.mkdtemp(prefix="jax-cache-")
+        os.environ.update(JAX_COMPILATION_CACHE_DIR=config._jax_cache, UAV_THREAT_JAX_CACHE=config._jax_cache,
+                          JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0.5")
+
+
+def pytest_unconfigure(config):
+    if getattr(config, "_jax_cache", None):
+        shutil.rmtree(config._jax_cache, ignore_errors=True)
+        for name in ("JAX_COMPILATION_CACHE_DIR", "UAV_THREAT_JAX_CACHE", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"):
+            os.environ.pop(name, None)
 
 
 #: Test files, and single tests, that start a local Ray: pytest-xdist runs them in one worker one after another

@@ -1,11 +1,17 @@
-"""Every script in ``bench/`` runs as written: ``--help``, then a run at its smallest size, each in its own process
-from the repository root (as the README and ``make bench`` run them). The figures they print are not checked
-(speed is measured, never asserted); that they finish, exit 0 and print their headline is.
+"""Every script in ``bench/`` runs as written: ``--help`` (run in this process as ``__main__``, to spare a
+process start and its imports per script), then a run at its smallest size in its own process from the
+repository root (as the README and ``make bench`` run them). The figures they print are not checked (speed is
+measured, never asserted); that they finish, exit 0 and print their headline is.
 """
 
+import contextlib
+import io
+import os
+import runpy
 import subprocess
 import sys
 from pathlib import Path
+from unittest import mock
 
 import pytest
 
@@ -46,11 +52,21 @@ def _run(args: list[str], timeout: float = 300) -> subprocess.CompletedProcess:
                           env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
 
 
+def _help(script: str) -> str:
+    """``python bench/SCRIPT --help``'s output, run in this process (the environment, ``sys.argv`` and
+    ``sys.path`` restored after)."""
+    out = io.StringIO()
+    with mock.patch.dict(os.environ), mock.patch.object(sys, "argv", [str(BENCH / script), "--help"]), \
+            mock.patch.object(sys, "path", [str(BENCH), *sys.path]), contextlib.redirect_stdout(out), \
+            pytest.raises(SystemExit) as done:
+        runpy.run_path(str(BENCH / script), run_name="__main__")
+    assert done.value.code in (0, None)
+    return out.getvalue()
+
+
 @pytest.mark.parametrize("script", sorted(SMOKE))
 def test_bench_script_runs_as_written(script):
-    helped = _run([f"bench/{script}", "--help"])
-    assert helped.returncode == 0, helped.stderr
-    assert "usage:" in helped.stdout
+    assert f"usage: {script}" in _help(script)
     args, headline = SMOKE[script]
     done = _run([f"bench/{script}", *args])
     assert done.returncode == 0, done.stderr[-3000:]

@@ -122,6 +122,11 @@ def cluster():
         yield context
 
 
+def test_the_suites_ray_workers_share_the_cores_as_equals(cluster):
+    """conftest's ``RAY_worker_niceness=0`` reaches the workers (Ray's default, 15, starves them under load)."""
+    assert ray.get(ray.remote(lambda: os.nice(0)).remote()) == 0
+
+
 def test_ray_backend_gives_the_local_backends_results(cluster, tmp_path):
     common = ["--policies", f"route-follow,paper,{MODEL}", "--suites", "mixed", "--episodes", "2", "--no-progress"]
     benchmark.run([*common, "--workers", "1", "--out", str(tmp_path / "local")])  # in this process
