@@ -10,8 +10,9 @@ one; the SB3 cell trains a fresh model for ``--sb3-timesteps`` (whole 2048-step 
 rounds times SB3 then every fast cell, interleaved so that the machine's changing load hits all of them. Env
 steps/s are medians of the repeats, and the speed-up is the ratio of medians. Default cells: the
 project's network and epochs on 1,024 copies (``ppo-config``), a throughput setting (``throughput``: 2
-epochs of 8,192-sample minibatches) and the same with 64x64 networks (``small-net``). The machine is shared:
-read the ratio, not the absolute figures.
+epochs of 8,192-sample minibatches), the same with 64x64 networks (``small-net``), and the settings
+``models/fast_ppo_10m.zip`` was trained with (``fast-ppo-10m``: 64x64, 2 epochs of 4,096-sample minibatches;
+``models/README.md``). The machine is shared: read the ratio, not the absolute figures.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ DEFAULT_CELLS = (
     "ppo-config:n_envs=1024;hyperparams.n_steps=16;hyperparams.batch_size=4096",
     "throughput:n_envs=2048;hyperparams.n_steps=16;hyperparams.batch_size=8192;hyperparams.n_epochs=2",
     "small-net:n_envs=2048;hyperparams.n_steps=16;hyperparams.batch_size=8192;hyperparams.n_epochs=2;"
+    "policy_kwargs.net_arch=[64, 64]",
+    "fast-ppo-10m:n_envs=2048;hyperparams.n_steps=16;hyperparams.batch_size=4096;hyperparams.n_epochs=2;"
     "policy_kwargs.net_arch=[64, 64]",
 )
 
@@ -92,7 +95,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--updates", type=int, default=3, help="timed updates per repeat of a fast cell")
     parser.add_argument("--sb3-timesteps", type=int, default=4096)
-    parser.add_argument("--cell", action="append", help="NAME:KEY=VALUE;... (repeatable; default: three cells)")
+    parser.add_argument("--cell", action="append", help="NAME:KEY=VALUE;... (repeatable; default: four cells)")
     parser.add_argument("--bank-size", type=int, default=1024, help="distinct training maps of the core")
     parser.add_argument("--bank-cache", help="bank cache folder")
     args = parser.parse_args(argv)

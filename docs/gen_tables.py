@@ -347,7 +347,7 @@ def test_split_markdown(run: Path | Sequence[Path] = TEST_RUN, pairs=TEST_PAIRS)
 #: each configuration's training seeds, in seed order, pooled with the two-level bootstrap.
 AGENT_RUNS = (ROOT / "results" / "test-0.5-agents", ROOT / "results" / "test-0.5-agents-rescaled",
               ROOT / "results" / "test-0.5-agents-cmulti-s34", ROOT / "results" / "test-0.5-agents-dagger-s3",
-              ROOT / "results" / "test-0.5-agents-dagger-s4")
+              ROOT / "results" / "test-0.5-agents-dagger-s4", ROOT / "results" / "test-0.5-agents-fast-s1")
 #: Cells a run holds that a later run supersedes (its suites, by run), left out of the tables: the first run flew
 #: paper-v2, crossing-v1 and fast-v1 with the relative threat velocities on the suite's scale, not the model's
 #: (``observation_speed_range`` fixed it; the second run flew them again).
@@ -357,7 +357,7 @@ AGENT_CONFIGS = {
                             *(f"sb3:models/seeds/ppo_candidate_multi_s{seed}.zip" for seed in range(1, 5))),
     "ppo_dagger_finetune": ("sb3:models/ppo_dagger_finetune.zip",
                             *(f"sb3:models/seeds/ppo_dagger_finetune_s{seed}.zip" for seed in range(1, 5))),
-    "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip",),
+    "fast_ppo_10m": ("sb3:models/fast_ppo_10m.zip", "sb3:models/seeds/fast_ppo_10m_s1.zip"),
 }
 #: Each configuration's seeds against the planner it is measured by (paired, on the episodes both flew).
 AGENT_PAIRS = (("ppo_candidate_multi", "paper-multi"), ("ppo_dagger_finetune", "paper-multi-noguard"),
@@ -452,8 +452,10 @@ DR_CONFIGS = {"ppo_candidate_multi_dr": tuple(f"sb3:models/seeds/ppo_candidate_m
 DR_PAIRS = (("ppo_candidate_multi_dr", "ppo_candidate_multi"), ("ppo_candidate_multi_dr", "paper-multi"),
             ("ppo_candidate_multi", "paper-multi"))
 #: Every agent configuration of the headline table, all its training seeds, on the same four suites (the
-#: raw-control agents' seeds 1-4 and fast_ppo_10m flew the disturbed suites in a run of their own).
-DISTURBED_AGENT_RUNS = (*DR_RUNS, ROOT / "results" / "test-0.5-disturbed-agents-seeds")
+#: raw-control agents' seeds 1-4 and fast_ppo_10m flew the disturbed suites in a run of their own, its seed 1
+#: in another).
+DISTURBED_AGENT_RUNS = (*DR_RUNS, ROOT / "results" / "test-0.5-disturbed-agents-seeds",
+                        ROOT / "results" / "test-0.5-disturbed-fast-s1")
 
 
 # --- the test split's figures ---------------------------------------------------------------------------
