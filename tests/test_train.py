@@ -231,6 +231,34 @@ def test_cli_refuses_to_overwrite_a_run(tmp_path, capsys):
     assert "already holds a run" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("content, fragment", [
+    (None, "nothing to resume"), (b"\xff\xfe", "is not a readable config"), (b"seed: [1", "is not a readable config"),
+    (b"- 1\n", "is not a run configuration"), ("unreadable", "cannot be read: Input/output error"),
+])
+def test_a_runs_config_that_cannot_be_resumed_is_a_config_error_naming_it(content, fragment, tmp_path,
+                                                                          monkeypatch):
+    import errno
+
+    from train.config import read_run_config
+
+    path = tmp_path / "config.yaml"
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content == "unreadable":
+        path.write_text("seed: 0\n")
+        real = Path.read_text
+
+        def failing(self, *args, **kwargs):
+            if self == path:
+                raise OSError(errno.EIO, "Input/output error")
+            return real(self, *args, **kwargs)
+
+        monkeypatch.setattr(Path, "read_text", failing)
+    with pytest.raises(ConfigError) as error:
+        read_run_config(tmp_path)
+    assert fragment in str(error.value) and str(path) in str(error.value)
+
+
 def test_learning_curve_figure(tmp_path):
     from train.learning_curve import main as plot
 

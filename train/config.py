@@ -123,6 +123,8 @@ def read_run_config(out) -> dict:
         config = yaml.safe_load(path.read_text())
     except (UnicodeDecodeError, yaml.YAMLError) as error:
         raise ConfigError(f"--resume: {str(path)!r} is not a readable config: {error}") from None
+    except OSError as error:
+        raise ConfigError(f"--resume: {str(path)!r} cannot be read: {error.strerror}") from None
     if not isinstance(config, dict):
         raise ConfigError(f"--resume: {str(path)!r} is not a run configuration")
     for derived in ("versions", "env_kwargs"):
