@@ -259,6 +259,19 @@ def test_a_runs_config_that_cannot_be_resumed_is_a_config_error_naming_it(conten
     assert fragment in str(error.value) and str(path) in str(error.value)
 
 
+def test_checkpoints_and_train_fast_states_are_found_in_timestep_order(tmp_path):
+    from train.callbacks import checkpoints
+    from train.fast import states
+
+    for name in ("model_10_steps.zip", "model_2_steps.zip", "model_2_steps.state.npz", "model_x_steps.zip",
+                 "model_30_steps.zip.tmp", "model_30_steps.state.npz"):
+        (tmp_path / name).write_bytes(b"")
+    assert [(n, p.name) for n, p in checkpoints(tmp_path)] == [(2, "model_2_steps.zip"), (10, "model_10_steps.zip")]
+    assert [(n, p.name) for n, p in states(tmp_path)] == [(2, "model_2_steps.state.npz"),
+                                                          (30, "model_30_steps.state.npz")]
+    assert checkpoints(tmp_path / "missing") == [] == states(tmp_path / "missing")
+
+
 def test_learning_curve_figure(tmp_path):
     from train.learning_curve import main as plot
 

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback, ProgressBarCallback
 
+from train.config import numbered_files
+
 CHECKPOINT_NAME = re.compile(r"^model_(\d+)_steps\.zip$")
 
 
@@ -23,13 +25,7 @@ def checkpoint_stem(directory: Path, steps: int) -> Path:
 
 def checkpoints(directory: Path) -> list[tuple[int, Path]]:
     """(timesteps, zip path) of the complete checkpoints in ``directory``, oldest first."""
-    found = []
-    if Path(directory).is_dir():
-        for path in Path(directory).iterdir():
-            match = CHECKPOINT_NAME.match(path.name)
-            if match:
-                found.append((int(match.group(1)), path))
-    return sorted(found)
+    return numbered_files(directory, CHECKPOINT_NAME)
 
 
 class SuiteEvalCallback(EvalCallback):

@@ -132,6 +132,15 @@ def read_run_config(out) -> dict:
     return config
 
 
+def numbered_files(directory: str | Path, name: re.Pattern) -> list[tuple[int, Path]]:
+    """(N, path) of the files in ``directory`` whose name matches ``name``, N its first group (a checkpoint's
+    timesteps), in order of N; none if there is no such directory."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return []
+    return sorted((int(match.group(1)), path) for path in directory.iterdir() if (match := name.match(path.name)))
+
+
 def check_out(out: str | Path) -> None:
     """ConfigError unless ``out`` is a directory, or can be made one, that this process can write into:
     a probe directory is made and removed in ``out``, or in its nearest existing ancestor."""

@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from train.config import ConfigError, check_out, read_run_config, resolve
+from train.config import ConfigError, check_out, numbered_files, read_run_config, resolve
 
 #: PPO hyperparameters ``train.fast_ppo`` implements (the rest of SB3's are refused by name).
 HYPERPARAMS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "clip_range",
@@ -310,13 +310,7 @@ def check_resumable(out: Path, config: dict, bank_size) -> dict:
 
 def states(directory: Path) -> list[tuple[int, Path]]:
     """(timesteps, path) of the checkpoint training states in ``directory``, oldest first."""
-    found = []
-    if Path(directory).is_dir():
-        for path in Path(directory).iterdir():
-            match = STATE_NAME.match(path.name)
-            if match:
-                found.append((int(match.group(1)), path))
-    return sorted(found)
+    return numbered_files(directory, STATE_NAME)
 
 
 def write_state(stem: Path, state, progress: dict, record: dict, evaluations: EvalLog) -> Path:
