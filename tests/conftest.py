@@ -67,6 +67,26 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group(item.path.name))
         elif item.path.name in FAST_RUN_FILES:
             item.add_marker(pytest.mark.xdist_group("fast_uav_run"))
+    # the tests on the shared Ray after every other test (in their order), so that one Ray serves them all and
+    # the tests that check that bad input starts no Ray run before it
+    items[:] = [*(i for i in items if "ray_cluster" not in i.fixturenames),
+                *(i for i in items if "ray_cluster" in i.fixturenames)]
+
+
+@pytest.fixture
+def ray_cluster():
+    """The ``ray.init`` context of a local 2-CPU Ray that every test asking for it shares (``tests/ray_cluster.py``);
+    stopped after the last of them."""
+    from ray_cluster import shared_ray
+
+    return shared_ray()
+
+
+def pytest_runtest_teardown(item, nextitem):
+    if "ray_cluster" in item.fixturenames and (nextitem is None or "ray_cluster" not in nextitem.fixturenames):
+        from ray_cluster import stop_shared_ray
+
+        stop_shared_ray()
 
 
 @pytest.fixture(scope="session")

@@ -4,10 +4,13 @@ compiling its programs is the costliest part of either file."""
 
 import io
 
+#: The settings its compiled rollout and update depend on (``tests/test_bench_scripts.py``'s smoke run of
+#: ``bench/bench_fast_ppo.py`` uses them too, so the run's JAX compilation cache compiles those programs once)
+SETS = ["n_envs=16", "hyperparams.n_steps=16", "hyperparams.batch_size=64", "hyperparams.n_epochs=2"]
+TIMESTEPS, BANK_SIZE = 768, 32
 #: 768 timesteps of 16 copies, a 32-episode bank, evaluations every 256 and checkpoints every 512 timesteps
-RUN = ["--set", "n_envs=16", "--set", "hyperparams.n_steps=16", "--set", "hyperparams.batch_size=64",
-       "--set", "hyperparams.n_epochs=2", "--set", "eval.episodes=3", "--set", "eval.freq=256",
-       "--set", "checkpoint.freq=512", "--timesteps", "768", "--bank-size", "32"]
+RUN = [*(arg for item in [*SETS, "eval.episodes=3", "eval.freq=256", "checkpoint.freq=512"] for arg in ("--set", item)),
+       "--timesteps", str(TIMESTEPS), "--bank-size", str(BANK_SIZE)]
 
 
 def build_run(root):

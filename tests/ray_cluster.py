@@ -1,5 +1,6 @@
-"""A local 2-CPU Ray for the Ray tests: started once per test module, in a temp folder of its own that is
-removed with it after ``ray.shutdown()`` (no session files or processes are left behind)."""
+"""A local 2-CPU Ray for the Ray tests, in a temp folder of its own that is removed with it after
+``ray.shutdown()`` (no session files or processes are left behind). One is shared by every test that uses
+conftest's ``ray_cluster`` fixture: started by the first, stopped after the last (``stop_shared_ray``)."""
 
 import contextlib
 import shutil
@@ -19,3 +20,23 @@ def local_ray(cpus: int = 2):
     finally:
         ray.shutdown()
         shutil.rmtree(folder, ignore_errors=True)
+
+
+_shared: tuple[contextlib.ExitStack, object] | None = None
+
+
+def shared_ray():
+    """The ``ray.init`` context of this process's shared local Ray, started if none is running."""
+    global _shared
+    if _shared is None:
+        stack = contextlib.ExitStack()
+        _shared = stack, stack.enter_context(local_ray(2))
+    return _shared[1]
+
+
+def stop_shared_ray() -> None:
+    """Shut the shared Ray down (if it runs) and remove its folder."""
+    global _shared
+    if _shared is not None:
+        stack, _shared = _shared[0], None
+        stack.close()

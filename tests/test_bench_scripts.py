@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from unittest import mock
 
+import fast_uav
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -21,9 +22,11 @@ BENCH = ROOT / "bench"
 #: script -> (the smallest run's arguments, a string its output must contain)
 SMOKE = {
     "bench_candidate.py": (["--steps", "3", "--repeats", "1"], "env steps per agent step"),
-    "bench_fast_ppo.py": (["--repeats", "1", "--updates", "1", "--sb3-timesteps", "64", "--bank-size", "4", "--cell",
-                           "tiny:n_envs=8;hyperparams.n_steps=8;hyperparams.batch_size=32;hyperparams.n_epochs=1;"
-                           "policy_kwargs.net_arch=[16]"], "tiny"),
+    # tests/fast_uav.py's settings: the run's JAX compilation cache (conftest) compiles their programs once for both
+    "bench_fast_ppo.py": (["--repeats", "1", "--updates", "1", "--sb3-timesteps", "64",
+                           "--bank-size", str(fast_uav.BANK_SIZE),
+                           "--cell", "tiny:" + ";".join([f"n_timesteps={fast_uav.TIMESTEPS}", *fast_uav.SETS])],
+                          "tiny"),
     "bench_functional.py": (["--envs", "2", "--steps", "2", "--repeats", "1", "--bank", "2", "--sync-envs", "2",
                              "--time-bank", "1", "--cpu", "-1"], "copy-steps/s"),
     "bench_env.py": (["--duration", "0.02", "--repeats", "1"], "500 obstacles"),

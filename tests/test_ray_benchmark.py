@@ -12,7 +12,6 @@ import bench_outputs as outputs
 import numpy as np
 import pytest
 import ray
-from ray_cluster import local_ray
 
 from baselines.agents.sb3_policy import SB3Policy
 from baselines.bench import benchmark, ray_backend
@@ -116,18 +115,12 @@ def test_a_model_package_loads_without_its_source_files(tmp_path):
 
 
 # --- on a local 2-CPU Ray -------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def cluster():
-    with local_ray(2) as context:
-        yield context
-
-
-def test_the_suites_ray_workers_share_the_cores_as_equals(cluster):
+def test_the_suites_ray_workers_share_the_cores_as_equals(ray_cluster):
     """conftest's ``RAY_worker_niceness=0`` reaches the workers (Ray's default, 15, starves them under load)."""
     assert ray.get(ray.remote(lambda: os.nice(0)).remote()) == 0
 
 
-def test_ray_backend_gives_the_local_backends_results(cluster, tmp_path):
+def test_ray_backend_gives_the_local_backends_results(ray_cluster, tmp_path):
     common = ["--policies", f"route-follow,paper,{MODEL}", "--suites", "mixed", "--episodes", "2", "--no-progress"]
     benchmark.run([*common, "--workers", "1", "--out", str(tmp_path / "local")])  # in this process
     results = benchmark.run([*common, "--workers", "2", "--backend", "ray", "--out", str(tmp_path / "ray")])
@@ -137,11 +130,11 @@ def test_ray_backend_gives_the_local_backends_results(cluster, tmp_path):
     assert {r["policy"] for r in outputs.episodes(tmp_path / "ray")} == {"route-follow", "paper", MODEL}
 
 
-def test_join_a_running_cluster_with_address(cluster, tmp_path):
+def test_join_a_running_cluster_with_address(ray_cluster, tmp_path):
     common = ["--policies", "route-follow", "--suites", "static", "--episodes", "2", "--no-progress"]
     benchmark.run([*common, "--workers", "1", "--out", str(tmp_path / "local")])
     done = subprocess.run([sys.executable, "-m", "baselines.bench.benchmark", *common, "--backend", "ray",
-                           "--address", cluster.address_info["gcs_address"], "--out", str(tmp_path / "ray")],
+                           "--address", ray_cluster.address_info["gcs_address"], "--out", str(tmp_path / "ray")],
                           cwd=ROOT, capture_output=True, text=True, timeout=120,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert done.returncode == 0, done.stderr
@@ -149,7 +142,7 @@ def test_join_a_running_cluster_with_address(cluster, tmp_path):
     assert outputs.episodes(tmp_path / "ray") == outputs.episodes(tmp_path / "local")
 
 
-def test_an_interrupt_keeps_the_finished_tasks(cluster):
+def test_an_interrupt_keeps_the_finished_tasks(ray_cluster):
     tasks = benchmark.make_tasks(["route-follow"], ["static"], 6, 0, 1)
     executor = ray_backend.RayExecutor.connect(benchmark.run_task, 2)
     rows, counted = [], []

@@ -6,7 +6,6 @@ import csv
 import pytest
 import ray
 import yaml
-from ray_cluster import local_ray
 from training import COMMON, TINY
 
 from baselines.agents.sb3_policy import check_model
@@ -76,18 +75,12 @@ def test_optuna_runs_each_sampled_configuration_for_every_seed(tmp_path):
     assert [sweep.trial_seed({TRIAL_INDEX: i}, args.sweep["seeds"]) for i in (0, 1)] == [3, 5]
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    with local_ray(2) as context:
-        yield context
-
-
 def _read(path):
     with open(path) as f:
         return list(csv.DictReader(f))
 
 
-def test_a_two_seed_sweep_writes_runs_table_and_plot_and_restores(cluster, tmp_path):
+def test_a_two_seed_sweep_writes_runs_table_and_plot_and_restores(ray_cluster, tmp_path):
     out = tmp_path / "sweep"
     rows = sweep.main([*BASE, "--seeds", "0,1", "--grid", "hyperparams.learning_rate=1e-3", "--out", str(out)])
     assert [(r["seed"], r["status"]) for r in rows] == [(0, "done"), (1, "done")]
