@@ -473,24 +473,27 @@ def frame(rows: Iterable[Mapping]) -> list[dict]:
     return sorted(out, key=lambda r: SUITE_VERSIONS[r["suite"]].index)
 
 
-def test_frame() -> list[dict]:
-    """The headline figure's frame: the planners of ``TEST_RUN`` and the configurations of ``AGENT_CONFIGS``
-    (pooled over their training seeds) on the default suites' test split."""
+def agents_frame(planners: Path, run: Sequence[Path], configs: Mapping[str, Sequence[str]],
+                 superseded=AGENT_SUPERSEDED, suites: Sequence[str] | None = None) -> list[dict]:
+    """The frame of the planners of ``planners`` and the configurations ``configs`` (pooled over their training
+    seeds, from ``run``: ``config_episodes``)."""
     from baselines.bench.leaderboard_stats import leaderboard_rows, load_results
 
-    members, episodes = config_episodes(AGENT_RUNS, AGENT_CONFIGS)
-    return frame(leaderboard_rows(load_results([TEST_RUN])[0]) + leaderboard_rows(episodes, members))
+    members, episodes = config_episodes(run, configs, superseded, suites)
+    return frame(leaderboard_rows(load_results([planners])[0]) + leaderboard_rows(episodes, members))
+
+
+def test_frame() -> list[dict]:
+    """The headline figure's frame: the planners of ``TEST_RUN`` and the configurations of ``AGENT_CONFIGS`` on
+    the default suites' test split."""
+    return agents_frame(TEST_RUN, AGENT_RUNS, AGENT_CONFIGS)
 
 
 def disturbed_frame() -> list[dict]:
     """The disturbed suites' figure frame: the planners of ``DISTURBED_RUNS`` and every configuration of
-    ``AGENT_CONFIGS`` and ``DR_CONFIGS`` (pooled over their training seeds) on multi-v1 and its disturbed twins'
-    test split."""
-    from baselines.bench.leaderboard_stats import leaderboard_rows, load_results
-
-    members, episodes = config_episodes(DISTURBED_AGENT_RUNS, {**AGENT_CONFIGS, **DR_CONFIGS}, DR_SUPERSEDED,
-                                        DR_SUITES)
-    return frame(leaderboard_rows(load_results([DISTURBED_RUNS[0]])[0]) + leaderboard_rows(episodes, members))
+    ``AGENT_CONFIGS`` and ``DR_CONFIGS`` on multi-v1 and its disturbed twins' test split."""
+    return agents_frame(DISTURBED_RUNS[0], DISTURBED_AGENT_RUNS, {**AGENT_CONFIGS, **DR_CONFIGS}, DR_SUPERSEDED,
+                        DR_SUITES)
 
 
 #: What the test split's figures say their intervals are
