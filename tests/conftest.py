@@ -5,6 +5,7 @@ run, to look for new counterexamples (``tests/test_env_properties.py`` also scal
 
 import os
 import shutil
+import sys
 import tempfile
 
 import pytest
@@ -39,6 +40,8 @@ def _jax_cache(config):
 
 
 def pytest_unconfigure(config):
+    if "ray_cluster" in sys.modules:  # an interrupted run skips the teardown that stops the shared Ray
+        sys.modules["ray_cluster"].stop_shared_ray()
     if getattr(config, "_jax_cache", None):
         shutil.rmtree(config._jax_cache, ignore_errors=True)
         for name in ("JAX_COMPILATION_CACHE_DIR", "UAV_THREAT_JAX_CACHE", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"):

@@ -57,7 +57,7 @@ def test_gym_wrapper_over_make_vec_rolls_out_across_episode_ends(mode):
     rollout = env.rollout(300, break_when_any_done=False)  # torchrl resets ended copies by reset_mask
     assert rollout.batch_size == (3, 300)
     done = rollout["next", "done"].squeeze(-1)
-    assert done.sum() >= 3  # episodes ended and the copies went on (8 with these seeds; 2-10 over other torch seeds)
+    assert done.sum() >= 3  # episodes ended and the copies went on (8 here; 7-10 over torch seeds 0-5)
     restarted = rollout["observation"][:, 1:][done[:, :-1]]
     assert torch.all(restarted[:, 4] == 0.0)  # the step after an end starts a route: progress 0
     env.close()
