@@ -159,7 +159,7 @@ class Core:
         p = Params(obstacles=jnp.asarray(bank.obstacles, f), obstacle_mask=jnp.asarray(obstacle_mask),
                    goal=jnp.asarray(bank.goal, f), points=jnp.asarray(bank.points, f),
                    headings=jnp.asarray(bank.headings, f),
-                   segments=jnp.asarray(_segments(bank), f), mind2=jnp.asarray(mind2, f),
+                   segments=jnp.asarray(_segments(bank, 2 * self.max_window + 1), f), mind2=jnp.asarray(mind2, f),
                    last=jnp.asarray(bank.n_points - 1, i),
                    length=jnp.asarray(length, f), window=jnp.asarray(bank.window, i),
                    stride=jnp.asarray(bank.stride, i), trigger=jnp.asarray(bank.trigger, f),
@@ -273,7 +273,8 @@ class Core:
             live = (j < substeps) & (contact == NONE)
             new_speed = jnp.minimum(jnp.maximum(speed + acceleration * h, 0.0), cfg.max_speed)
             new_heading = heading + yaw_rate * h
-            vx, vy = new_speed * jnp.cos(new_heading), new_speed * jnp.sin(new_heading)
+            sin, cos = self._sin_cos(new_heading)
+            vx, vy = new_speed * cos, new_speed * sin
             new_pos = jnp.stack([pos[0] + vx * h, pos[1] + vy * h])
             new_body = body + velocity * h
             px, py = new_pos[0], new_pos[1]
@@ -292,8 +293,13 @@ class Core:
             body = jnp.where(live, new_body, body)
             taken = taken + live.astype(jnp.int32)
             contact = jnp.where(live, kind, contact).astype(jnp.int32)
-        heading = jnp.arctan2(jnp.sin(heading), jnp.cos(heading))
+        heading = jnp.arctan2(*self._sin_cos(heading))
         return pos, heading, speed, body, contact, taken
+
+    def _sin_cos(self, x):
+        """(sin x, cos x): numpy's in float64; in float32 ``_sin_cos32``, which XLA vectorises (its own float32
+        sin and cos are scalar libm calls, a fifth of the step's time)."""
+        return (jnp.sin(x), jnp.cos(x)) if self.dtype == jnp.float64 else _sin_cos32(x)
 
     def _project(self, p: Params, row, pos, hint):
         """``Route.project(pos, hint, window)``: the nearest point of segments hint - window .. hint + window
@@ -301,21 +307,26 @@ class Core:
         window, last_segment = p.window[row], p.last[row] - 1
         lo = jnp.maximum(hint - window, 0)
         hi = jnp.minimum(hint + window, last_segment)
-        seg = jnp.minimum(lo + jnp.arange(2 * self.max_window + 1, dtype=jnp.int32), hi)
-        ax, ay, dx, dy, inv_l2, s0, ds = p.segments[row, seg].T
-        rx, ry = pos[0] - ax, pos[1] - ay
-        t = jnp.clip((rx * dx + ry * dy) * inv_l2, 0.0, 1.0)
-        ex, ey = rx - t * dx, ry - t * dy
-        d2 = ex * ex + ey * ey
-        best = jnp.arange(seg.shape[0]) == jnp.argmin(d2)  # one-hot: sums below pick without a gather
-
-        def pick(v):
-            return jnp.sum(jnp.where(best, v, 0.0))
-
-        s = pick(s0) + pick(t) * pick(ds)
-        cross = pick(dx) * pick(ry) - pick(dy) * pick(rx)
-        lateral = jnp.sqrt(pick(d2))
-        return s, jnp.where(cross >= 0.0, lateral, -lateral), jnp.sum(jnp.where(best, seg, 0))
+        width = 2 * self.max_window + 1  # one contiguous slice of segments lo .. lo + width - 1 (the table is
+        # padded by width rows), those past hi masked out: a gather per segment costs several times more on CPU
+        rows = p.segments.shape[1]
+        table = jax.lax.dynamic_slice(p.segments.reshape(-1), ((row * rows + lo) * 7,), (width * 7,))
+        d2, values = [], []
+        for j in range(width):  # per segment, so that under vmap every operation is elementwise over the copies
+            ax, ay, dx, dy, inv_l2, s0, ds = (table[7 * j + c] for c in range(7))
+            rx, ry = pos[0] - ax, pos[1] - ay
+            t = jnp.clip((rx * dx + ry * dy) * inv_l2, 0.0, 1.0)
+            ex, ey = rx - t * dx, ry - t * dy
+            d2.append(jnp.where(lo + j <= hi, ex * ex + ey * ey, jnp.inf))
+            values.append((s0, t, ds, dx, dy, rx, ry))
+        best, index = d2[0], jnp.zeros((), jnp.int32)
+        for j in range(1, width):  # argmin: the first of equal distances
+            closer = d2[j] < best
+            best, index = jnp.where(closer, d2[j], best), jnp.where(closer, j, index)
+        s0, t, ds, dx, dy, rx, ry = (_pick([v[c] for v in values], index) for c in range(7))
+        cross = dx * ry - dy * rx
+        lateral = jnp.sqrt(best)
+        return s0 + t * ds, jnp.where(cross >= 0.0, lateral, -lateral), lo + index
 
     def _trigger(self, p: Params, state: State) -> State:
         """``env._trigger_threats`` (progress triggers): every threat whose trigger the route progress has
@@ -359,7 +370,7 @@ class Core:
         r, scale = cfg.uav_radius, layout.position_scale
         heading, speed, pos = state.heading, state.speed, state.pos
         px, py = pos[0], pos[1]
-        c, s = jnp.cos(heading), jnp.sin(heading)
+        s, c = self._sin_cos(heading)
         inv = 1.0 / scale
         error = heading - p.headings[row, state.index]
         goal = p.goal[row]
@@ -368,7 +379,7 @@ class Core:
         far = goal_distance > 0
         safe = jnp.where(far, goal_distance, 1.0)
         gx, gy = jnp.where(far, gx / safe, gx), jnp.where(far, gy / safe, gy)
-        out = [speed / layout.max_speed, jnp.sin(error), jnp.cos(error), state.cross * inv,
+        out = [speed / layout.max_speed, *self._sin_cos(error), state.cross * inv,
                state.route_s / p.length[row], c * gx + s * gy, c * gy - s * gx, goal_distance / layout.world_diagonal]
         r00, r01, r10, r11 = c * inv, -s * inv, s * inv, c * inv  # world offset . rot = body offset / scale
 
@@ -455,6 +466,22 @@ class Core:
         return jax.vmap(self.step_to, in_axes=(0, 0, 0, None))(state, action, rows, p)
 
 
+def _sin_cos32(x):
+    """float32 (sin x, cos x) in polynomial arithmetic: Cephes' ``sinf``/``cosf`` (x reduced by pi/2 in three
+    parts, minimax polynomials on [-pi/4, pi/4]); within 8e-8 of the exact values for |x| <= 20, against 3e-8
+    for a correctly rounded float32 result."""
+    f = np.float32
+    q = jnp.round(x * f(2 / np.pi))
+    r = ((x - q * f(1.5703125)) - q * f(4.837512969970703125e-4)) - q * f(7.54978995489188216e-8)
+    z = r * r
+    sin = ((f(-1.9515295891e-4) * z + f(8.3321608736e-3)) * z - f(1.6666654611e-1)) * z * r + r
+    cos = ((f(2.443315711809948e-5) * z - f(1.388731625493765e-3)) * z + f(4.166664568298827e-2)) * z * z \
+        - f(0.5) * z + f(1.0)
+    quadrant = q.astype(jnp.int32) & 3
+    return (jnp.select([quadrant == 0, quadrant == 1, quadrant == 2], [sin, cos, -sin], -cos),
+            jnp.select([quadrant == 0, quadrant == 1, quadrant == 2], [cos, -sin, -cos], sin))
+
+
 def _nearest_indices(clearance: list, present: list, count: int) -> list:
     """(index, shown) of the ``count`` least clearances among the present ones (``present`` None: all are),
     nearest first (the first of equal ones, as ``argmin``); ``shown`` is False past the number present (those
@@ -504,15 +531,16 @@ def _once(fn, one):
     return jax.lax.while_loop(lambda c: c[0] < one, lambda c: (c[0] + 1, fn()), (jnp.zeros((), jnp.int32), init))[1]
 
 
-def _segments(bank: Bank) -> np.ndarray:
-    """(B, M, 7) the route segment table of ``Route`` (x0, y0, dx, dy, 1/length^2, s0, ds) per bank row; rows
-    past a route's last segment repeat nothing (zeros; the projection never reads them)."""
-    out = np.zeros(bank.points.shape[:2] + (7,))
-    out[:, :-1, 0:2] = bank.points[:, :-1]
-    out[:, :-1, 2:4] = np.diff(bank.points, axis=1)
-    out[:, :, 4] = bank.inv_l2
-    out[:, :-1, 5] = bank.s[:, :-1]
-    out[:, :-1, 6] = np.diff(bank.s, axis=1)
+def _segments(bank: Bank, padding: int) -> np.ndarray:
+    """(B, M + padding, 7) the route segment table of ``Route`` (x0, y0, dx, dy, 1/length^2, s0, ds) per bank
+    row; rows past a route's last segment are zeros (the projection reads them but masks them out)."""
+    out = np.zeros((bank.points.shape[0], bank.points.shape[1] + padding, 7))
+    m = bank.points.shape[1]
+    out[:, :m - 1, 0:2] = bank.points[:, :-1]
+    out[:, :m - 1, 2:4] = np.diff(bank.points, axis=1)
+    out[:, :m, 4] = bank.inv_l2
+    out[:, :m - 1, 5] = bank.s[:, :-1]
+    out[:, :m - 1, 6] = np.diff(bank.s, axis=1)
     return out
 
 
