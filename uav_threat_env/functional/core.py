@@ -21,9 +21,12 @@ How the step follows the reference (``env.py``, ``physics.py``, ``observation.py
   scales, ``ObservationLayout.from_config``: ``observation_range`` and ``observation_speed_range`` too).
 * The optional observation slots (``lidar_rays``, ``approach_threats``) are refused by name.
 
-For speed under ``vmap`` on CPU the observation is written per value over the obstacles and threats (elementwise
-over the copies, no small reductions), only the nearest rows are transformed, and the sub-steps and the step are
-computed once (``_once``) rather than fused into, and recomputed by, each of their consumers.
+For speed under ``vmap`` on CPU the observation and the route search are written per value over the obstacles,
+threats and segments (elementwise over the copies, no small reductions), only the nearest rows are transformed,
+the route window and the look-ahead slots are each one contiguous slice of a bank table (a gather per small
+field costs several times more), float32 sin and cos are polynomials XLA vectorises (``_sin_cos32``), and the
+sub-steps and the step are computed once (``_once``) rather than fused into, and recomputed by, each of their
+consumers.
 
 Floats: the dtype of ``Core(bank, dtype=...)``. float64 (needs ``jax.config.update("jax_enable_x64", True)``)
 follows the reference over whole episodes (``tests/test_functional_core.py``) when XLA rounds every product
@@ -33,7 +36,7 @@ segments meeting at a vertex the projection picks, and so the observation's rout
 ``XLA_FLAGS=--xla_cpu_max_isa=AVX`` before jax starts for float64 runs that must match (``strict_float_math()``
 tells). float32 is for training speed: on the equivalence test's 37 episodes it ended every episode at the same
 step the same way as the reference, with observations within ~1e-6 (median over episodes of the largest
-difference; up to 3e-2 on the steps where a route-vertex tie went the other way) and rewards within 6e-3.
+difference; up to 3e-2 on the steps where a route-vertex tie went the other way) and rewards within 9e-3.
 """
 
 from __future__ import annotations
@@ -64,7 +67,7 @@ class Params(NamedTuple):
     obstacles: jax.Array  # (B, K, 3)
     obstacle_mask: jax.Array  # (B, K) bool
     goal: jax.Array  # (B, 2)
-    points: jax.Array  # (B, M, 2)
+    ahead: jax.Array  # (B, M, 1 + 2L) per route index i: the heading at i and the L look-ahead points from i
     headings: jax.Array  # (B, M)
     segments: jax.Array  # (B, M, 7) per segment i: x0, y0, dx, dy, 1/length^2, s0, ds (Route's table)
     mind2: jax.Array  # (B, K) (uav_radius + r)^2 of each obstacle, -1 for padding (never touched)
@@ -157,8 +160,8 @@ class Core:
         reach = self.config.uav_radius + bank.obstacles[:, :, 2]
         mind2 = np.where(obstacle_mask, reach * reach, -1.0)
         p = Params(obstacles=jnp.asarray(bank.obstacles, f), obstacle_mask=jnp.asarray(obstacle_mask),
-                   goal=jnp.asarray(bank.goal, f), points=jnp.asarray(bank.points, f),
-                   headings=jnp.asarray(bank.headings, f),
+                   goal=jnp.asarray(bank.goal, f), headings=jnp.asarray(bank.headings, f),
+                   ahead=jnp.asarray(_ahead(bank, self.config.route_lookahead_points), f),
                    segments=jnp.asarray(_segments(bank, 2 * self.max_window + 1), f), mind2=jnp.asarray(mind2, f),
                    last=jnp.asarray(bank.n_points - 1, i),
                    length=jnp.asarray(length, f), window=jnp.asarray(bank.window, i),
@@ -372,7 +375,10 @@ class Core:
         px, py = pos[0], pos[1]
         s, c = self._sin_cos(heading)
         inv = 1.0 / scale
-        error = heading - p.headings[row, state.index]
+        width = p.ahead.shape[2]  # one contiguous slice: a gather per point costs several times more on CPU
+        ahead = jax.lax.dynamic_slice(p.ahead.reshape(-1), ((row * p.ahead.shape[1] + state.index) * width,),
+                                      (width,))
+        error = heading - ahead[0]
         goal = p.goal[row]
         gx, gy = goal[0] - px, goal[1] - py
         goal_distance = jnp.sqrt(gx * gx + gy * gy)
@@ -386,11 +392,8 @@ class Core:
         def body(ox, oy):
             return [ox * r00 + oy * r10, ox * r01 + oy * r11]
 
-        ahead = jnp.minimum(state.index + p.stride[row] * jnp.arange(1, cfg.route_lookahead_points + 1),
-                            p.last[row])
-        route = p.points[row, ahead]
         for k in range(cfg.route_lookahead_points):
-            out += body(route[k, 0] - px, route[k, 1] - py)
+            out += body(ahead[1 + 2 * k] - px, ahead[2 + 2 * k] - py)
         obstacles = p.obstacles[row]
         ox = [obstacles[j, 0] - px for j in range(self.n_obstacles)]
         oy = [obstacles[j, 1] - py for j in range(self.n_obstacles)]
@@ -419,7 +422,7 @@ class Core:
             values = body(x, y) + [(relative[0] - speed * inv) * relative_scale, relative[1] * relative_scale,
                                    cl * inv, jnp.minimum(rad / scale, 1.0), dyn, jnp.ones_like(cl)]
             out += [jnp.where(shown, v, 0.0) for v in values]
-        return jnp.stack([jnp.clip(v, -1.0, 1.0).astype(jnp.float32) for v in out])
+        return jnp.clip(jnp.stack(out), -1.0, 1.0).astype(jnp.float32)
 
     def info(self, state: State, p: Params) -> dict:
         """``info`` of the env's step for a state ``transition`` returned (the reset's for a first state)."""
@@ -529,6 +532,20 @@ def _once(fn, one):
     Under ``vmap`` it stays one loop over the batch (the trip count is not batched)."""
     init = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(fn))
     return jax.lax.while_loop(lambda c: c[0] < one, lambda c: (c[0] + 1, fn()), (jnp.zeros((), jnp.int32), init))[1]
+
+
+def _ahead(bank: Bank, count: int) -> np.ndarray:
+    """(B, M, 1 + 2 count): per bank row and route index i, the route heading at i and the ``count`` look-ahead
+    points ``points[min(i + stride * k, last)]``, k = 1 .. count (``ObservationBuilder``'s route slots)."""
+    b, m = bank.points.shape[:2]
+    out = np.zeros((b, m, 1 + 2 * count))
+    out[:, :, 0] = bank.headings
+    index = np.arange(m)
+    for row in range(b):
+        last = bank.n_points[row] - 1
+        for k in range(1, count + 1):
+            out[row, :, 2 * k - 1:2 * k + 1] = bank.points[row, np.minimum(index + bank.stride[row] * k, last)]
+    return out
 
 
 def _segments(bank: Bank, padding: int) -> np.ndarray:
