@@ -4,7 +4,7 @@ machine is shared: read the ratios).
 
     XLA_FLAGS=--xla_force_host_platform_device_count=1 OMP_NUM_THREADS=1 \\
         python bench/bench_functional.py [--envs 1,32,1024,16384] [--steps 200] [--repeats 3]
-                                         [--bank 1024] [--dtype float32] [--sync-envs 32]
+                                         [--bank 1024] [--dtype float32] [--sync-envs 32] [--against REV]
 
 Core: ``--steps`` batch steps of ``Core.step_batch`` inside one ``jax.jit(jax.lax.scan)`` (the bank an argument),
 random actions drawn inside the scan, every observation read (summed), autoreset on termination and at 400 steps
@@ -14,6 +14,8 @@ Sync: ``gym.make_vec(ENV_ID, num_envs=--sync-envs, vectorization_mode="sync")`` 
 CartPole: ``gym.make("CartPole-v1")`` stepped with pre-drawn random actions, reset on episode end. Memory per
 copy: the bytes of one copy's ``State`` plus its observation (the bank is shared by all copies). Ratios are
 medians of per-repeat ratios. Pinned to one core (``--cpu``) by default.
+``--against REV``: also the ``uav_threat_env/functional/core.py`` of that git revision of this repository, on the
+same bank, timed in the same repeats (a before/after figure for a change to the core).
 """
 
 from __future__ import annotations
@@ -21,8 +23,11 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import time
+import types
 from functools import partial
+from pathlib import Path
 
 os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
 
@@ -34,6 +39,22 @@ import numpy as np  # noqa: E402
 import uav_threat_env  # noqa: E402,F401  (registers the env)
 from uav_threat_env import ENV_ID, EnvConfig  # noqa: E402
 from uav_threat_env.functional import Core, build_bank, cached_bank  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+CORE_PATH = "uav_threat_env/functional/core.py"
+
+
+def core_source(revision: str) -> str | None:
+    """The source of ``CORE_PATH`` at a git revision of this repository (None: git cannot show it)."""
+    done = subprocess.run(["git", "show", f"{revision}:{CORE_PATH}"], cwd=ROOT, capture_output=True, text=True)
+    return done.stdout if done.returncode == 0 else None
+
+
+def core_class(source: str, revision: str) -> type:
+    """The ``Core`` class of another revision's core module (this repository's own code, from its history)."""
+    module = types.ModuleType(f"core_at_{revision}")
+    exec(compile(source, f"{revision}:{CORE_PATH}", "exec"), module.__dict__)
+    return module.Core
 
 
 def core_runner(core: Core, n: int, steps: int):
@@ -109,7 +130,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--cache-dir", default=None, help="bank cache directory (default: the bank module's)")
     parser.add_argument("--time-bank", type=int, default=200, help="maps built uncached to time the bank build")
     parser.add_argument("--cpu", type=int, default=0, help="pin the run to this one CPU core (-1: no pinning)")
+    parser.add_argument("--against", metavar="REV", default=None,
+                        help="also time the core of this git revision (tag, branch or commit) in the same repeats")
     args = parser.parse_args(argv)
+    source = None
+    if args.against is not None:
+        source = core_source(args.against)
+        if source is None:
+            parser.error(f"--against {args.against!r}: git cannot show {CORE_PATH} at that revision; give a "
+                         f"commit, tag or branch of this repository (e.g. HEAD~1)")
     if args.cpu >= 0:
         os.sched_setaffinity(0, {args.cpu})  # every thread, XLA's included, on one core
     counts = [int(n) for n in args.envs.split(",")]
@@ -126,14 +155,18 @@ def main(argv: list[str] | None = None) -> None:
     print(f"bank: {len(bank)} maps, {bank.nbytes / 1e6:.1f} MB on disk arrays ({bank.nbytes / len(bank) / 1e3:.1f} kB "
           f"per map); building costs {build_seconds:.1f} s per 1,000 maps (timed on {args.time_bank})", flush=True)
     core = Core(bank, dtype=getattr(jnp, args.dtype))
-    runners = {}
-    for n in counts:
-        start = time.perf_counter()
-        rollout, carry = core_runner(core, n, args.steps)
-        _, carry, _ = core_rate(rollout, carry, n, args.steps)  # compiles
-        runners[n] = [rollout, carry]
-        print(f"  compiled N={n} in {time.perf_counter() - start:.1f} s", flush=True)
+    cores = {"this": core} | ({args.against: core_class(source, args.against)(bank, dtype=core.dtype)} if source
+                              else {})
+    runners, other = {}, {}
+    for name, each in cores.items():
+        for n in counts:
+            start = time.perf_counter()
+            rollout, carry = core_runner(each, n, args.steps)
+            _, carry, _ = core_rate(rollout, carry, n, args.steps)  # compiles
+            (runners if name == "this" else other)[n] = [rollout, carry]
+            print(f"  compiled N={n} ({name} core) in {time.perf_counter() - start:.1f} s", flush=True)
     rates = {n: [] for n in counts}
+    other_rates = {n: [] for n in other}
     ends = dict.fromkeys(counts, 0)
     sync, cartpole = [], []
     cart_steps = max(2000, args.steps * 50)
@@ -144,6 +177,9 @@ def main(argv: list[str] | None = None) -> None:
             rate, runners[n][1], ended = core_rate(*runners[n], n, args.steps)
             rates[n].append(rate)
             ends[n] += ended
+            if n in other:
+                rate, other[n][1], _ = core_rate(*other[n], n, args.steps)
+                other_rates[n].append(rate)
         print(f"  repeat {r + 1}: CartPole {cartpole[-1]:,.0f}/s, sync {sync[-1]:,.0f}/s, core "
               + ", ".join(f"N={n} {rates[n][-1]:,.0f}/s" for n in counts), flush=True)
     cart, sync_median = statistics.median(cartpole), statistics.median(sync)
@@ -165,6 +201,15 @@ def main(argv: list[str] | None = None) -> None:
         print(f"| functional core (jit + lax.scan) | {n:,} | {median:,.0f} | {to_cart:.2f} | "
               f"{to_sync:.1f} | {ends[n]:,} | {copy_bytes} B |")
     print(f"\nbank on the device: {sum(x.nbytes for x in jax.tree.leaves(core.params)) / 1e6:.1f} MB, shared")
+    if other:
+        print(f"\nThis core against the core at {args.against} (same bank, same repeats; speed-up: median of the "
+              f"per-repeat ratios)")
+        print(f"| N | this core, copy-steps/s | {args.against}, copy-steps/s | speed-up |")
+        print("|---|---|---|---|")
+        for n in counts:
+            ratio = statistics.median(a / b for a, b in zip(rates[n], other_rates[n]))
+            print(f"| {n:,} | {statistics.median(rates[n]):,.0f} | {statistics.median(other_rates[n]):,.0f} | "
+                  f"{ratio:.2f}x |")
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ SMOKE = {
                            "--cell", "tiny:" + ";".join([f"n_timesteps={fast_uav.TIMESTEPS}", *fast_uav.SETS])],
                           "tiny"),
     "bench_functional.py": (["--envs", "2", "--steps", "2", "--repeats", "1", "--bank", "2", "--sync-envs", "2",
-                             "--time-bank", "1", "--cpu", "-1"], "copy-steps/s"),
+                             "--time-bank", "1", "--cpu", "-1", "--against", "HEAD"], "speed-up"),
     "bench_env.py": (["--duration", "0.02", "--repeats", "1"], "500 obstacles"),
     "bench_lidar.py": (["--repeat", "1"], "pymunk / numpy"),
     "bench_route.py": (["--maps", "2"], "2 maps"),
@@ -74,3 +74,10 @@ def test_bench_script_runs_as_written(script):
     done = _run([f"bench/{script}", *args])
     assert done.returncode == 0, done.stderr[-3000:]
     assert headline.lower() in done.stdout.lower(), done.stdout[-3000:]
+
+
+def test_bench_functional_names_a_revision_git_cannot_show_before_any_work():
+    done = _run(["bench/bench_functional.py", "--against", "no-such-revision"], timeout=120)
+    assert done.returncode == 2
+    assert "--against 'no-such-revision'" in done.stderr and "HEAD~1" in done.stderr
+    assert "bank:" not in done.stdout  # nothing was built
