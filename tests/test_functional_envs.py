@@ -90,3 +90,28 @@ def test_step_batch_autoresets_in_the_same_step(bank):
             np.testing.assert_array_equal(obs[i], info["final_obs"][i])
         ended += done.sum()
     assert ended >= 8  # every copy ended at least once (30-step limit)
+
+
+def test_step_batch_resets_the_ended_copies_as_step_to_does(bank):
+    """``step_batch`` writes only the ended copies' next episodes when at most N/16 end (its usual path) and
+    selects over every copy when more do (all copies reach the time limit together here): both give what
+    ``step_to`` gives per copy with the same next rows."""
+    core = Core(bank, dtype=jnp.float32, max_episode_steps=30)
+    p, n = core.params, 32  # at most 2 ended copies take the write path
+    batch = jax.jit(core.step_batch)
+    per_copy = jax.jit(jax.vmap(core.step_to, in_axes=(0, 0, 0, None)))
+    state, _ = core.reset_batch(jax.random.PRNGKey(0), p, n)
+    key, ends = jax.random.PRNGKey(2), set()
+    for _ in range(65):
+        key, k_action, k_step = jax.random.split(key, 3)
+        action = jax.random.uniform(k_action, (n, 2), minval=-1, maxval=1)
+        got = batch(state, action, k_step, p)
+        want = per_copy(state, action, core._row(k_step, (n,)), p)
+        for a, b in zip(jax.tree.leaves(got[:5]), jax.tree.leaves(want[:5])):
+            if jnp.issubdtype(a.dtype, jnp.floating):  # compiled apart: float32 rounding may differ
+                np.testing.assert_allclose(a, b, atol=1e-5)
+            else:
+                np.testing.assert_array_equal(a, b)
+        ends.add(int((got[3] | got[4]).sum()))
+        state = got[0]
+    assert any(0 < k <= n // 16 for k in ends) and any(k > n // 16 for k in ends), ends

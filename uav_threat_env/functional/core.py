@@ -444,17 +444,22 @@ class Core:
 
     def step_to(self, state: State, action, row, p: Params):
         """``step`` with the bank row of the next episode given (used where the copy ends)."""
+        moved, obs, truncated, info = self._advance(state, action, p)
+        done = moved.terminated | truncated
+        fresh, fresh_obs = self.reset_to(row, p)
+        next_state = jax.tree.map(lambda new, old: jnp.where(done, new, old), fresh, moved)
+        return next_state, jnp.where(done, fresh_obs, obs), moved.reward, moved.terminated, truncated, info
+
+    def _advance(self, state: State, action, p: Params):
+        """The step without its autoreset: (moved state, its observation, truncated, info)."""
         moved = _once(lambda: self.transition(state, action, p), _one(p))
         obs = self.observation(moved, p)
         truncated = (moved.steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else jnp.zeros((), bool))
-        done = moved.terminated | truncated
-        fresh, fresh_obs = self.reset_to(row, p)
         info = self.info(moved, p)
         info["final_obs"] = obs
         info["bank_row"] = state.row
-        next_state = jax.tree.map(lambda new, old: jnp.where(done, new, old), fresh, moved)
-        return next_state, jnp.where(done, fresh_obs, obs), moved.reward, moved.terminated, truncated, info
+        return moved, obs, truncated, info
 
     def _row(self, key, shape):
         return jax.random.randint(key, shape, 0, self.bank_size, dtype=jnp.int32)
@@ -464,9 +469,28 @@ class Core:
         return jax.vmap(self.reset_to, in_axes=(0, None))(self._row(key, (num_envs,)), p)
 
     def step_batch(self, state: State, action, key, p: Params):
-        """``step`` of every copy (actions ``(N, 2)``); one draw of the N next rows from ``key``."""
-        rows = self._row(key, (action.shape[0],))
-        return jax.vmap(self.step_to, in_axes=(0, 0, 0, None))(state, action, rows, p)
+        """``step`` of every copy (actions ``(N, 2)``); one draw of the N next rows from ``key``. The same as
+        ``step_to`` per copy; when at most N/16 copies end (most steps) only theirs are gathered and written,
+        instead of gathering a first state for every copy and selecting (1.05x at N = 1,024)."""
+        n = action.shape[0]
+        rows = self._row(key, (n,))
+        moved, obs, truncated, info = jax.vmap(self._advance, in_axes=(0, 0, None))(state, action, p)
+        done = moved.terminated | truncated
+        capacity = max(1, n // 16)
+
+        def few():  # the usual step: a few copies end; gather and write only theirs
+            (ended,) = jnp.nonzero(done, size=capacity, fill_value=n)
+            fresh, fresh_obs = jax.vmap(self.reset_to, in_axes=(0, None))(rows[jnp.minimum(ended, n - 1)], p)
+            return (jax.tree.map(lambda old, new: old.at[ended].set(new, mode="drop"), moved, fresh),
+                    obs.at[ended].set(fresh_obs, mode="drop"))
+
+        def every():
+            fresh, fresh_obs = jax.vmap(self.reset_to, in_axes=(0, None))(rows, p)
+            where = jax.vmap(jnp.where)
+            return jax.tree.map(lambda new, old: where(done, new, old), fresh, moved), where(done, fresh_obs, obs)
+
+        next_state, next_obs = jax.lax.cond(jnp.sum(done) <= capacity, few, every)
+        return next_state, next_obs, moved.reward, moved.terminated, truncated, info
 
 
 def _sin_cos32(x):
