@@ -79,6 +79,18 @@ def core_runner(core: Core, n: int, steps: int):
     return partial(rollout, params=core.params), (state, jax.random.PRNGKey(1))
 
 
+def compiled_runners(core: Core, counts: list[int], steps: int, name: str) -> dict:
+    """N -> [rollout, carry] for each batch size, each compiled by one untimed rollout."""
+    runners = {}
+    for n in counts:
+        start = time.perf_counter()
+        rollout, carry = core_runner(core, n, steps)
+        _, carry, _ = core_rate(rollout, carry, n, steps)  # compiles
+        runners[n] = [rollout, carry]
+        print(f"  compiled N={n} ({name} core) in {time.perf_counter() - start:.1f} s", flush=True)
+    return runners
+
+
 def core_rate(rollout, carry, n: int, steps: int) -> tuple[float, tuple, int]:
     """(copy-steps/s, the next carry, episodes ended) of one timed rollout."""
     start = time.perf_counter()
@@ -155,16 +167,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"bank: {len(bank)} maps, {bank.nbytes / 1e6:.1f} MB on disk arrays ({bank.nbytes / len(bank) / 1e3:.1f} kB "
           f"per map); building costs {build_seconds:.1f} s per 1,000 maps (timed on {args.time_bank})", flush=True)
     core = Core(bank, dtype=getattr(jnp, args.dtype))
-    cores = {"this": core} | ({args.against: core_class(source, args.against)(bank, dtype=core.dtype)} if source
-                              else {})
-    runners, other = {}, {}
-    for name, each in cores.items():
-        for n in counts:
-            start = time.perf_counter()
-            rollout, carry = core_runner(each, n, args.steps)
-            _, carry, _ = core_rate(rollout, carry, n, args.steps)  # compiles
-            (runners if name == "this" else other)[n] = [rollout, carry]
-            print(f"  compiled N={n} ({name} core) in {time.perf_counter() - start:.1f} s", flush=True)
+    runners = compiled_runners(core, counts, args.steps, "this")
+    other = (compiled_runners(core_class(source, args.against)(bank, dtype=core.dtype), counts, args.steps,
+                              args.against) if source else {})
     rates = {n: [] for n in counts}
     other_rates = {n: [] for n in other}
     ends = dict.fromkeys(counts, 0)

@@ -68,7 +68,6 @@ class Params(NamedTuple):
     obstacle_mask: jax.Array  # (B, K) bool
     goal: jax.Array  # (B, 2)
     ahead: jax.Array  # (B, M, 1 + 2L) per route index i: the heading at i and the L look-ahead points from i
-    headings: jax.Array  # (B, M)
     segments: jax.Array  # (B, M, 7) per segment i: x0, y0, dx, dy, 1/length^2, s0, ds (Route's table)
     mind2: jax.Array  # (B, K) (uav_radius + r)^2 of each obstacle, -1 for padding (never touched)
     last: jax.Array  # (B,) int32: index of the last route point
@@ -160,7 +159,7 @@ class Core:
         reach = self.config.uav_radius + bank.obstacles[:, :, 2]
         mind2 = np.where(obstacle_mask, reach * reach, -1.0)
         p = Params(obstacles=jnp.asarray(bank.obstacles, f), obstacle_mask=jnp.asarray(obstacle_mask),
-                   goal=jnp.asarray(bank.goal, f), headings=jnp.asarray(bank.headings, f),
+                   goal=jnp.asarray(bank.goal, f),
                    ahead=jnp.asarray(_ahead(bank, self.config.route_lookahead_points), f),
                    segments=jnp.asarray(_segments(bank, 2 * self.max_window + 1), f), mind2=jnp.asarray(mind2, f),
                    last=jnp.asarray(bank.n_points - 1, i),
@@ -183,7 +182,7 @@ class Core:
         f, cfg = self.dtype, self.config
         t = self.n_threats
         zero = jnp.zeros((), f)
-        state = State(row=row, pos=start, heading=p.headings[row, 0], speed=jnp.asarray(cfg.cruise_speed, f),
+        state = State(row=row, pos=start, heading=p.ahead[row, 0, 0], speed=jnp.asarray(cfg.cruise_speed, f),
                       time=zero, steps=jnp.zeros((), jnp.int32), route_s=zero, cross=zero,
                       index=jnp.zeros((), jnp.int32), next_threat=jnp.zeros((), jnp.int32),
                       threat_pos=jnp.zeros((t, 2), f), threat_body=jnp.zeros((t, 2), f),
@@ -312,8 +311,8 @@ class Core:
         hi = jnp.minimum(hint + window, last_segment)
         width = 2 * self.max_window + 1  # one contiguous slice of segments lo .. lo + width - 1 (the table is
         # padded by width rows), those past hi masked out: a gather per segment costs several times more on CPU
-        rows = p.segments.shape[1]
-        table = jax.lax.dynamic_slice(p.segments.reshape(-1), ((row * rows + lo) * 7,), (width * 7,))
+        per_row = p.segments.shape[1]
+        table = jax.lax.dynamic_slice(p.segments.reshape(-1), ((row * per_row + lo) * 7,), (width * 7,))
         d2, values = [], []
         for j in range(width):  # per segment, so that under vmap every operation is elementwise over the copies
             ax, ay, dx, dy, inv_l2, s0, ds = (table[7 * j + c] for c in range(7))
@@ -445,10 +444,13 @@ class Core:
     def step_to(self, state: State, action, row, p: Params):
         """``step`` with the bank row of the next episode given (used where the copy ends)."""
         moved, obs, truncated, info = self._advance(state, action, p)
-        done = moved.terminated | truncated
+        next_state, next_obs = self._restart(moved, obs, moved.terminated | truncated, row, p)
+        return next_state, next_obs, moved.reward, moved.terminated, truncated, info
+
+    def _restart(self, moved: State, obs, done, row, p: Params):
+        """(state, observation) after a step: bank row ``row``'s first ones where the copy is done."""
         fresh, fresh_obs = self.reset_to(row, p)
-        next_state = jax.tree.map(lambda new, old: jnp.where(done, new, old), fresh, moved)
-        return next_state, jnp.where(done, fresh_obs, obs), moved.reward, moved.terminated, truncated, info
+        return jax.tree.map(lambda new, old: jnp.where(done, new, old), fresh, moved), jnp.where(done, fresh_obs, obs)
 
     def _advance(self, state: State, action, p: Params):
         """The step without its autoreset: (moved state, its observation, truncated, info)."""
@@ -485,9 +487,7 @@ class Core:
                     obs.at[ended].set(fresh_obs, mode="drop"))
 
         def every():
-            fresh, fresh_obs = jax.vmap(self.reset_to, in_axes=(0, None))(rows, p)
-            where = jax.vmap(jnp.where)
-            return jax.tree.map(lambda new, old: where(done, new, old), fresh, moved), where(done, fresh_obs, obs)
+            return jax.vmap(self._restart, in_axes=(0, 0, 0, 0, None))(moved, obs, done, rows, p)
 
         next_state, next_obs = jax.lax.cond(jnp.sum(done) <= capacity, few, every)
         return next_state, next_obs, moved.reward, moved.terminated, truncated, info
@@ -564,11 +564,10 @@ def _ahead(bank: Bank, count: int) -> np.ndarray:
     b, m = bank.points.shape[:2]
     out = np.zeros((b, m, 1 + 2 * count))
     out[:, :, 0] = bank.headings
-    index = np.arange(m)
-    for row in range(b):
-        last = bank.n_points[row] - 1
-        for k in range(1, count + 1):
-            out[row, :, 2 * k - 1:2 * k + 1] = bank.points[row, np.minimum(index + bank.stride[row] * k, last)]
+    last = (bank.n_points - 1)[:, None]
+    for k in range(1, count + 1):
+        index = np.minimum(np.arange(m)[None, :] + bank.stride[:, None] * k, last)  # (B, M)
+        out[:, :, 2 * k - 1:2 * k + 1] = np.take_along_axis(bank.points, index[:, :, None], axis=1)
     return out
 
 
