@@ -5,9 +5,10 @@ session's own JAX:
     JAX_ENABLE_X64=1 XLA_FLAGS=--xla_cpu_max_isa=AVX python tests/functional_replay.py BANK.npz ACTIONS.npy OUT.npz
 
 (a fourth argument ``float32`` replays in float32, for measuring its drift). Row i of the bank is replayed
-with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step
-``Core.transition``'s observation, info, reward and termination, and the time limit of ``Core.step_to``. OUT
-holds the arrays flattened by key path ("obs", "info/rewards/progress", ...).
+with ``ACTIONS[i]`` (E, L, 2): the first observation and info, then per step ``Core.step_to``'s observation
+(``info["final_obs"]``), info, reward, termination and time limit (past an episode's end it has started the row
+again: read each episode's first steps only). OUT holds the arrays flattened by key path ("obs",
+"info/rewards/progress", ...).
 """
 
 import os
@@ -28,11 +29,11 @@ def replay(core: Core, actions: np.ndarray) -> dict:
     def one(row, acts):
         state, obs0 = core.reset_to(row, params)
 
-        def body(st, action):
-            truncated = core.step_to(st, action, row, params)[4]
-            st = core.transition(st, action, params)
-            return st, {"obs": core.observation(st, params), "info": core.info(st, params), "reward": st.reward,
-                        "terminated": st.terminated, "truncated": truncated}
+        def body(st, action):  # one step_to per step (the trainer's step): its info holds the step's observation
+            st, _, reward, terminated, truncated, info = core.step_to(st, action, row, params)
+            obs = info.pop("final_obs")
+            del info["bank_row"]
+            return st, {"obs": obs, "info": info, "reward": reward, "terminated": terminated, "truncated": truncated}
 
         return {"obs0": obs0, "info0": core.info(state, params), **jax.lax.scan(body, state, acts)[1]}
 

@@ -18,6 +18,14 @@ def bank():
     return build_bank([(EnvConfig(), seed) for seed in SEEDS])
 
 
+@pytest.fixture(scope="module")
+def batch(bank):
+    """A float32 core with a 30-step limit and its jitted ``step_batch``, shared by the tests of ``step_batch``
+    (one compile of each)."""
+    core = Core(bank, dtype=jnp.float32, max_episode_steps=30)
+    return core, jax.jit(core.step_batch)
+
+
 def _first_row(obs, core):
     """The bank row whose first observation ``obs`` is (to float32 rounding: compiled apart), or None."""
     hits = np.flatnonzero(np.all(np.abs(np.asarray(core.params.first_obs) - np.asarray(obs)) <= 1e-5, axis=1))
@@ -32,9 +40,9 @@ def test_make_env_steps_the_core_and_ends_at_the_time_limit(bank):
     assert set(info) >= {"rewards", "cost", "min_clearance", "visible_threats"}
     state = env.unwrapped.state
     obs, reward, terminated, truncated, info = env.step(np.array([0.2, -0.1], np.float32))
-    expected = core.transition(state, jnp.array([0.2, -0.1]), core.params)
+    expected = jax.jit(core.transition)(state, jnp.array([0.2, -0.1]), core.params)  # jitted: eager runs op by op
     np.testing.assert_allclose(reward, float(expected.reward), atol=1e-5)
-    np.testing.assert_allclose(obs, core.observation(expected, core.params), atol=1e-5)
+    np.testing.assert_allclose(obs, jax.jit(core.observation)(expected, core.params), atol=1e-5)
     steps = 1
     while not (terminated or truncated):  # braking to a stop: the episode runs into the time limit
         obs, reward, terminated, truncated, info = env.step(np.array([-1.0, 0.0], np.float32))
@@ -64,18 +72,17 @@ def test_make_vector_env_resets_ended_copies_on_the_next_step(bank):
         make_vector_env(bank, num_envs=0)
 
 
-def test_step_batch_autoresets_in_the_same_step(bank):
-    core = Core(bank, dtype=jnp.float32, max_episode_steps=30)
-    p = core.params
-    step = jax.jit(core.step_batch)
+def test_step_batch_autoresets_in_the_same_step(batch):
+    core, step = batch
+    p, n = core.params, 32
     transition = jax.jit(jax.vmap(core.transition, in_axes=(0, 0, None)))
     observation = jax.jit(jax.vmap(core.observation, in_axes=(0, None)))
-    state, obs = core.reset_batch(jax.random.PRNGKey(0), p, 8)
+    state, obs = core.reset_batch(jax.random.PRNGKey(0), p, n)
     key = jax.random.PRNGKey(1)
     ended = 0
     for _ in range(60):
         key, k_action, k_step = jax.random.split(key, 3)
-        action = jax.random.uniform(k_action, (8, 2), minval=-1, maxval=1)
+        action = jax.random.uniform(k_action, (n, 2), minval=-1, maxval=1)
         moved = transition(state, action, p)
         state, obs, reward, terminated, truncated, info = step(state, action, k_step, p)
         done = np.asarray(terminated | truncated)
@@ -89,23 +96,22 @@ def test_step_batch_autoresets_in_the_same_step(bank):
         for i in np.flatnonzero(~done):
             np.testing.assert_array_equal(obs[i], info["final_obs"][i])
         ended += done.sum()
-    assert ended >= 8  # every copy ended at least once (30-step limit)
+    assert ended >= n  # every copy ended at least once (30-step limit)
 
 
-def test_step_batch_resets_the_ended_copies_as_step_to_does(bank):
+def test_step_batch_resets_the_ended_copies_as_step_to_does(batch):
     """``step_batch`` writes only the ended copies' next episodes when at most N/16 end (its usual path) and
     selects over every copy when more do (all copies reach the time limit together here): both give what
     ``step_to`` gives per copy with the same next rows."""
-    core = Core(bank, dtype=jnp.float32, max_episode_steps=30)
+    core, step = batch
     p, n = core.params, 32  # at most 2 ended copies take the write path
-    batch = jax.jit(core.step_batch)
     per_copy = jax.jit(jax.vmap(core.step_to, in_axes=(0, 0, 0, None)))
     state, _ = core.reset_batch(jax.random.PRNGKey(0), p, n)
     key, ends = jax.random.PRNGKey(2), set()
     for _ in range(65):
         key, k_action, k_step = jax.random.split(key, 3)
         action = jax.random.uniform(k_action, (n, 2), minval=-1, maxval=1)
-        got = batch(state, action, k_step, p)
+        got = step(state, action, k_step, p)
         want = per_copy(state, action, core._row(k_step, (n,)), p)
         for a, b in zip(jax.tree.leaves(got[:5]), jax.tree.leaves(want[:5])):
             if jnp.issubdtype(a.dtype, jnp.floating):  # compiled apart: float32 rounding may differ
