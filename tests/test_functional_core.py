@@ -101,7 +101,7 @@ def test_bank_rows_are_the_reference_episodes(replayed):
     episodes, _, bank, _, _ = replayed
     for i, (name, config, seed, _) in enumerate(episodes):
         env = gym.make(ENV_ID, config=config).unwrapped
-        env.reset(seed=seed)
+        obs, _ = env.reset(seed=seed)
         world, schedule = env.world, env.schedule
         k, m, t = len(world.obstacles), len(world.route.points), len(schedule)
         assert (bank.n_obstacles[i], bank.n_points[i], bank.n_threats[i]) == (k, m, t), name
@@ -117,6 +117,9 @@ def test_bank_rows_are_the_reference_episodes(replayed):
         np.testing.assert_array_equal(bank.threat_radius[i, :t], schedule.radius)
         np.testing.assert_array_equal(bank.dynamic[i, :t], schedule.dynamic)
         assert np.isinf(bank.trigger[i, t:]).all() and not bank.obstacles[i, k:].any()
+        np.testing.assert_array_equal(bank.first_obs[i], obs)  # the reset's observation and the state it leaves
+        assert (bank.first_s[i], bank.first_cross[i], bank.first_index[i], bank.first_threats[i]) == (
+            env.route_s, env.cross_track, env._route_index, env._next_threat), name
 
 
 def _compare(i, ref, out):

@@ -7,9 +7,11 @@ Plain numpy: this module does not import jax.
 Row ``i`` of a bank is the episode ``UAVSuddenThreatEnv(config=configs[i]).reset(seed=seeds[i])`` draws: its
 obstacles (padded to the bank's largest count, ``n_obstacles`` real), start, goal, route (points, headings and
 arc lengths padded to the longest route by repeating the last point, ``n_points`` real) and threat schedule
-(padded with ``trigger`` = inf, ``n_threats`` real). Every row shares the step's constants (``STEP_FIELDS`` of
-the configs must agree); fields that only shape the draw (obstacle counts, threat kinds and ranges, scenario)
-may differ per row.
+(padded with ``trigger`` = inf, ``n_threats`` real), and what the reset returns and leaves: its observation,
+the route projection of the start and the threats appeared (the core's first states, not recomputed). Every
+row shares the
+step's constants (``STEP_FIELDS`` of the configs must agree); fields that only shape the draw (obstacle counts,
+threat kinds and ranges, scenario) may differ per row.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from uav_threat_env.env import UAVSuddenThreatEnv
 from uav_threat_env.sensing import disturbances_on
 
 #: Bump when the bank's arrays or their meaning change: old cache files are then not reused.
-BANK_FORMAT = 1
+BANK_FORMAT = 2
 #: EnvConfig fields every row of a bank must share: the step's constants (dynamics, sensing, observation,
 #: rewards). The other fields only shape the draw and may differ per row.
 STEP_FIELDS = ("world_size", "uav_radius", "cruise_speed", "max_speed", "max_acceleration", "max_yaw_rate", "dt",
@@ -69,6 +71,11 @@ class Bank(NamedTuple):
     dynamic: np.ndarray  # (B, T) bool
     n_threats: np.ndarray  # (B,) int64
     speed_scale: np.ndarray  # (B,) the observation's relative-velocity scale, EnvConfig.observation_speed_scale
+    first_obs: np.ndarray  # (B, obs_size) float32, the observation reset returns
+    first_s: np.ndarray  # (B,) route progress (m) of the start, as reset projects it
+    first_cross: np.ndarray  # (B,) its signed lateral offset (m)
+    first_index: np.ndarray  # (B,) int64, its route segment
+    first_threats: np.ndarray  # (B,) int64, threats appeared at the reset (their triggers at or below first_s)
     configs: np.ndarray  # (B,) int64 index into ``config_json``
     config_json: np.ndarray  # uint8 bytes of a JSON list of the distinct configs' fields
 
@@ -104,8 +111,9 @@ def build_bank(episodes: Iterable[tuple[EnvConfig, int]]) -> Bank:
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seeds must be integers >= 0, got {seed!r}")
         env = envs[distinct.index(config)]
-        env.reset(seed=int(seed))
-        rows.append((distinct.index(config), int(seed), env.world, env.schedule))
+        obs, _ = env.reset(seed=int(seed))  # and the state it leaves (this package's env: its own fields)
+        first = (obs, env.route_s, env.cross_track, env._route_index, env._next_threat)
+        rows.append((distinct.index(config), int(seed), env.world, env.schedule, first))
     return _pad(rows, distinct)
 
 
@@ -128,16 +136,18 @@ def check_compatible(configs: Sequence[EnvConfig]) -> None:
 
 def _pad(rows: list, configs: list[EnvConfig]) -> Bank:
     b = len(rows)
-    k = max(len(w.obstacles) for _, _, w, _ in rows)
-    m = max(len(w.route.points) for _, _, w, _ in rows)
-    t = max(len(s) for _, _, _, s in rows)
+    k = max(len(w.obstacles) for _, _, w, _, _ in rows)
+    m = max(len(w.route.points) for _, _, w, _, _ in rows)
+    t = max(len(s) for _, _, _, s, _ in rows)
     z = np.zeros
     out = dict(seeds=z(b, np.int64), obstacles=z((b, k, 3)), n_obstacles=z(b, np.int64), start=z((b, 2)),
                goal=z((b, 2)), points=z((b, m, 2)), headings=z((b, m)), s=z((b, m)), inv_l2=z((b, m)),
                n_points=z(b, np.int64), window=z(b, np.int64), stride=z(b, np.int64), trigger=np.full((b, t), np.inf),
                spawn=z((b, t, 2)), velocity=z((b, t, 2)), threat_speed=z((b, t)), threat_radius=z((b, t)),
-               dynamic=z((b, t), bool), n_threats=z(b, np.int64), speed_scale=z(b), configs=z(b, np.int64))
-    for i, (c, seed, world, schedule) in enumerate(rows):
+               dynamic=z((b, t), bool), n_threats=z(b, np.int64), speed_scale=z(b),
+               first_obs=np.stack([first[0] for *_, first in rows]).astype(np.float32), first_s=z(b),
+               first_cross=z(b), first_index=z(b, np.int64), first_threats=z(b, np.int64), configs=z(b, np.int64))
+    for i, (c, seed, world, schedule, first) in enumerate(rows):
         cfg = configs[c]
         route = world.route
         n, nk, nt = len(route.points), len(world.obstacles), len(schedule)
@@ -158,6 +168,7 @@ def _pad(rows: list, configs: list[EnvConfig]) -> Bank:
         out["threat_speed"][i, :nt] = [math.hypot(*v) for v in schedule.velocity.tolist()]
         out["threat_radius"][i, :nt], out["dynamic"][i, :nt] = schedule.radius, schedule.dynamic
         out["n_threats"][i] = nt
+        out["first_s"][i], out["first_cross"][i], out["first_index"][i], out["first_threats"][i] = first[1:]
         out["speed_scale"][i] = cfg.observation_speed_scale
     text = json.dumps([_to_json(dataclasses.asdict(c)) for c in configs], sort_keys=True)
     return Bank(**out, config_json=np.frombuffer(text.encode(), dtype=np.uint8).copy())

@@ -2,8 +2,9 @@
 
 State in, state out; one copy per call, ``jax.vmap`` for a batch (``reset_batch``, ``step_batch``), so it runs
 inside ``jax.jit`` and ``jax.lax.scan`` on CPU or GPU with no host transfer. A reset picks a bank row
-(``uav_threat_env.functional.bank``): maps, routes and schedules are the reference env's own, and the first
-state and observation of every row are computed once, so an autoreset costs a gather.
+(``uav_threat_env.functional.bank``): maps, routes and schedules are the reference env's own, and so are the
+first state and observation of every row (the bank records what the env's reset returns and leaves), so an
+autoreset costs a gather.
 
 How the step follows the reference (``env.py``, ``physics.py``, ``observation.py``; as ``vector.py`` replays it):
 
@@ -169,29 +170,26 @@ class Core:
                    threat_speed=jnp.asarray(bank.threat_speed, f), threat_radius=jnp.asarray(bank.threat_radius, f),
                    dynamic=jnp.asarray(bank.dynamic, f), threat_mask=jnp.asarray(threat_mask),
                    speed_scale=jnp.asarray(bank.speed_scale, f), first=None, first_obs=None)
-        start = jnp.asarray(bank.start, f)
-        rows = jnp.arange(len(bank), dtype=i)
-        first = jax.jit(jax.vmap(self._start, in_axes=(0, 0, None)))(rows, start, p)
-        first_obs = jax.jit(jax.vmap(self.observation, in_axes=(0, None)))(first, p)
-        return p._replace(first=first, first_obs=first_obs)
+        return p._replace(first=self._first(bank), first_obs=jnp.asarray(bank.first_obs, jnp.float32))
+
+    def _first(self, bank: Bank) -> State:
+        """Every row's state after ``env.reset`` (batched along axis 0), from the bank's record of it: at the
+        route's start, heading along it, at cruise speed, the start's projection, the threats due at once
+        appeared at their spawn points."""
+        f, i, b, t = self.dtype, jnp.int32, len(bank), self.n_threats
+        appeared = (np.arange(t)[None, :] < bank.first_threats[:, None])[:, :, None]
+        threats = jnp.asarray(np.where(appeared, bank.spawn, 0.0), f)
+        zeros = jnp.zeros(b, f)
+        return State(row=jnp.arange(b, dtype=i), pos=jnp.asarray(bank.start, f),
+                     heading=jnp.asarray(bank.headings[:, 0], f), speed=jnp.full(b, self.config.cruise_speed, f),
+                     time=zeros, steps=jnp.zeros(b, i), route_s=jnp.asarray(bank.first_s, f),
+                     cross=jnp.asarray(bank.first_cross, f), index=jnp.asarray(bank.first_index, i),
+                     next_threat=jnp.asarray(bank.first_threats, i), threat_pos=threats, threat_body=threats,
+                     collision=jnp.zeros(b, i), success=jnp.zeros(b, bool), terminated=jnp.zeros(b, bool),
+                     appeared=jnp.asarray(bank.first_threats > 0), terms=jnp.zeros((b, len(self.reward_terms)), f),
+                     reward=zeros)
 
     # --- reset -----------------------------------------------------------------------------------------
-    def _start(self, row, start, p: Params) -> State:
-        """``env.reset``'s starting state of bank row ``row``: at the route's start, heading along it, at
-        cruise speed, projected with the env's window from segment 0, and the threats due at once appeared."""
-        f, cfg = self.dtype, self.config
-        t = self.n_threats
-        zero = jnp.zeros((), f)
-        state = State(row=row, pos=start, heading=p.ahead[row, 0, 0], speed=jnp.asarray(cfg.cruise_speed, f),
-                      time=zero, steps=jnp.zeros((), jnp.int32), route_s=zero, cross=zero,
-                      index=jnp.zeros((), jnp.int32), next_threat=jnp.zeros((), jnp.int32),
-                      threat_pos=jnp.zeros((t, 2), f), threat_body=jnp.zeros((t, 2), f),
-                      collision=jnp.zeros((), jnp.int32), success=jnp.zeros((), bool),
-                      terminated=jnp.zeros((), bool), appeared=jnp.zeros((), bool),
-                      terms=jnp.zeros(len(self.reward_terms), f), reward=zero)
-        route_s, cross, index = self._project(p, row, start, jnp.zeros((), jnp.int32))
-        state = state._replace(route_s=route_s, cross=cross, index=index)
-        return self._trigger(p, state)
 
     def reset(self, key, p: Params) -> tuple[State, jax.Array]:
         """A new episode on a uniformly drawn bank row: (state, first observation)."""
