@@ -17,15 +17,15 @@ def _strip_timing(rows):
 
 
 def test_every_policy_on_every_suite_writes_outputs(tmp_path):
-    results = benchmark.run(["--policies", ",".join(POLICIES), "--suites", ",".join(SUITES), "--episodes", "2",
-                             "--workers", "1", "--out", str(tmp_path), "--no-progress"])
+    results = benchmark.run(["--policies", ",".join(POLICIES), "--suites", ",".join(SUITES), "--episodes", "1",
+                             "--workers", "1", "--out", str(tmp_path), "--no-progress"])  # cells of many: other tests
     assert len(results) == len(POLICIES) * len(SUITES)
     with open(tmp_path / "results.csv") as f:
         header = next(csv.reader(f))
     assert tuple(header) == benchmark.RESULT_COLUMNS
     with open(tmp_path / "episodes.csv") as f:
         episodes = list(csv.DictReader(f))
-    assert len(episodes) == 2 * len(results)
+    assert len(episodes) == len(results)
     assert {e["outcome"] for e in episodes} <= {"success", "collision", "timeout"}
     for name in ("summary.png", "latency.png"):
         assert (tmp_path / name).stat().st_size > 10_000

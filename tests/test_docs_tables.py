@@ -41,14 +41,25 @@ def frame(rates: dict[str, dict[str, float]], n: int = 100) -> list[dict]:
     return rows
 
 
-def test_committed_blocks_equal_the_generator_output(committed):
+def test_committed_blocks_equal_the_generator_output(committed, monkeypatch, tmp_path, capsys):
     results, episodes = committed
     rendered = gen.render(results, episodes)
     assert set(rendered) == {ROOT / "README.md", ROOT / "docs" / "leaderboard.md", ROOT / "docs" / "performance.md",
                              ROOT / "docs" / "seed_stats.md", ROOT / "docs" / "disturbances.md"}
     for path, text in rendered.items():
         assert path.read_text(encoding="utf-8") == text, f"{path.name} is out of date: run python docs/gen_tables.py"
+    # --check on these blocks (rendered once: the bootstraps take most of the time), then on a stale copy
+    monkeypatch.setattr(gen, "load_results", lambda: results)
+    monkeypatch.setattr(gen, "load_episodes", lambda: episodes)
+    monkeypatch.setattr(gen, "render", lambda *_: rendered)
     assert gen.main(["--check"]) == 0
+    stale = tmp_path / "README.md"
+    stale.write_text("an old README\n", encoding="utf-8")
+    monkeypatch.setattr(gen, "ROOT", tmp_path)
+    monkeypatch.setattr(gen, "render", lambda *_: {stale: rendered[ROOT / "README.md"]})
+    assert gen.main(["--check"]) == 1
+    assert "out of date: README.md" in capsys.readouterr().err
+    assert stale.read_text(encoding="utf-8") == "an old README\n"  # --check changes nothing
 
 
 def test_agents_block_pools_each_configurations_seeds_on_the_test_split():
