@@ -25,7 +25,8 @@ How the step follows the reference (``env.py``, ``physics.py``, ``observation.py
 For speed under ``vmap`` on CPU the observation and the route search are written per value over the obstacles,
 threats and segments (elementwise over the copies, no small reductions), only the nearest rows are transformed,
 the route window and the look-ahead slots are each one contiguous slice of a bank table (a gather per small
-field costs several times more), float32 sin and cos are polynomials XLA vectorises (``_sin_cos32``), and the
+field costs several times more), float32 sin and cos are polynomials XLA vectorises (``_sin_cos32``), the
+float32 heading is wrapped by selects (``_wrap32``) rather than by ``atan2`` (a scalar libm call), and the
 sub-steps and the step are computed once (``_once``) rather than fused into, and recomputed by, each of their
 consumers.
 
@@ -293,7 +294,7 @@ class Core:
             body = jnp.where(live, new_body, body)
             taken = taken + live.astype(jnp.int32)
             contact = jnp.where(live, kind, contact).astype(jnp.int32)
-        heading = jnp.arctan2(*self._sin_cos(heading))
+        heading = jnp.arctan2(*self._sin_cos(heading)) if self.dtype == jnp.float64 else _wrap32(heading)
         return pos, heading, speed, body, contact, taken
 
     def _sin_cos(self, x):
@@ -505,6 +506,13 @@ def _sin_cos32(x):
     quadrant = q.astype(jnp.int32) & 3
     return (jnp.select([quadrant == 0, quadrant == 1, quadrant == 2], [sin, cos, -sin], -cos),
             jnp.select([quadrant == 0, quadrant == 1, quadrant == 2], [cos, -sin, -cos], sin))
+
+
+def _wrap32(x):
+    """float32 ``x`` wrapped into (-pi, pi] by one turn (a step turns by far less): ``atan2(sin x, cos x)``
+    within float32 rounding, without XLA's float32 ``atan2``, a scalar libm call."""
+    pi, turn = np.float32(np.pi), np.float32(2 * np.pi)
+    return jnp.where(x > pi, x - turn, jnp.where(x <= -pi, x + turn, x))
 
 
 def _nearest_indices(clearance: list, present: list, count: int) -> list:
