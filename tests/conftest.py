@@ -62,18 +62,35 @@ HEAVY_FIXTURE_FILES = {"test_functional_core.py", "test_functional_envs.py", "te
 FAST_RUN_FILES = {"test_fast_train.py", "test_fast_resume.py"}
 
 
+#: The xdist groups, longest first (seconds of one idle run), then the files of single tests of 10-30 s: they are
+#: handed out first, so that the short tests fill the other worker meanwhile and neither worker is left alone
+#: with a long test at the end (two 23-s zoo tests last left one worker idle for 46 s).
+FIRST = ("fast_uav_run", "ray", "test_functional_core.py", "test_functional_envs.py",  # 130, 120, 80, 70
+         "test_paper_figures_cli.py", "test_docs_tables.py", "test_docs_browser.py",  # 30, 25, 20
+         "test_zoo.py", "test_bench_scripts.py", "test_benchmark_durability.py", "test_benchmark.py")
+
+
+def _group(item) -> str | None:
+    if item.path.name in RAY_FILES or item.name in RAY_TESTS:
+        return "ray"
+    if item.path.name in HEAVY_FIXTURE_FILES:
+        return item.path.name
+    if item.path.name in FAST_RUN_FILES:
+        return "fast_uav_run"
+    return None
+
+
 def pytest_collection_modifyitems(config, items):
+    groups = {}
     for item in items:
-        if item.path.name in RAY_FILES or item.name in RAY_TESTS:
-            item.add_marker(pytest.mark.xdist_group("ray"))
-        elif item.path.name in HEAVY_FIXTURE_FILES:
-            item.add_marker(pytest.mark.xdist_group(item.path.name))
-        elif item.path.name in FAST_RUN_FILES:
-            item.add_marker(pytest.mark.xdist_group("fast_uav_run"))
-    # the tests on the shared Ray after every other test (in their order), so that one Ray serves them all and
-    # the tests that check that bad input starts no Ray run before it
-    items[:] = [*(i for i in items if "ray_cluster" not in i.fixturenames),
-                *(i for i in items if "ray_cluster" in i.fixturenames)]
+        groups[item] = _group(item)
+        if groups[item]:
+            item.add_marker(pytest.mark.xdist_group(groups[item]))
+    # FIRST's groups and files first, in its order; within the Ray group the tests on the shared Ray after the
+    # others (in their order), so that one Ray serves them all and the tests that check that bad input starts no
+    # Ray run before it
+    rank = {name: k for k, name in enumerate(FIRST)}
+    items.sort(key=lambda i: (rank.get(groups[i] or i.path.name, len(rank)), "ray_cluster" in i.fixturenames))
 
 
 @pytest.fixture

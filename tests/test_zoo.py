@@ -30,8 +30,22 @@ def run(module, *args):
                           cwd=ROOT, timeout=300)
 
 
+@pytest.fixture
+def gymnasium_time_limit(monkeypatch):
+    """gymnasium's TimeLimit restored after the test: loading a zoo-trained model unpickles rl_zoo3's schedules,
+    and importing rl_zoo3 replaces TimeLimit everywhere with a subclass that adds ``TimeLimit.truncated`` to
+    ``info`` (rl_zoo3/gym_patches.py), which changed every later env of the process."""
+    import gymnasium.envs.registration
+    import gymnasium.wrappers
+    import gymnasium.wrappers.common
+
+    for module in (gymnasium.wrappers, gymnasium.wrappers.common):  # gym.make takes gym.wrappers.TimeLimit
+        monkeypatch.setattr(module, "TimeLimit", module.TimeLimit)
+    monkeypatch.setattr(gymnasium.envs.registration, "TimeLimit", None, raising=False)  # rl_zoo3 adds it there
+
+
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_rl_zoo3_trains_and_enjoys_the_zoo_file(algo, tmp_path):
+def test_rl_zoo3_trains_and_enjoys_the_zoo_file(algo, tmp_path, gymnasium_time_limit):
     done = run("rl_zoo3.train", "--algo", algo, "--env", ENV_ID, "--gym-packages", "uav_threat_env",
                "--conf-file", ZOO_DIR / f"{algo}.yml", "-n", 256, "--hyperparams", *TINY[algo], "--eval-freq", -1,
                "--num-threads", 1, "--log-folder", tmp_path, "--seed", 0)
