@@ -27,7 +27,7 @@ def batch(bank):
 
 
 def _first_row(obs, core):
-    """The bank row whose first observation ``obs`` is (to float32 rounding: compiled apart), or None."""
+    """The bank row whose first observation ``obs`` is (within 1e-5), or None."""
     hits = np.flatnonzero(np.all(np.abs(np.asarray(core.params.first_obs) - np.asarray(obs)) <= 1e-5, axis=1))
     return int(hits[0]) if len(hits) else None
 

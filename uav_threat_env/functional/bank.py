@@ -9,9 +9,8 @@ obstacles (padded to the bank's largest count, ``n_obstacles`` real), start, goa
 arc lengths padded to the longest route by repeating the last point, ``n_points`` real) and threat schedule
 (padded with ``trigger`` = inf, ``n_threats`` real), and what the reset returns and leaves: its observation,
 the route projection of the start and the threats appeared (the core's first states, not recomputed). Every
-row shares the
-step's constants (``STEP_FIELDS`` of the configs must agree); fields that only shape the draw (obstacle counts,
-threat kinds and ranges, scenario) may differ per row.
+row shares the step's constants (``STEP_FIELDS`` of the configs must agree); fields that only shape the draw
+(obstacle counts, threat kinds and ranges, scenario) may differ per row.
 """
 
 from __future__ import annotations
